@@ -97,6 +97,39 @@ fn exact_supremum_equals_brute_force_for_every_sign_vector() {
     assert!(checked > 50, "only {checked} training sets checked");
 }
 
+/// With more than `COMPACT_ABOVE` samples each node multiplies only its own sources' rows; the
+/// result must still equal the max over every enumerated tree.
+#[test]
+fn compacted_supremum_equals_brute_force() {
+    use rademacher::policy_tree::induction::COMPACT_ABOVE;
+    let k = 3 * COMPACT_ABOVE;
+    let mut checked = 0;
+    for (case, (n, l, m, h, actions)) in [(2, 3, 1, 1, vec![0, 2]), (2, 4, 2, 2, vec![1, 2])]
+        .into_iter()
+        .enumerate()
+    {
+        let inst = instance(n, l, 70 + case as u64);
+        let model = factored(&inst, m);
+        for (i, f) in model.factors().iter().enumerate() {
+            for &a in &actions {
+                let mut rng = stream(5, Purpose::TrainingSet, &[case as u64, i as u64, a as u64]);
+                let ts = draw_training_set(f, i, a, k, &mut rng);
+                let signs = SignDraws::monte_carlo(k, 40, &mut rng).unwrap();
+                let brute = brute_sup(f, &ts, h, &signs);
+                let (exact, _) = exact_sup(f, &ts, h, &signs, u64::MAX).unwrap();
+                for (d, (b, e)) in brute.iter().zip(&exact).enumerate() {
+                    assert!(
+                        (b - e).abs() <= 1e-9 * (1.0 + b.abs()),
+                        "case {case} factor {i} action {a} draw {d}: brute {b} exact {e}"
+                    );
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 6, "{checked}");
+}
+
 #[test]
 fn tree_count_matches_enumeration() {
     for (n, l, m, h, _) in cases() {

@@ -22,6 +22,12 @@
 //! scalar `q`; its weight under draw `d` is `q * mult[source][d]`. One walk computes `G` for all
 //! `D` draws at once, as length-`D` vectors.
 //!
+//! **Compacting.** With many sources (a training set of `n` samples has `n`), a node holds
+//! only a few of them, and a product over all sources would be mostly zeros. Above
+//! [`COMPACT_ABOVE`] sources, each node gathers the multiplier rows of the sources it holds and
+//! multiplies only those. Up to that many sources the dense product is kept (the estimate's
+//! `k = 20` runs are unchanged to the bit).
+//!
 //! **Merging.** Entries with the same (abstracted) state and source are merged. States are
 //! abstracted with [`Explicit::abstract_state`] for the steps that remain, so parts of a state
 //! that cannot matter before the horizon no longer split nodes.
@@ -57,6 +63,9 @@ pub struct RootEntry<S, O> {
 
 type Entry<S, O> = (O, S, u32, f64);
 
+/// Above this many sources, nodes multiply only the multiplier rows of the sources they hold.
+pub const COMPACT_ABOVE: usize = 64;
+
 struct Pool<S, O> {
     best: Vec<f64>,
     /// `draws x actions`, column-major: the value of each action for each draw.
@@ -64,6 +73,10 @@ struct Pool<S, O> {
     child: Vec<f64>,
     /// `sources x actions`, column-major: `sum q Rbar(s, b)` per source and action.
     u: Vec<f64>,
+    /// The node's distinct sources (when compacting), and their multiplier rows gathered as a
+    /// column-major `draws x local` matrix.
+    local: Vec<u32>,
+    gathered: Vec<f64>,
     kids: Vec<Entry<S, O>>,
     trans: Vec<(S, f64)>,
     obs: Vec<(O, f64)>,
@@ -76,6 +89,8 @@ impl<S, O> Pool<S, O> {
             vals: vec![0.0; draws * actions],
             child: vec![0.0; draws],
             u: vec![0.0; sources * actions],
+            local: Vec::new(),
+            gathered: Vec::new(),
             kids: Vec::new(),
             trans: Vec::new(),
             obs: Vec::new(),
@@ -97,6 +112,8 @@ pub struct Induction<'m, M: Explicit> {
     known: HashMap<(M::State, usize), (f64, f64)>,
     pools: Vec<Pool<M::State, M::Obs>>,
     kernels: Kernels,
+    /// Per source, its column in the current node's compacted product (`u32::MAX` when absent).
+    slot: Vec<u32>,
 }
 
 impl<'m, M: Explicit> Induction<'m, M> {
@@ -134,6 +151,7 @@ impl<'m, M: Explicit> Induction<'m, M> {
                 .map(|_| Pool::new(draws, sources, m.num_actions()))
                 .collect(),
             kernels: Kernels::default(),
+            slot: vec![u32::MAX; if sources > COMPACT_ABOVE { sources } else { 0 }],
         })
     }
 
@@ -181,11 +199,16 @@ impl<'m, M: Explicit> Induction<'m, M> {
     /// `draws x sources` matrix and `u` is `sources x n`. A register-blocked product does in
     /// one pass what per-source vector updates would do in `sources x n` passes over memory.
     fn weigh(&self, u: &[f64], n: usize, dst: &mut [f64]) {
+        self.weigh_with(&self.mults, self.sources, u, n, dst);
+    }
+
+    /// [`Self::weigh`] with a gathered multiplier matrix of `rows` sources.
+    fn weigh_with(&self, mults: &[f64], rows: usize, u: &[f64], n: usize, dst: &mut [f64]) {
         if self.draws == 0 {
             return;
         }
-        let lhs = MatRef::from_column_major_slice(&self.mults, self.draws, self.sources);
-        let rhs = MatRef::from_column_major_slice(u, self.sources, n);
+        let lhs = MatRef::from_column_major_slice(mults, self.draws, rows);
+        let rhs = MatRef::from_column_major_slice(u, rows, n);
         let dst = MatMut::from_column_major_slice_mut(dst, self.draws, n);
         // Sequential: callers run many inductions in parallel, and a fixed order of
         // operations keeps results independent of the thread count.
@@ -210,29 +233,71 @@ impl<'m, M: Explicit> Induction<'m, M> {
         }
         let remaining = self.horizon - depth + 1;
         let actions = self.m.num_actions();
+        let known = if self.collapse && entries.iter().all(|e| e.1 == entries[0].1) {
+            Some(self.known_values(&entries[0].1, remaining))
+        } else {
+            None
+        };
         let mut pool = std::mem::replace(&mut self.pools[depth], Pool::new(0, 0, 0));
-        pool.u.fill(0.0);
-        if self.collapse && entries.iter().all(|e| e.1 == entries[0].1) {
-            let (vmax, vmin) = self.known_values(&entries[0].1, remaining);
-            for e in entries {
-                pool.u[e.2 as usize] += e.3;
+        // Rows of the product: every source, or (compacting) the node's own, gathered.
+        let compact = !self.slot.is_empty();
+        let rows = if compact {
+            pool.local.clear();
+            pool.local.extend(entries.iter().map(|e| e.2));
+            pool.local.sort_unstable();
+            pool.local.dedup();
+            pool.gathered.clear();
+            for (k, &src) in pool.local.iter().enumerate() {
+                self.slot[src as usize] = k as u32;
+                let at = src as usize * self.draws;
+                pool.gathered
+                    .extend_from_slice(&self.mults[at..at + self.draws]);
             }
-            self.weigh(&pool.u[..self.sources], 1, out);
+            pool.local.len()
+        } else {
+            self.sources
+        };
+        let slot = |src: u32| -> usize {
+            if compact {
+                self.slot[src as usize] as usize
+            } else {
+                src as usize
+            }
+        };
+        pool.u[..rows * actions].fill(0.0);
+        if let Some((vmax, vmin)) = known {
+            for e in entries {
+                pool.u[slot(e.2)] += e.3;
+            }
+            if compact {
+                self.weigh_with(&pool.gathered, rows, &pool.u[..rows], 1, out);
+            } else {
+                self.weigh(&pool.u[..self.sources], 1, out);
+            }
             self.kernels.signed_envelope(out, vmax, vmin);
             self.pools[depth] = pool;
             return Ok(());
         }
         let state_runs: Vec<std::ops::Range<usize>> = runs_by(entries, |e| e.1.clone()).collect();
         for b in 0..actions {
-            let col = &mut pool.u[b * self.sources..(b + 1) * self.sources];
             for run in &state_runs {
                 let rb = self.m.expected_reward(&entries[run.start].1, b);
                 for e in &entries[run.clone()] {
-                    col[e.2 as usize] += e.3 * rb;
+                    pool.u[b * rows + slot(e.2)] += e.3 * rb;
                 }
             }
         }
-        self.weigh(&pool.u, actions, &mut pool.vals);
+        if compact {
+            self.weigh_with(
+                &pool.gathered,
+                rows,
+                &pool.u[..rows * actions],
+                actions,
+                &mut pool.vals,
+            );
+        } else {
+            self.weigh(&pool.u, actions, &mut pool.vals);
+        }
         pool.best.fill(f64::NEG_INFINITY);
         for b in 0..actions {
             if depth < self.horizon {

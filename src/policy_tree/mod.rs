@@ -12,6 +12,8 @@
 //! - [`evaluate`]: exact `V_pi(h; s)` and `f_pi(x) = r + gamma V_pi(o_0; c')`.
 //! - [`induction`]: the supremum over *all* trees of a signed, weighted objective, by backward
 //!   induction, batched over many weight vectors at once.
+//! - [`overlay`]: the same supremum when a fixed part of the objective (a true belief) recurs
+//!   in many calls: the fixed tree is walked once, each call adds a sparse part.
 //!
 //! ## References
 //! - Spec 02 (`shared/spec/02-rademacher.md`); Kaelbling et al. (1998) for policy trees.
@@ -20,6 +22,7 @@ pub mod count;
 pub mod enumerate;
 pub mod evaluate;
 pub mod induction;
+pub mod overlay;
 pub mod sample;
 
 use crate::model::ActionId;
