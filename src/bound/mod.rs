@@ -49,6 +49,7 @@
 //! - The seed paper, Theorem 1 and Appendix A; spec 03.
 
 pub mod calculator;
+pub mod joint;
 pub mod planner_error;
 pub mod validate;
 

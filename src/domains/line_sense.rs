@@ -20,10 +20,12 @@
 
 use crate::error::{check_closed, check_half_open, Error, Result};
 use crate::model::partition::Partition;
-use crate::model::{ActionId, Explicit, Factored, Generative, ObjectFactored, Pomdp, Step};
+use crate::model::{
+    ActionId, Explicit, Factored, Generative, ObjectFactored, Pomdp, RewardNoise, Step,
+};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
-use statrs::distribution::{ContinuousCDF, Normal};
+use statrs::distribution::{Continuous, ContinuousCDF, Normal};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -274,6 +276,27 @@ impl Instance {
             self.noise_trunc
         } else {
             0.0
+        }
+    }
+
+    /// The variance of one draw of the reward noise: `N(0, sd^2)` truncated to `[-a, a]` has
+    /// variance `sd^2 (1 - 2 beta phi(beta) / (2 Phi(beta) - 1))` with `beta = a / sd`.
+    pub fn noise_variance(&self) -> f64 {
+        let a = self.noise_bound();
+        if a == 0.0 {
+            return 0.0;
+        }
+        let std = Normal::standard();
+        let beta = a / self.noise_sd;
+        let mass = 2.0 * std.cdf(beta) - 1.0;
+        self.noise_sd * self.noise_sd * (1.0 - 2.0 * beta * std.pdf(beta) / mass)
+    }
+
+    /// The noise of `draws` independent draws added together.
+    fn noise(&self, draws: usize) -> RewardNoise {
+        RewardNoise {
+            bound: draws as f64 * self.noise_bound(),
+            variance: draws as f64 * self.noise_variance(),
         }
     }
 
@@ -616,6 +639,10 @@ impl Explicit for FactorModel {
         table_bounds(&self.inst, self.m, self.group.len())
     }
 
+    fn reward_noise(&self) -> Option<RewardNoise> {
+        Some(self.inst.noise(1))
+    }
+
     fn deterministic_transitions(&self) -> bool {
         true
     }
@@ -782,6 +809,10 @@ impl Explicit for ProductModel {
             let (a, b) = f.reward_bounds();
             (lo + a, hi + b)
         })
+    }
+    /// Each factor draws its own noise, so the product's is their sum.
+    fn reward_noise(&self) -> Option<RewardNoise> {
+        Some(self.inst.noise(self.factors.len()))
     }
     fn deterministic_transitions(&self) -> bool {
         true
@@ -1008,6 +1039,9 @@ impl Explicit for JointModel {
 
     fn reward_bounds(&self) -> (f64, f64) {
         table_bounds(&self.inst, 1, self.inst.objects)
+    }
+    fn reward_noise(&self) -> Option<RewardNoise> {
+        Some(self.inst.noise(1))
     }
 }
 

@@ -138,6 +138,15 @@ pub trait ObjectFactored: Generative {
     fn known_step(&self, s: &Self::State, a: ActionId) -> Self::State;
 }
 
+/// Additive reward noise of an explicit model (see [`Explicit::reward_noise`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RewardNoise {
+    /// `|eps| <= bound`.
+    pub bound: f64,
+    /// `E eps^2`.
+    pub variance: f64,
+}
+
 /// Explicit distributions: what exact computations need.
 pub trait Explicit: Pomdp {
     /// `E[r | s, a]`, the expectation over next states and reward noise.
@@ -165,6 +174,15 @@ pub trait Explicit: Pomdp {
 
     /// The range `(min, max)` of a realised one-step reward.
     fn reward_bounds(&self) -> (f64, f64);
+
+    /// The reward's noise, when it is additive: every realised reward is
+    /// `expected_reward(s, a) + eps`, with `eps` independent of the next state, the observation
+    /// and everything else, of mean zero, `|eps| <= bound` and `E eps^2 = variance`. Exact bounds
+    /// use it to tighten the class range and the variance envelope. Default: unknown (`None`),
+    /// and they fall back to [`Explicit::reward_bounds`], which is valid but looser.
+    fn reward_noise(&self) -> Option<RewardNoise> {
+        None
+    }
 
     /// True when every `(s, a)` has exactly one next state. Exact computations then know that a
     /// single state stays known, and may collapse its subtree to the optimal and pessimal
