@@ -12,3 +12,55 @@ pub fn mean_se(xs: impl Iterator<Item = f64>) -> (f64, f64) {
     };
     (mean, se)
 }
+
+/// The Clopper-Pearson (exact binomial) confidence interval of level `level` (for example
+/// 0.95) for a proportion after `k` successes in `n` trials. `(0, 1)` when `n = 0`.
+pub fn clopper_pearson(k: usize, n: usize, level: f64) -> (f64, f64) {
+    use statrs::distribution::{Beta, ContinuousCDF};
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let alpha = 1.0 - level;
+    let (k, nf) = (k.min(n) as f64, n as f64);
+    // Beta shapes are positive here, so construction cannot fail.
+    let quantile = |a: f64, b: f64, p: f64| {
+        Beta::new(a, b)
+            .map(|d| d.inverse_cdf(p))
+            .unwrap_or(f64::NAN)
+    };
+    let lo = if k == 0.0 {
+        0.0
+    } else {
+        quantile(k, nf - k + 1.0, alpha / 2.0)
+    };
+    let hi = if k == nf {
+        1.0
+    } else {
+        quantile(k + 1.0, nf - k, 1.0 - alpha / 2.0)
+    };
+    (lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference values: 0 of 200 gives (0, 1 - 0.025^(1/200)) = (0, 0.018277); 10 of 200
+    /// gives about (0.0243, 0.0901) (the exact interval, as R's binom.test prints it).
+    #[test]
+    fn clopper_pearson_reference_values() {
+        let (lo, hi) = clopper_pearson(0, 200, 0.95);
+        assert_eq!(lo, 0.0);
+        assert!(
+            (hi - (1.0 - 0.025f64.powf(1.0 / 200.0))).abs() < 1e-9,
+            "{hi}"
+        );
+        let (lo, hi) = clopper_pearson(10, 200, 0.95);
+        assert!(
+            (lo - 0.02424).abs() < 2e-4 && (hi - 0.09009).abs() < 2e-4,
+            "{lo} {hi}"
+        );
+        let (lo, hi) = clopper_pearson(200, 200, 0.95);
+        assert!((lo - 0.025f64.powf(1.0 / 200.0)).abs() < 1e-9 && hi == 1.0);
+    }
+}

@@ -208,7 +208,6 @@ fn bound_and_validate_render() {
         sigma_draws: 10,
         count_agent_cell: false,
         max_nodes: 1_000_000,
-        joint_trials: 2,
         instance_file: None,
     };
     let vpath = dir.path().join("validate.json");
@@ -218,7 +217,12 @@ fn bound_and_validate_render() {
         &png,
         &svg,
         (1520, 750),
-        &["samples n", "mean deviation D", "|C| = 2"],
+        &[
+            "samples n",
+            "mean per-factor deviation D",
+            "joint, Bernstein (valid)",
+            "|C| = 2",
+        ],
     );
 }
 

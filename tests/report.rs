@@ -207,8 +207,11 @@ fn t2_samples_needed() {
     );
 }
 
-/// T3 and T4: no variant is exceeded more often than delta, while Eq. (7)'s complexity term
-/// alone is exceeded in most trials once the model is factored.
+/// T3: the joint-class forms cover the joint deviation (exceedance at most delta, up to the
+/// binomial interval), and the variance-sensitive one is tight: within 10x of the 95th
+/// percentile of the joint deviation (a claim that fails if the bound is loose or the deviation
+/// is small). T4: the joint deviation exceeds Eq. (7)'s complexity term alone in most trials
+/// once the model is factored, and in a minority of trials unfactored.
 #[test]
 fn t3_t4_validation() {
     let inst = generate_instances(&GenParams::default(), 1, SEED)
@@ -226,30 +229,40 @@ fn t3_t4_validation() {
         sigma_draws: 100,
         count_agent_cell: false,
         max_nodes: 10_000_000,
-        joint_trials: 2,
         instance_file: None,
     };
     let rec = run_validate(&p, &inst, SEED, None, None, true).unwrap();
+    use rademacher::bound::joint::JointForm;
+    use rademacher::bound::validate::Variant;
     for r in &rec.rows {
-        assert!(
-            r.exceedance.paper <= 0.05
-                && r.exceedance.paper_finite <= 0.05
-                && r.exceedance.per_factor <= 0.05
-        );
+        for c in r.joint.coverage.iter().filter(|c| c.valid_for_joint_class) {
+            assert!(
+                c.ci95[0] <= 0.05,
+                "|C|={} n={} {:?}: exceedance {} of {}",
+                r.factors,
+                r.n,
+                c.variant,
+                c.exceeded,
+                c.trials
+            );
+        }
+        let bern = r
+            .joint
+            .coverage_of(Variant::Joint(JointForm::Bernstein))
+            .unwrap();
+        if r.n == 200 {
+            assert!(
+                bern.ratio_to_p95 < 10.0,
+                "|C|={}: {}",
+                r.factors,
+                bern.ratio_to_p95
+            );
+        }
+        let above = r.joint.exceedance_complexity_only.paper;
         if r.factors == 4 {
-            assert!(
-                r.exceedance_complexity_only.paper > 0.5,
-                "n={} {}",
-                r.n,
-                r.exceedance_complexity_only.paper
-            );
+            assert!(above > 0.5, "n={} {above}", r.n);
         } else {
-            assert!(
-                r.exceedance_complexity_only.paper < 0.5,
-                "n={} {}",
-                r.n,
-                r.exceedance_complexity_only.paper
-            );
+            assert!(above < 0.5, "n={} {above}", r.n);
         }
     }
 }

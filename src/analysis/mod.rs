@@ -209,8 +209,6 @@ pub struct ValidateDef {
     pub sigma_draws: usize,
     /// Node cap.
     pub max_nodes: u64,
-    /// Trials that also compute the exact joint deviation.
-    pub joint_trials: usize,
     /// Instance generation.
     pub generation: GenParams,
     /// `ns` for `--quick`.
@@ -575,11 +573,6 @@ pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
         sigma_draws: def.sigma_draws,
         count_agent_cell: false,
         max_nodes: def.max_nodes,
-        joint_trials: if ctx.quick {
-            def.joint_trials.min(def.quick_trials) / 3
-        } else {
-            def.joint_trials
-        },
         instance_file: None,
     };
     let inst = generate_instances(&def.generation, 1, def.seed)?.remove(0);

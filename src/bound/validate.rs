@@ -6,16 +6,29 @@
 //! `(o_0, c')` and `-b_i(c) T(c'|c,a) O(o|c',a)` over the true belief, computed for both signs
 //! at once, plus the root term `mean(r) - E[r]`.
 //!
-//! A trial draws a fresh training set for every factor and action and takes
-//! `D = max_a sum_i sup_pi |Q_i,pi - Q_hat_i,pi|`, the quantity both bound variants bound (the
-//! proof's triangle inequality over factors). Over many trials we report how often `D` exceeds
-//! each variant (the theorem claims at most `delta`), and the mean and 95th percentile of `D`.
+//! A trial draws fresh training sets and measures two deviations:
+//! - the **per-factor** `D = max_a sum_i sup_pi |Q_i,pi - Q_hat_i,pi|` over each factor's own
+//!   trees (what the paper's argument and the per-factor form bound);
+//! - the **joint** deviation `max_a sup_pi |Q_pi - Q_hat_pi|` over the trees of `M_C` itself
+//!   (the product model): Theorem 1's left side. On the same `n` joint samples it computes the
+//!   same-sample `R_hat` of each root action's class (exact supremum, Monte Carlo signs), which
+//!   the joint-class forms of [`super::joint`] take, so each of those is evaluated per trial as
+//!   the theorem prescribes.
 //!
-//! The bounds' `R_hat_{i,a}` are estimated once per `(factorisation, n)` on an independent
-//! training set of size `n`, with the exact supremum and Monte Carlo signs. The theorem's
-//! `R_hat` is computed on the trial's own sample; it concentrates (one sample moves it by at most
-//! `B_i / n`), and computing it per trial would multiply the cost by the number of trials.
+//! Every variant is held to the joint deviation: its exceedance (the share of trials where some
+//! action's deviation is above that action's bound), with a Clopper-Pearson 95% interval, and
+//! the ratio of its mean value to the 95th percentile of the joint deviation. Only the joint
+//! forms are valid for `M_C`'s class; the paper's Eq. (7) and the per-factor form are reported
+//! beside them, labelled as not valid for it.
+//!
+//! The paper-form and per-factor bounds take `R_hat_{i,a}` estimated once per
+//! `(factorisation, n)` on an independent training set of size `n` (exact supremum, Monte
+//! Carlo signs), as those forms are used in practice.
 
+use super::joint::{
+    class_envelope, joint_bound, same_sample_rademacher, ClassEnvelope, JointForm,
+    SameSampleRademacher,
+};
 use super::{paper, paper_finite, per_factor, BoundForm, BoundTerms, PaperInputs, PerFactorInputs};
 use crate::domains::line_sense::{Instance, ProductModel};
 use crate::error::{Error, Result};
@@ -33,7 +46,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 /// Schema version of validation records.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Coordinate tag of the streams that estimate a bound's `R_hat` (trials use their index).
 const R_HAT_TAG: u64 = u64::MAX;
@@ -147,9 +160,6 @@ pub struct ValidateParams {
     pub count_agent_cell: bool,
     /// Cap on the nodes of one induction.
     pub max_nodes: u64,
-    /// Trials (at most `trials`) that also compute the exact joint deviation over the product
-    /// model; 0 skips it. It costs far more than the per-factor deviations for `|C| > 1`.
-    pub joint_trials: usize,
     /// The instance file, when one was given (else instance 0 of the seed).
     pub instance_file: Option<String>,
 }
@@ -166,22 +176,11 @@ impl ValidateParams {
         if self.trials == 0 {
             return Err(Error::range("--trials", 0, "at least 1"));
         }
-        if self.joint_trials > self.trials {
-            return Err(Error::range(
-                "--joint-trials",
-                self.joint_trials,
-                format!("0..={} (at most --trials)", self.trials),
-            ));
-        }
         if !(self.delta > 0.0 && self.delta < 1.0) {
             return Err(Error::range("--delta", self.delta, "(0, 1)"));
         }
         if self.sigma_draws < 2 {
-            return Err(Error::range(
-                "--sigma-draws",
-                self.sigma_draws,
-                "at least 2",
-            ));
+            return Err(Error::range("sigma_draws", self.sigma_draws, "at least 2"));
         }
         if self.horizon > 8 {
             return Err(Error::range(
@@ -212,7 +211,7 @@ pub struct Exceedance {
     pub paper: f64,
     /// Eq. (7) with the finite-horizon range.
     pub paper_finite: f64,
-    /// The rigorous per-factor form.
+    /// The per-factor form (the paper's argument; not valid for `M_C`'s class).
     pub per_factor: f64,
 }
 
@@ -232,7 +231,7 @@ pub struct Variants {
     pub paper: BoundTerms,
     /// Eq. (7) with the finite-horizon range.
     pub paper_finite: BoundTerms,
-    /// The rigorous per-factor form.
+    /// The per-factor form (the paper's argument; not valid for `M_C`'s class).
     pub per_factor: BoundTerms,
 }
 
@@ -266,19 +265,106 @@ pub struct ValidateRow {
     pub deviation_max: f64,
     /// Every trial's deviation, in trial order.
     pub deviations: Vec<f64>,
-    /// The exact joint deviation: `max_a sup_pi |Q_pi - Q_hat_pi|` over trees of the product
-    /// model (one action sequence for all factors, all their readings), per joint trial, from
-    /// `n` joint samples. Theorem 1's left side. Equal to `deviations` when `|C| = 1`; empty
-    /// when `joint_trials` is 0.
-    pub joint_deviations: Vec<f64>,
+    /// The joint deviation over `M_C`'s own trees, and every variant's coverage of it.
+    pub joint: JointSummary,
+}
+
+/// A bound variant, as validation reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Variant {
+    /// Eq. (7) verbatim.
+    Paper,
+    /// Eq. (7) with the horizon-H range.
+    PaperFinite,
+    /// The per-factor form.
+    PerFactor,
+    /// A joint-class form.
+    Joint(JointForm),
+}
+
+impl Variant {
+    /// Every variant, in table order.
+    pub const ALL: [Variant; 6] = [
+        Self::Paper,
+        Self::PaperFinite,
+        Self::PerFactor,
+        Self::Joint(JointForm::WorstRange),
+        Self::Joint(JointForm::ClassRange),
+        Self::Joint(JointForm::Bernstein),
+    ];
+
+    /// A label that says what the variant is and whether it is a proof for `M_C`'s class.
+    pub fn label(self) -> String {
+        match self {
+            Self::Paper => "Eq. (7) verbatim (not valid for M_C)".into(),
+            Self::PaperFinite => "Eq. (7), horizon-H range (not valid for M_C)".into(),
+            Self::PerFactor => "per-factor (paper's argument; not valid for M_C)".into(),
+            Self::Joint(f) => format!("{} (valid)", f.label()),
+        }
+    }
+
+    /// True when the variant's proof holds for the trees of `M_C` (module docs of
+    /// [`super::joint`]): only the joint forms.
+    pub fn valid_for_joint_class(self) -> bool {
+        matches!(self, Self::Joint(_))
+    }
+}
+
+/// One variant held to the joint deviation over a row's trials.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Coverage {
+    /// The variant.
+    pub variant: Variant,
+    /// Whether its proof holds for `M_C`'s class.
+    pub valid_for_joint_class: bool,
+    /// Mean over trials of `max_a bound_a` (constant across trials for the paper and
+    /// per-factor forms).
+    pub bound_mean: f64,
+    /// Mean complexity term (of the action with the largest bound).
+    pub complexity_mean: f64,
+    /// Mean concentration term (likewise).
+    pub range_mean: f64,
+    /// Trials where some action's joint deviation exceeded that action's bound.
+    pub exceeded: usize,
+    /// Trials.
+    pub trials: usize,
+    /// `exceeded / trials` (the theorem: at most delta).
+    pub rate: f64,
+    /// Clopper-Pearson 95% interval of the exceedance probability.
+    pub ci95: [f64; 2],
+    /// `bound_mean` over the 95th percentile of the joint deviation.
+    pub ratio_to_p95: f64,
+}
+
+/// The joint deviation of one row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointSummary {
+    /// Per trial, `max_a sup_pi |Q_pi - Q_hat_pi|` over `M_C`'s trees.
+    pub deviations: Vec<f64>,
     /// Mean joint deviation.
-    pub joint_deviation_mean: Option<f64>,
+    pub deviation_mean: f64,
     /// 95th percentile of the joint deviation.
-    pub joint_deviation_p95: Option<f64>,
-    /// Fraction of joint trials whose joint deviation exceeded each bound.
-    pub joint_exceedance: Option<Exceedance>,
-    /// Fraction of joint trials whose joint deviation exceeded each complexity term alone.
-    pub joint_exceedance_complexity_only: Option<ComplexityOnly>,
+    pub deviation_p95: f64,
+    /// Largest joint deviation.
+    pub deviation_max: f64,
+    /// Per root action, the class envelope (exact range, worst-case range, variance).
+    pub envelopes: Vec<ClassEnvelope>,
+    /// Mean over trials of `max_a R_mc`, the same-sample `R_hat` of `M_C`'s class (centred at
+    /// the class range's middle).
+    pub r_hat_mean: f64,
+    /// Fraction of trials whose joint deviation exceeded `2 R_hat_max` (Eq. 7's complexity term)
+    /// and `2 max_a sum_i R_hat_{i,a}` (the per-factor form's).
+    pub exceedance_complexity_only: ComplexityOnly,
+    /// Every variant's coverage, in [`Variant::ALL`] order.
+    pub coverage: Vec<Coverage>,
+}
+
+impl JointSummary {
+    /// The coverage entry of `v`.
+    pub fn coverage_of(&self, v: Variant) -> Option<&Coverage> {
+        self.coverage.iter().find(|c| c.variant == v)
+    }
 }
 
 /// A validation record.
@@ -380,6 +466,13 @@ fn training<M: Generative>(
     keyed_training_set(m, seed, Purpose::Validation, n, c)
 }
 
+/// What one trial measures on the joint model: per action, the deviation and each joint
+/// form's bound.
+struct JointTrial {
+    deviation: Vec<f64>,
+    r_hat: Vec<SameSampleRademacher>,
+}
+
 /// One `(factorisation, n)`.
 pub fn validate_row(
     inst: &Instance,
@@ -424,38 +517,62 @@ pub fn validate_row(
         paper_finite: ff.at(n64)?,
         per_factor: fr.at(n64)?,
     };
-    let deviations = (0..params.trials as u64)
-        .into_par_iter()
-        .map(|t| -> Result<f64> {
-            let mut per_action = vec![0.0; actions];
-            for &(i, a) in &pairs {
-                let ts = training(&factors[i], seed, n, &coords(partition, n, t, i, a));
-                per_action[a] += exact_deviation(&factors[i], &ts, h, params.max_nodes)?;
-            }
-            Ok(per_action.into_iter().fold(0.0, f64::max))
-        })
-        .collect::<Result<Vec<f64>>>()?;
+    // The true belief's part of each deviation, walked once for all trials.
+    let factor_oracles = pairs
+        .par_iter()
+        .map(|&(i, a)| DeviationOracle::new(&factors[i], a, h, params.max_nodes))
+        .collect::<Result<Vec<_>>>()?;
     let product = ProductModel::new(&model);
-    let joint_deviations = if partition.len() == 1 {
-        deviations[..params.joint_trials].to_vec()
-    } else {
-        (0..params.joint_trials as u64)
-            .into_par_iter()
-            .map(|t| -> Result<f64> {
-                let mut worst: f64 = 0.0;
-                for a in 0..actions {
-                    let c = coords(partition, n, t, JOINT_TAG, a);
-                    let ts = keyed_training_set(&product, seed, Purpose::Validation, n, &c);
-                    worst = worst.max(exact_deviation(&product, &ts, h, params.max_nodes)?);
-                }
-                Ok(worst)
-            })
-            .collect::<Result<Vec<f64>>>()?
-    };
-    let joint = params.joint_trials > 0;
+    let joint_oracles = (0..actions)
+        .into_par_iter()
+        .map(|a| DeviationOracle::new(&product, a, h, params.max_nodes))
+        .collect::<Result<Vec<_>>>()?;
+    let envelopes = (0..actions)
+        .into_par_iter()
+        .map(|a| class_envelope(&product, a, h, params.max_nodes))
+        .collect::<Result<Vec<_>>>()?;
+    let trials = (0..params.trials as u64)
+        .into_par_iter()
+        .map(|t| -> Result<(f64, JointTrial)> {
+            let mut per_action = vec![0.0; actions];
+            for (&(i, a), oracle) in pairs.iter().zip(&factor_oracles) {
+                let ts = training(&factors[i], seed, n, &coords(partition, n, t, i, a));
+                per_action[a] += oracle.deviation(&ts)?;
+            }
+            let d = per_action.into_iter().fold(0.0, f64::max);
+            let mut joint = JointTrial {
+                deviation: Vec::with_capacity(actions),
+                r_hat: Vec::with_capacity(actions),
+            };
+            for (a, oracle) in joint_oracles.iter().enumerate() {
+                let c = coords(partition, n, t, JOINT_TAG, a);
+                let ts = keyed_training_set(&product, seed, Purpose::Validation, n, &c);
+                joint.deviation.push(oracle.deviation(&ts)?);
+                let signs = SignDraws::monte_carlo(
+                    n,
+                    params.sigma_draws,
+                    &mut stream(seed, Purpose::Signs, &c),
+                )?;
+                joint.r_hat.push(same_sample_rademacher(
+                    &product,
+                    &ts,
+                    h,
+                    &signs,
+                    params.max_nodes,
+                )?);
+            }
+            Ok((d, joint))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let deviations: Vec<f64> = trials.iter().map(|t| t.0).collect();
+    let joint = joint_summary(
+        &trials.iter().map(|t| &t.1).collect::<Vec<_>>(),
+        &envelopes,
+        &bounds,
+        params.delta,
+    )?;
     let share = |xs: &[f64], b: f64| xs.iter().filter(|&&d| d > b).count() as f64 / xs.len() as f64;
     let frac = |b: f64| share(&deviations, b);
-    let jfrac = |b: f64| share(&joint_deviations, b);
     Ok(ValidateRow {
         partition: partition.clone(),
         factors: partition.len(),
@@ -477,19 +594,91 @@ pub fn validate_row(
         deviation_p95: quantile(&deviations, 0.95),
         deviation_max: deviations.iter().copied().fold(0.0, f64::max),
         deviations,
-        joint_deviation_mean: joint
-            .then(|| joint_deviations.iter().sum::<f64>() / joint_deviations.len() as f64),
-        joint_deviation_p95: joint.then(|| quantile(&joint_deviations, 0.95)),
-        joint_exceedance: joint.then(|| Exceedance {
-            paper: jfrac(bounds.paper.total),
-            paper_finite: jfrac(bounds.paper_finite.total),
-            per_factor: jfrac(bounds.per_factor.total),
-        }),
-        joint_exceedance_complexity_only: joint.then(|| ComplexityOnly {
-            paper: jfrac(bounds.paper.complexity),
-            per_factor: jfrac(bounds.per_factor.complexity),
-        }),
-        joint_deviations,
+        joint,
+    })
+}
+
+/// Hold every variant to the joint deviations of `trials`.
+fn joint_summary(
+    trials: &[&JointTrial],
+    envelopes: &[ClassEnvelope],
+    fixed: &Variants,
+    delta: f64,
+) -> Result<JointSummary> {
+    let actions = envelopes.len();
+    let deviations: Vec<f64> = trials
+        .iter()
+        .map(|t| t.deviation.iter().copied().fold(0.0, f64::max))
+        .collect();
+    let p95 = quantile(&deviations, 0.95);
+    let nt = trials.len();
+    let mut coverage = Vec::new();
+    for v in Variant::ALL {
+        let (mut exceeded, mut sum, mut sum_c, mut sum_r) = (0, 0.0, 0.0, 0.0);
+        for t in trials {
+            let per_action: Vec<BoundTerms> = match v {
+                Variant::Paper => vec![fixed.paper; actions],
+                Variant::PaperFinite => vec![fixed.paper_finite; actions],
+                Variant::PerFactor => vec![fixed.per_factor; actions],
+                Variant::Joint(form) => (0..actions)
+                    .map(|a| joint_bound(form, &envelopes[a], &t.r_hat[a], actions, delta))
+                    .collect::<Result<_>>()?,
+            };
+            if t.deviation
+                .iter()
+                .zip(&per_action)
+                .any(|(d, b)| *d > b.total)
+            {
+                exceeded += 1;
+            }
+            let top = per_action
+                .iter()
+                .copied()
+                .max_by(|x, y| x.total.total_cmp(&y.total))
+                .expect("at least one action");
+            sum += top.total;
+            sum_c += top.complexity;
+            sum_r += top.range;
+        }
+        let (lo, hi) = crate::stats::clopper_pearson(exceeded, nt, 0.95);
+        let bound_mean = sum / nt as f64;
+        coverage.push(Coverage {
+            variant: v,
+            valid_for_joint_class: v.valid_for_joint_class(),
+            bound_mean,
+            complexity_mean: sum_c / nt as f64,
+            range_mean: sum_r / nt as f64,
+            exceeded,
+            trials: nt,
+            rate: exceeded as f64 / nt as f64,
+            ci95: [lo, hi],
+            ratio_to_p95: bound_mean / p95,
+        });
+    }
+    let r_hat_mean = trials
+        .iter()
+        .map(|t| {
+            t.r_hat
+                .iter()
+                .zip(envelopes)
+                .map(|(r, e)| r.centred((e.lo + e.hi) / 2.0))
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .sum::<f64>()
+        / nt as f64;
+    let share = |b: f64| deviations.iter().filter(|&&d| d > b).count() as f64 / nt as f64;
+    Ok(JointSummary {
+        deviation_mean: deviations.iter().sum::<f64>() / nt as f64,
+        deviation_p95: p95,
+        deviation_max: deviations.iter().copied().fold(0.0, f64::max),
+        envelopes: envelopes.to_vec(),
+        r_hat_mean,
+        exceedance_complexity_only: ComplexityOnly {
+            paper: share(fixed.paper.complexity),
+            per_factor: share(fixed.per_factor.complexity),
+        },
+        coverage,
+        deviations,
     })
 }
 

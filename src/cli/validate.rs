@@ -11,7 +11,7 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
     /// Sample sizes n.
-    #[arg(long = "n", value_parser = count, value_delimiter = ',', default_value = "10,20,50,100,200,500,1000", allow_negative_numbers = true)]
+    #[arg(long = "n", value_parser = count, value_delimiter = ',', default_value = "10,30,100,300,1000", allow_negative_numbers = true)]
     pub ns: Vec<usize>,
     /// Trials per factorisation and n.
     #[arg(long, default_value_t = 200, value_parser = count, allow_negative_numbers = true)]
@@ -25,12 +25,9 @@ pub struct ValidateArgs {
     /// Factorisations.
     #[command(flatten)]
     pub factorisations: FactorArgs,
-    /// Monte Carlo sign draws for each bound's R_hat.
+    /// Monte Carlo sign draws for each R_hat (the paper forms' and each trial's same-sample one).
     #[arg(long, default_value_t = 200, value_parser = count, allow_negative_numbers = true)]
     pub sigma_draws: usize,
-    /// Trials that also compute the exact joint deviation over the product model (0: none).
-    #[arg(long, default_value_t = 0, value_parser = count, allow_negative_numbers = true)]
-    pub joint_trials: usize,
     /// Count the known agent cell in K.
     #[arg(long)]
     pub count_agent_cell: bool,
@@ -78,7 +75,6 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         sigma_draws: a.sigma_draws,
         count_agent_cell: a.count_agent_cell,
         max_nodes: a.max_nodes,
-        joint_trials: a.joint_trials,
         instance_file,
     };
     params.validate(objects)?;
@@ -109,48 +105,33 @@ pub fn run(a: ValidateArgs) -> Result<()> {
 }
 
 fn print_table(r: &ValidateRecord) {
+    use crate::bound::validate::Variant;
     println!(
-        "Exact uniform deviation D = max_a sum_i sup_pi |Q - Q_hat| over {} trials, H = {}, delta = {}, seed {}",
+        "Exact joint deviation J = max_a sup_pi |Q - Q_hat| over the trees of M_C (Theorem 1's left side), {} trials, H = {}, delta = {}, seed {}",
         r.params.trials, r.params.horizon, r.params.delta, r.header.seed
     );
-    println!("Columns >X: fraction of trials with D above X; >2R_max and >2sumR compare D with the complexity terms alone; J>2Rmax: the joint deviation above 2 R_hat_max.");
-    println!(
-        "{:>3} {:>5}  {:>8} {:>8} {:>8} {:>8}  {:>10} {:>10} {:>10}  {:>6} {:>6} {:>6}  {:>7} {:>7} {:>7}",
-        "|C|",
-        "n",
-        "R_hat",
-        "mean D",
-        "p95 D",
-        "joint D",
-        "Eq.7",
-        "Eq.7 (H)",
-        "per-factor",
-        ">Eq7",
-        ">Eq7H",
-        ">p-f",
-        ">2R_max",
-        ">2sumR",
-        "J>2Rmax"
-    );
+    println!("D: the per-factor deviation max_a sum_i sup_pi |Q_i - Q_hat_i|. For each variant: its mean value / p95 of J, and the exceedance rate with its 95% Clopper-Pearson interval.");
+    println!("Only the joint forms are proofs for M_C's class; Eq. (7) and the per-factor form are not (README, \"Theorem 1\").");
     for row in &r.rows {
+        let j = &row.joint;
         println!(
-            "{:>3} {:>5}  {:>8.4} {:>8.4} {:>8.4} {:>8.4}  {:>10.3} {:>10.3} {:>10.3}  {:>6.3} {:>6.3} {:>6.3}  {:>7.3} {:>7.3} {:>7.3}",
-            row.factors,
-            row.n,
-            row.r_hat_max,
-            row.deviation_mean,
-            row.deviation_p95,
-            row.joint_deviation_mean.unwrap_or(f64::NAN),
-            row.bounds.paper.total,
-            row.bounds.paper_finite.total,
-            row.bounds.per_factor.total,
-            row.exceedance.paper,
-            row.exceedance.paper_finite,
-            row.exceedance.per_factor,
-            row.exceedance_complexity_only.paper,
-            row.exceedance_complexity_only.per_factor,
-            row.joint_exceedance_complexity_only.map_or(f64::NAN, |x| x.paper)
+            "|C| = {} ({}), n = {}: mean J {:.4}, p95 J {:.4}; mean D {:.4}; same-sample R_hat {:.4}",
+            row.factors, row.partition, row.n, j.deviation_mean, j.deviation_p95, row.deviation_mean, j.r_hat_mean
         );
+        for v in Variant::ALL {
+            if let Some(c) = j.coverage_of(v) {
+                println!(
+                    "    {:<50} {:>10.3}  x{:>7.2}  exceeded {:>3}/{:<3} [{:.3}, {:.3}]",
+                    v.label(),
+                    c.bound_mean,
+                    c.ratio_to_p95,
+                    c.exceeded,
+                    c.trials,
+                    c.ci95[0],
+                    c.ci95[1]
+                );
+            }
+        }
     }
 }
 

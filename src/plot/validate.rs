@@ -1,7 +1,8 @@
 //! The validation figure: deviation quantiles against `n` with the bound curves.
 
 use super::{draw_err, font, log_log_chart, positive_range, series_color, Figure};
-use crate::bound::validate::{ValidateRecord, ValidateRow};
+use crate::bound::joint::JointForm;
+use crate::bound::validate::{ValidateRecord, ValidateRow, Variant};
 use crate::error::{Error, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -15,6 +16,13 @@ pub struct ValidateFigure<'a> {
 type Series = (&'static str, fn(&ValidateRow) -> f64, RGBColor, u32, bool);
 
 const JOINT: RGBColor = RGBColor(120, 120, 120);
+
+/// A joint form's mean bound in a row.
+fn coverage(row: &ValidateRow, form: JointForm) -> f64 {
+    row.joint
+        .coverage_of(Variant::Joint(form))
+        .map_or(f64::NAN, |c| c.bound_mean)
+}
 
 const LEGEND_H: u32 = 110;
 
@@ -32,7 +40,7 @@ impl Figure for ValidateFigure<'_> {
             return Err(Error::invalid("validate figure", "the record has no rows"));
         }
         let title = format!(
-            "Exact uniform deviation vs Theorem 1 (H = {}, {} trials, delta = {})",
+            "Exact deviation of M_C's trees vs Theorem 1's variants (H = {}, {} trials, delta = {})",
             r.params.horizon, r.params.trials, r.params.delta
         );
         let root = root.titled(&title, font(24.0)).map_err(draw_err)?;
@@ -40,56 +48,69 @@ impl Figure for ValidateFigure<'_> {
         let p = r.params.partitions.len().max(1);
         let cols = if p > 1 { 2 } else { 1 };
         let areas = panels.split_evenly((p.div_ceil(cols), cols));
-        let series: [Series; 8] = [
+        let series: [Series; 9] = [
             (
-                "mean deviation D (sum over factors)",
-                |x| x.deviation_mean,
+                "mean joint deviation (Theorem 1's left side)",
+                |x| x.joint.deviation_mean,
                 BLACK,
                 3,
                 false,
             ),
             (
-                "mean joint deviation (Theorem 1's left side)",
-                |x| x.joint_deviation_mean.unwrap_or(f64::NAN),
+                "95th percentile of the joint deviation",
+                |x| x.joint.deviation_p95,
+                BLACK,
+                2,
+                true,
+            ),
+            (
+                "mean per-factor deviation D",
+                |x| x.deviation_mean,
                 JOINT,
                 3,
                 false,
             ),
-            ("95th percentile of D", |x| x.deviation_p95, BLACK, 2, true),
             (
-                "Eq. (7)",
+                "Eq. (7) (not valid)",
                 |x| x.bounds.paper.total,
                 series_color(0),
                 3,
                 false,
             ),
             (
-                "Eq. (7), horizon-H range",
+                "Eq. (7), horizon-H range (not valid)",
                 |x| x.bounds.paper_finite.total,
                 series_color(1),
                 3,
                 false,
             ),
             (
-                "per-factor",
+                "per-factor (not valid)",
                 |x| x.bounds.per_factor.total,
                 series_color(2),
                 3,
                 false,
             ),
             (
-                "2 R_hat_max (Eq. 7's complexity)",
-                |x| x.bounds.paper.complexity,
-                series_color(0),
-                2,
+                "joint, worst range (valid)",
+                |x| coverage(x, JointForm::WorstRange),
+                series_color(3),
+                3,
                 true,
             ),
             (
-                "2 max_a sum_i R_hat (per-factor's)",
-                |x| x.bounds.per_factor.complexity,
-                series_color(2),
-                2,
+                "joint, class range (valid)",
+                |x| coverage(x, JointForm::ClassRange),
+                series_color(4),
+                3,
                 true,
+            ),
+            (
+                "joint, Bernstein (valid)",
+                |x| coverage(x, JointForm::Bernstein),
+                series_color(5),
+                4,
+                false,
             ),
         ];
         let n_range = positive_range(r.rows.iter().map(|x| x.n as f64));
