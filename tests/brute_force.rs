@@ -82,8 +82,24 @@ fn exact_supremum_equals_brute_force_for_every_sign_vector() {
                     // The sampled supremum is a max over a subset of the same trees.
                     let sampler = TreeSampler::new(f, h, TreeDistribution::NodeUniform);
                     let fm = f_matrix(f, &ts, h, &sampler, 0..40u64);
-                    for (s, e) in column_max(&fm, &signs).iter().zip(&exact) {
+                    let sampled = column_max(&fm, &signs);
+                    for (s, e) in sampled.iter().zip(&exact) {
                         assert!(*s <= e + 1e-9, "sampled {s} > exact {e}");
+                    }
+                    // The blocked product and its column maxima against an explicit max over
+                    // the same sampled trees' f values.
+                    for (d, s) in sampled.iter().enumerate() {
+                        let sig = signs.draw(d);
+                        let explicit = (0..fm.rows)
+                            .map(|p| {
+                                fm.row(p).iter().zip(sig).map(|(x, y)| x * y).sum::<f64>()
+                                    / fm.k as f64
+                            })
+                            .fold(f64::NEG_INFINITY, f64::max);
+                        assert!(
+                            (s - explicit).abs() <= 1e-12 * (1.0 + explicit.abs()),
+                            "draw {d}: column_max {s}, explicit {explicit}"
+                        );
                     }
                     // Massart's class bound holds for the exact R_hat.
                     let r_hat = exact.iter().sum::<f64>() / exact.len() as f64;
@@ -167,8 +183,9 @@ fn tree_count_matches_enumeration() {
 
 #[test]
 fn collapse_and_abstraction_do_not_change_the_induction() {
-    // The plain induction (no single-state collapse) against the default one, on the paper's
-    // domain size where both shortcuts fire constantly.
+    // The plain induction (no single-state collapse), and the one with neither the collapse nor
+    // the far-object abstraction, against the default one, on the paper's domain size (L = 10,
+    // H = 3) where both shortcuts fire constantly.
     let inst = instance(4, 10, 3);
     for m in [1, 4] {
         let model = factored(&inst, m);
@@ -206,7 +223,55 @@ fn collapse_and_abstraction_do_not_change_the_induction() {
             for (x, y) in fast.iter().zip(&plain) {
                 assert!((x - y).abs() < 1e-9 * (1.0 + x.abs()), "{x} vs {y}");
             }
+            // Neither shortcut: the same model with the identity abstraction, uncollapsed.
+            let bare = Unabstracted(f);
+            let none = Induction::new(&bare, 3, 8, 16, signs.sample_major(1.0 / 8.0), u64::MAX)
+                .unwrap()
+                .without_collapse()
+                .sup(&root)
+                .unwrap();
+            for (x, y) in fast.iter().zip(&none) {
+                assert!((x - y).abs() < 1e-9 * (1.0 + x.abs()), "{x} vs {y}");
+            }
         }
+    }
+}
+
+/// A model whose `abstract_state` is the identity (the trait's default), delegating the rest.
+struct Unabstracted<'a>(&'a FactorModel);
+
+impl Pomdp for Unabstracted<'_> {
+    type State = <FactorModel as Pomdp>::State;
+    type Obs = u16;
+    fn num_actions(&self) -> usize {
+        self.0.num_actions()
+    }
+    fn discount(&self) -> f64 {
+        self.0.discount()
+    }
+}
+
+impl Explicit for Unabstracted<'_> {
+    fn expected_reward(&self, s: &Self::State, a: usize) -> f64 {
+        self.0.expected_reward(s, a)
+    }
+    fn transitions(&self, s: &Self::State, a: usize, out: &mut Vec<(Self::State, f64)>) {
+        self.0.transitions(s, a, out)
+    }
+    fn observations(&self, a: usize, next: &Self::State, out: &mut Vec<(u16, f64)>) {
+        self.0.observations(a, next, out)
+    }
+    fn observation_space(&self, a: usize) -> Vec<u16> {
+        self.0.observation_space(a)
+    }
+    fn initial_distribution(&self, out: &mut Vec<(Self::State, f64)>) {
+        self.0.initial_distribution(out)
+    }
+    fn reward_bounds(&self) -> (f64, f64) {
+        self.0.reward_bounds()
+    }
+    fn deterministic_transitions(&self) -> bool {
+        true
     }
 }
 

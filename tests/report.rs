@@ -208,7 +208,7 @@ fn t2_samples_needed() {
 }
 
 /// T3: the joint-class forms cover the joint deviation (exceedance at most delta, up to the
-/// binomial interval), and the variance-sensitive one is tight: within 10x of the 95th
+/// binomial interval), and the variance-sensitive one is tight at n = 1000: within 10x of the 95th
 /// percentile of the joint deviation (a claim that fails if the bound is loose or the deviation
 /// is small). T4: the joint deviation exceeds Eq. (7)'s complexity term alone in most trials
 /// once the model is factored, and in a minority of trials unfactored.
@@ -218,7 +218,7 @@ fn t3_t4_validation() {
         .unwrap()
         .remove(0);
     let p = ValidateParams {
-        ns: vec![20, 200],
+        ns: vec![20, 1000],
         trials: 30,
         delta: 0.05,
         horizon: 2,
@@ -250,7 +250,7 @@ fn t3_t4_validation() {
             .joint
             .coverage_of(Variant::Joint(JointForm::Bernstein))
             .unwrap();
-        if r.n == 200 {
+        if r.n == 1000 {
             assert!(
                 bern.ratio_to_p95 < 10.0,
                 "|C|={}: {}",

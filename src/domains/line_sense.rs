@@ -1260,7 +1260,20 @@ mod tests {
     #[test]
     fn reward_range_is_below_the_a_priori_range() {
         let inst = instance(4, 10, 0);
-        let r = inst.reward_range();
-        assert!(r > 0.0 && r <= 1.0 + 40.0 + 0.6 + 1e-12, "{r}");
+        // By hand from the instance's tables: every cell and count, plus the noise band.
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for l in 0..inst.locations {
+            for k in 0..=inst.objects {
+                lo = lo.min(inst.r_s[l] + inst.r_o[l][k]);
+                hi = hi.max(inst.r_s[l] + inst.r_o[l][k]);
+            }
+        }
+        let expected = hi - lo + 2.0 * inst.noise_trunc;
+        assert!(
+            (inst.reward_range() - expected).abs() < 1e-12,
+            "{} vs {expected}",
+            inst.reward_range()
+        );
+        assert!(expected <= 1.0 + 40.0 + 0.6 + 1e-12, "{expected}");
     }
 }
