@@ -4,6 +4,11 @@
 //! bound averaged over the record's instances) or from numbers given directly. Every row holds
 //! the three variants at each requested `n`, both terms apart, and, for a target error, the
 //! smallest `n` that reaches it.
+//!
+//! The joint-class forms ([`joint_rows`]) cannot take an `R_hat` measured elsewhere: the theorem
+//! wants it on the same `n` samples whose deviation it bounds. `rademacher bound --joint`
+//! therefore draws `n` samples of `M_C` per root action, measures the same-sample `R_hat` and
+//! the class envelope, and reports the three forms (the maximum over root actions).
 
 use super::{paper, paper_finite, per_factor, BoundForm, BoundTerms, PaperInputs, PerFactorInputs};
 use crate::error::{Error, Result};
@@ -46,7 +51,8 @@ pub struct BoundRow {
     pub paper: VariantAt,
     /// Eq. (7) with the finite-horizon range (when the horizon is known).
     pub paper_finite: Option<VariantAt>,
-    /// The rigorous per-factor form (when the factors are known).
+    /// The per-factor form (when the factors are known): the paper's argument, not valid for
+    /// `M_C`'s own class.
     pub per_factor: Option<VariantAt>,
 }
 
@@ -253,4 +259,131 @@ pub fn from_numbers(x: &Numbers, params: &BoundParams) -> Result<Vec<BoundRow>> 
             })
         })
         .collect()
+}
+
+/// One joint-class row: a factorisation, a horizon and an `n`, each form the maximum over root
+/// actions of that action's bound.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointRow {
+    /// The factorisation.
+    pub partition: Partition,
+    /// `|C|`.
+    pub factors: usize,
+    /// Horizon.
+    pub horizon: usize,
+    /// Samples per root action.
+    pub n: usize,
+    /// Per root action: the class envelope and the same-sample `R_hat`.
+    pub per_action: Vec<(
+        super::joint::ClassEnvelope,
+        super::joint::SameSampleRademacher,
+    )>,
+    /// Each form, in [`super::joint::JointForm::ALL`] order.
+    pub forms: Vec<(super::joint::JointForm, BoundTerms)>,
+}
+
+/// The joint-class forms of the toy's `M_C` for each partition and `n` (module docs); the
+/// samples and signs of `(partition, n, action)` come from keyed streams of `seed`.
+pub fn joint_rows(
+    inst: &crate::domains::line_sense::Instance,
+    partitions: &[Partition],
+    ns: &[usize],
+    horizon: usize,
+    sigma_draws: usize,
+    delta: f64,
+    seed: u64,
+    max_nodes: u64,
+) -> Result<Vec<JointRow>> {
+    use super::joint::{class_envelope, joint_bound, same_sample_rademacher, JointForm};
+    use crate::domains::line_sense::ProductModel;
+    use crate::model::Pomdp;
+    use crate::rademacher::{training::keyed_training_set, SignDraws};
+    use crate::rng::{stream, Purpose};
+    use rayon::prelude::*;
+    use std::sync::Arc;
+    let inst = Arc::new(inst.clone());
+    let mut rows = Vec::new();
+    for p in partitions {
+        let product = ProductModel::new(&inst.factored(p)?);
+        let actions = product.num_actions();
+        let envelopes = (0..actions)
+            .into_par_iter()
+            .map(|a| class_envelope(&product, a, horizon, max_nodes))
+            .collect::<Result<Vec<_>>>()?;
+        for &n in ns {
+            if n == 0 {
+                return Err(Error::range("n", 0, "whole numbers >= 1 (samples)"));
+            }
+            let per_action = (0..actions)
+                .into_par_iter()
+                .map(|a| {
+                    let c = [p.key(), n as u64, horizon as u64, u64::MAX, a as u64];
+                    let ts = keyed_training_set(&product, seed, Purpose::Validation, n, &c);
+                    let signs = SignDraws::monte_carlo(
+                        n,
+                        sigma_draws,
+                        &mut stream(seed, Purpose::Signs, &c),
+                    )?;
+                    Ok((
+                        envelopes[a],
+                        same_sample_rademacher(&product, &ts, horizon, &signs, max_nodes)?,
+                    ))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let forms = JointForm::ALL
+                .iter()
+                .map(|&f| {
+                    let best = per_action
+                        .iter()
+                        .map(|(e, r)| joint_bound(f, e, r, actions, delta))
+                        .collect::<Result<Vec<_>>>()?
+                        .into_iter()
+                        .max_by(|x, y| x.total.total_cmp(&y.total))
+                        .expect("at least one action");
+                    Ok((f, best))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            rows.push(JointRow {
+                partition: p.clone(),
+                factors: p.len(),
+                horizon,
+                n,
+                per_action,
+                forms,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// Schema version of joint bound records (kind `bound-joint`).
+pub const JOINT_SCHEMA_VERSION: u32 = 1;
+
+/// What `rademacher bound --joint` was asked.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointParams {
+    /// Samples per root action.
+    pub ns: Vec<usize>,
+    /// Failure probability.
+    pub delta: f64,
+    /// Horizon.
+    pub horizon: usize,
+    /// Sign draws of the same-sample `R_hat`.
+    pub sigma_draws: usize,
+    /// The instance file, when one was given (else instance 0 of the seed).
+    pub instance_file: Option<String>,
+}
+
+/// A joint bound record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointRecord {
+    /// Version, kind, crate version, RNG, seed.
+    #[serde(flatten)]
+    pub header: Header,
+    /// Parameters.
+    pub params: JointParams,
+    /// The instance.
+    pub instance: crate::domains::line_sense::Instance,
+    /// The rows.
+    pub rows: Vec<JointRow>,
 }

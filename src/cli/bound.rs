@@ -56,12 +56,32 @@ pub struct BoundArgs {
     /// Write the JSON record to FILE (`-` for stdout).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// The joint-class forms, valid for M_C's own trees: draw n samples of M_C per root action
+    /// from the toy instance, measure the same-sample R_hat (exact supremum) and the class
+    /// envelope, and bound (with --factors, --horizon [default 2], --seed, --instance).
+    #[arg(long, conflicts_with_all = ["from", "r_hat", "r_max", "gamma", "actions", "k_states", "target_error"])]
+    pub joint: bool,
+    /// With --joint: factor counts |C| (canonical partitions) [default: 1,2,3,4].
+    #[arg(long, value_parser = count, value_delimiter = ',', allow_negative_numbers = true, requires = "joint")]
+    pub factors: Option<Vec<usize>>,
+    /// With --joint: Monte Carlo sign draws of the same-sample R_hat.
+    #[arg(long, default_value_t = 200, value_parser = count, allow_negative_numbers = true)]
+    pub sigma_draws: usize,
+    /// With --joint: master seed (the instance is instance 0 of it unless --instance).
+    #[arg(long, default_value_t = 1, value_parser = super::args::seed)]
+    pub seed: u64,
+    /// With --joint: an instance file written by `rademacher instance`.
+    #[arg(long, value_name = "FILE", requires = "joint")]
+    pub instance: Option<PathBuf>,
 }
 
 /// Run `rademacher bound`.
 pub fn run(a: BoundArgs) -> Result<()> {
     if a.ns.contains(&0) {
         bail!("--n = 0 is out of range: allowed whole numbers >= 1 (samples)");
+    }
+    if a.joint {
+        return run_joint(&a);
     }
     let mut params = BoundParams {
         ns: a.ns.iter().map(|&n| n as u64).collect(),
@@ -189,7 +209,7 @@ fn print_table(r: &BoundRecord) {
         "K",
         "Eq. (7) verbatim",
         "Eq. (7), horizon-H range",
-        "per-factor (rigorous)"
+        "per-factor (not valid for M_C)"
     );
     for row in &r.rows {
         println!(
@@ -204,4 +224,113 @@ fn print_table(r: &BoundRecord) {
             cell(&row.per_factor, target),
         );
     }
+}
+
+/// `rademacher bound --joint`.
+fn run_joint(a: &BoundArgs) -> Result<()> {
+    use crate::bound::calculator::{joint_rows, JointParams, JointRecord, JOINT_SCHEMA_VERSION};
+    use crate::domains::line_sense::{GenParams, Instance};
+    if a.sigma_draws < 2 {
+        bail!(
+            "--sigma-draws = {} is out of range: allowed at least 2",
+            a.sigma_draws
+        );
+    }
+    let horizon = a.horizon.unwrap_or(2);
+    if horizon > 4 {
+        bail!("--horizon = {horizon} is out of range: allowed 0..=4 with --joint");
+    }
+    let inst = match &a.instance {
+        Some(p) => Instance::load(p)?,
+        None => crate::rademacher::estimate::generate_instances(&GenParams::default(), 1, a.seed)?
+            .remove(0),
+    };
+    let partitions: Vec<Partition> = match (&a.partition, &a.factors) {
+        (Some(p), _) => vec![Partition::parse(p, inst.objects)?],
+        (None, Some(f)) => f
+            .iter()
+            .map(|&m| Partition::canonical(inst.objects, m))
+            .collect::<crate::Result<_>>()?,
+        (None, None) => (1..=inst.objects)
+            .map(|m| Partition::canonical(inst.objects, m))
+            .collect::<crate::Result<_>>()?,
+    };
+    let rows = joint_rows(
+        &inst,
+        &partitions,
+        &a.ns,
+        horizon,
+        a.sigma_draws,
+        a.delta,
+        a.seed,
+        crate::rademacher::estimate::DEFAULT_MAX_NODES,
+    )?;
+    let record = JointRecord {
+        header: Header::new("bound-joint", JOINT_SCHEMA_VERSION, a.seed),
+        params: JointParams {
+            ns: a.ns.clone(),
+            delta: a.delta,
+            horizon,
+            sigma_draws: a.sigma_draws,
+            instance_file: a.instance.as_ref().map(|p| p.display().to_string()),
+        },
+        instance: inst,
+        rows,
+    };
+    let rows = &record.rows;
+    match a.json.as_deref() {
+        Some(p) if p.as_os_str() == "-" => println!("{}", serde_json::to_string_pretty(&record)?),
+        other => {
+            println!(
+                "Theorem 1 for M_C's own trees (valid), H = {horizon}, delta = {}, seed {}: complexity + range = total, the max over root actions; same-sample R_hat from n samples, {} sign draws",
+                a.delta, a.seed, a.sigma_draws
+            );
+            println!(
+                "{:>3} {:<9} {:>7}  {:>9} {:>9} | {:^31} | {:^31} | {:^31}",
+                "|C|",
+                "partition",
+                "n",
+                "R_hat",
+                "range B",
+                "joint, worst range",
+                "joint, class range",
+                "joint, Bernstein"
+            );
+            for row in rows {
+                let r_hat = row
+                    .per_action
+                    .iter()
+                    .map(|(e, r)| r.centred((e.lo + e.hi) / 2.0))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let range = row
+                    .per_action
+                    .iter()
+                    .map(|(e, _)| e.range())
+                    .fold(0.0, f64::max);
+                let cells: Vec<String> = row
+                    .forms
+                    .iter()
+                    .map(|(_, t)| {
+                        format!("{:>9.3} {:>9.3} {:>9.3}", t.complexity, t.range, t.total)
+                    })
+                    .collect();
+                println!(
+                    "{:>3} {:<9} {:>7}  {:>9.4} {:>9.3} | {} | {} | {}",
+                    row.factors,
+                    row.partition.to_string(),
+                    row.n,
+                    r_hat,
+                    range,
+                    cells[0],
+                    cells[1],
+                    cells[2]
+                );
+            }
+            if let Some(p) = other {
+                write_json_atomic(p, &record)?;
+                eprintln!("wrote {}", p.display());
+            }
+        }
+    }
+    Ok(())
 }
