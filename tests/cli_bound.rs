@@ -338,3 +338,63 @@ fn plan_runs_and_rejects_bad_inputs() {
     );
     rejects(&[&base[..], &["--ucb", "-1"]].concat(), &["--ucb = -1"]);
 }
+
+/// `bound --joint` writes a record whose rows hold every joint form, each at least its
+/// complexity term, and rejects bad input with one line.
+#[test]
+fn joint_bound_record_and_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("j.json");
+    assert_cmd::Command::cargo_bin("rademacher")
+        .unwrap()
+        .args([
+            "bound",
+            "--joint",
+            "--factors",
+            "1,4",
+            "--n",
+            "50",
+            "--horizon",
+            "1",
+            "--sigma-draws",
+            "20",
+        ])
+        .arg("--json")
+        .arg(&out)
+        .assert()
+        .success();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["kind"], "bound-joint");
+    assert_eq!(v["seed"], 1);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    for r in rows {
+        let forms = r["forms"].as_array().unwrap();
+        assert_eq!(forms.len(), 3);
+        for f in forms {
+            let t = &f[1];
+            let (c, total) = (
+                t["complexity"].as_f64().unwrap(),
+                t["total"].as_f64().unwrap(),
+            );
+            assert!(c >= 0.0 && total >= c, "{t}");
+        }
+    }
+    let bad = dir.path().join("bad.json");
+    common::rejects(
+        &["bound", "--joint", "--sigma-draws", "1"],
+        &["--sigma-draws = 1"],
+        Some(&bad),
+    );
+    common::rejects(
+        &["bound", "--joint", "--factors", "9"],
+        &["--factors = 9"],
+        Some(&bad),
+    );
+    common::rejects(
+        &["bound", "--joint", "--horizon", "7"],
+        &["--horizon = 7"],
+        Some(&bad),
+    );
+}

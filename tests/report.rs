@@ -181,7 +181,7 @@ fn t1_k_states() {
 }
 
 /// T2: under Eq. (7), factoring lowers the samples needed for a target error; under the
-/// rigorous per-factor form it does not.
+/// per-factor form (the paper's argument made explicit, not valid for M_C's class) it does not.
 #[test]
 fn t2_samples_needed() {
     let rows = bound_rows(2, 20.0);

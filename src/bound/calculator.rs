@@ -287,13 +287,18 @@ pub struct JointRow {
 pub fn joint_rows(
     inst: &crate::domains::line_sense::Instance,
     partitions: &[Partition],
-    ns: &[usize],
-    horizon: usize,
-    sigma_draws: usize,
-    delta: f64,
+    params: &JointParams,
     seed: u64,
     max_nodes: u64,
 ) -> Result<Vec<JointRow>> {
+    let JointParams {
+        ns,
+        delta,
+        horizon,
+        sigma_draws,
+        ..
+    } = params;
+    let (delta, horizon, sigma_draws) = (*delta, *horizon, *sigma_draws);
     use super::joint::{class_envelope, joint_bound, same_sample_rademacher, JointForm};
     use crate::domains::line_sense::ProductModel;
     use crate::model::Pomdp;
@@ -310,7 +315,7 @@ pub fn joint_rows(
             .into_par_iter()
             .map(|a| class_envelope(&product, a, horizon, max_nodes))
             .collect::<Result<Vec<_>>>()?;
-        for &n in ns {
+        for &n in ns.iter() {
             if n == 0 {
                 return Err(Error::range("n", 0, "whole numbers >= 1 (samples)"));
             }

@@ -9,7 +9,7 @@
 //! `K = sum_i |S_i|`. [`paper_finite`] replaces `R_max / (1 - gamma)` by the range of a
 //! horizon-`H` return, `R_max (1 - gamma^(H+1)) / (1 - gamma)`.
 //!
-//! ## A rigorous per-factor form ([`per_factor`])
+//! ## The per-factor form ([`per_factor`]): the paper's argument, not valid for M_C
 //!
 //! The proof writes `Q_pi - Q_hat_pi = sum_i (Q_i,pi - Q_hat_i,pi)`. For one factor `i` and
 //! action `a`, the two-sided uniform deviation bound with the empirical Rademacher complexity
@@ -28,7 +28,15 @@
 //! joint policy tree acts on every factor's readings, so the functions it induces on factor `i`
 //! form a richer class than factor `i`'s own trees, and `R_hat_{i,a}` measured on the latter
 //! does not cover it. [`validate`] measures the joint deviation over the product model and
-//! finds it above the sum of per-factor suprema.
+//! finds it above the sum of per-factor suprema, so this form is **not** a proof for `M_C`'s
+//! class; every table and figure labels it so.
+//!
+//! ## Valid for M_C's own class ([`joint`])
+//!
+//! Three forms that apply a uniform deviation bound to the trees of `M_C` itself, with the
+//! same-sample `R_hat`: Mohri's two-sided bound with the worst-case range and with the class's
+//! exact range, and a variance-sensitive form (Bousquet's inequality with a self-bounding
+//! `R_hat`). Their derivations are in [`joint`].
 //!
 //! Eq. (7) instead keeps a single factor's term (the
 //! maximum) where the argument yields a sum of `|C|` of them, and unions over `|A| K` events
@@ -220,7 +228,7 @@ pub fn paper_finite(inp: &PaperInputs, horizon: usize) -> Result<BoundForm> {
     })
 }
 
-/// The inputs of the rigorous per-factor form.
+/// The inputs of the per-factor form.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PerFactorInputs {
     /// `max_a sum_i R_hat_{i,a}`.

@@ -255,25 +255,23 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
             .map(|m| Partition::canonical(inst.objects, m))
             .collect::<crate::Result<_>>()?,
     };
+    let params = JointParams {
+        ns: a.ns.clone(),
+        delta: a.delta,
+        horizon,
+        sigma_draws: a.sigma_draws,
+        instance_file: a.instance.as_ref().map(|p| p.display().to_string()),
+    };
     let rows = joint_rows(
         &inst,
         &partitions,
-        &a.ns,
-        horizon,
-        a.sigma_draws,
-        a.delta,
+        &params,
         a.seed,
         crate::rademacher::estimate::DEFAULT_MAX_NODES,
     )?;
     let record = JointRecord {
         header: Header::new("bound-joint", JOINT_SCHEMA_VERSION, a.seed),
-        params: JointParams {
-            ns: a.ns.clone(),
-            delta: a.delta,
-            horizon,
-            sigma_draws: a.sigma_draws,
-            instance_file: a.instance.as_ref().map(|p| p.display().to_string()),
-        },
+        params,
         instance: inst,
         rows,
     };

@@ -33,7 +33,7 @@ pub enum Command {
     Plan(plan::PlanArgs),
     /// Generate a toy instance from a seed and write it as JSON.
     Instance(instance::InstanceArgs),
-    /// Theorem 1's bound (Eq. 7 and a rigorous per-factor form), and its inversion for n.
+    /// Theorem 1's bound: Eq. 7, the per-factor form (neither valid for M_C's class), the valid joint-class forms (--joint), and the inversion for n.
     Bound(bound::BoundArgs),
     /// Check Theorem 1's bounds against the exact uniform deviation over many trials.
     Validate(validate::ValidateArgs),

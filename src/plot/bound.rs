@@ -52,7 +52,7 @@ impl Figure for BoundFigure<'_> {
         let variants: [(&str, Pick); 3] = [
             ("Eq. (7) verbatim", |r| Some(r.paper)),
             ("Eq. (7), horizon-H range", |r| r.paper_finite),
-            ("per-factor (rigorous)", |r| r.per_factor),
+            ("per-factor (not valid for M_C)", |r| r.per_factor),
         ];
         let (n_lo, n_hi) = rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
             (a.min(r.n as f64), b.max(r.n as f64))
