@@ -190,7 +190,11 @@ fn bound_and_validate_render() {
         &png,
         &svg,
         (1800, 680),
-        &["samples n", "per-factor (not valid for M_C)", "Eq. (7) verbatim"],
+        &[
+            "samples n",
+            "per-factor (not valid for M_C)",
+            "Eq. (7) verbatim",
+        ],
     );
 
     let inst = generate_instances(&GenParams::default(), 1, 1)
