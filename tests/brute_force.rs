@@ -21,26 +21,7 @@ type Ts = TrainingSet<<FactorModel as Pomdp>::State, u16>;
 
 /// Per sign vector, `max over enumerated trees of (1/k) sum_j sigma_j f(x_j)`.
 fn brute_sup(m: &FactorModel, ts: &Ts, horizon: usize, signs: &SignDraws) -> Vec<f64> {
-    let trees = enumerate_trees(m, ts.action, horizon, 200_000).unwrap();
-    let mut ev = Evaluator::new(m, horizon);
-    let f: Vec<Vec<f64>> = trees
-        .iter()
-        .map(|t| {
-            ts.samples
-                .iter()
-                .map(|x| ev.f(t, x.reward, x.obs, &x.next))
-                .collect()
-        })
-        .collect();
-    let k = ts.len() as f64;
-    (0..signs.draws())
-        .map(|d| {
-            let s = signs.draw(d);
-            f.iter()
-                .map(|row| row.iter().zip(s).map(|(a, b)| a * b).sum::<f64>() / k)
-                .fold(f64::NEG_INFINITY, f64::max)
-        })
-        .collect()
+    common::max_per_draw(&common::tree_f_values(m, ts, horizon), signs)
 }
 
 /// The tiny cases: (objects, cells, factors, horizon, root actions to try).

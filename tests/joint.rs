@@ -40,25 +40,12 @@ fn same_sample_r_hat_equals_enumeration() {
             );
             let signs = SignDraws::exhaustive(6).unwrap();
             let got = same_sample_rademacher(&p, &ts, h, &signs, u64::MAX).unwrap();
-            let trees = enumerate_trees(&p, a, h, 200_000).unwrap();
-            let mut ev = Evaluator::new(&p, h);
-            let f: Vec<Vec<f64>> = trees
-                .iter()
-                .map(|t| {
-                    ts.samples
-                        .iter()
-                        .map(|x| ev.f(t, x.reward, x.obs, &x.next))
-                        .collect()
-                })
-                .collect();
-            let (mut raw, mut sign_mean) = (0.0, 0.0);
+            let f = common::tree_f_values(&p, &ts, h);
+            let raw_draws = common::max_per_draw(&f, &signs);
+            let mut raw: f64 = raw_draws.iter().sum();
+            let mut sign_mean = 0.0;
             for d in 0..signs.draws() {
-                let s = signs.draw(d);
-                raw += f
-                    .iter()
-                    .map(|row| row.iter().zip(s).map(|(x, y)| x * y).sum::<f64>() / 6.0)
-                    .fold(f64::NEG_INFINITY, f64::max);
-                sign_mean += s.iter().sum::<f64>() / 6.0;
+                sign_mean += signs.draw(d).iter().sum::<f64>() / 6.0;
             }
             raw /= signs.draws() as f64;
             sign_mean /= signs.draws() as f64;

@@ -46,3 +46,34 @@ pub fn rejects(args: &[&str], needles: &[&str], json: Option<&std::path::Path>) 
         assert!(!j.exists(), "{args:?} left {j:?} behind");
     }
 }
+
+/// `f_pi(x_j)` for every enumerated tree (rows) and every sample of `ts` (columns).
+pub fn tree_f_values<M: rademacher::model::Explicit>(
+    m: &M,
+    ts: &rademacher::rademacher::TrainingSet<M::State, M::Obs>,
+    horizon: usize,
+) -> Vec<Vec<f64>> {
+    let trees = rademacher::policy_tree::enumerate_trees(m, ts.action, horizon, 200_000).unwrap();
+    let mut ev = rademacher::policy_tree::Evaluator::new(m, horizon);
+    trees
+        .iter()
+        .map(|t| {
+            ts.samples
+                .iter()
+                .map(|x| ev.f(t, x.reward, x.obs, &x.next))
+                .collect()
+        })
+        .collect()
+}
+
+/// Per sign vector, `max over rows of (1/k) sum_j sigma_j f_j`: the brute-force supremum.
+pub fn max_per_draw(f: &[Vec<f64>], signs: &rademacher::rademacher::SignDraws) -> Vec<f64> {
+    (0..signs.draws())
+        .map(|d| {
+            let s = signs.draw(d);
+            f.iter()
+                .map(|row| row.iter().zip(s).map(|(a, b)| a * b).sum::<f64>() / row.len() as f64)
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect()
+}
