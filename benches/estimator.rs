@@ -78,6 +78,7 @@ fn units(c: &mut Criterion) {
             instances: 1,
             generation: Some(GenParams::default()),
             instance_file: None,
+            reward_scale: Default::default(),
         };
         g.bench_function(format!("{name} |C|=1 H=4 (6 training sets)"), |b| {
             b.iter(|| {

@@ -21,6 +21,7 @@ fn params(instances: usize, horizons: Vec<usize>, ms: &[usize], sup: SupMode) ->
         instances,
         generation: Some(GenParams::default()),
         instance_file: None,
+        reward_scale: Default::default(),
     }
 }
 
@@ -216,4 +217,63 @@ fn resume_reproduces_the_uninterrupted_run() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("--seed 3"), "{err}");
+}
+
+/// The equal-range option multiplies factor `i`'s whole reward by `B / B_i`, and `f_pi` is
+/// linear in the rewards, so every training set's estimate is the split one times `B / B_i`
+/// (same samples, signs and trees), and the factor ranges all become `B`.
+#[test]
+fn equal_reward_scale_is_the_split_estimate_times_b_over_b_i() {
+    use rademacher::domains::line_sense::RewardScale;
+    use rademacher::rademacher::estimate::normalised_max;
+    for sup in [
+        SAMPLED,
+        SupMode::Exact {
+            max_nodes: 1_000_000,
+        },
+    ] {
+        let split = params(2, vec![1, 2], &[1, 2, 4], sup);
+        let equal = EstimateParams {
+            reward_scale: RewardScale::Equal,
+            ..split.clone()
+        };
+        let inst = generate_instances(split.generation.as_ref().unwrap(), 2, 5).unwrap();
+        let opts = RunOptions {
+            quiet: true,
+            ..Default::default()
+        };
+        let a = run(&split, &inst, 5, &opts).unwrap();
+        let b = run(&equal, &inst, 5, &opts).unwrap();
+        let mut checked = 0;
+        for (ua, ub) in a.results.iter().zip(&b.results) {
+            let big_b = ua.reward_range;
+            for r in &ub.factor_reward_ranges {
+                assert!((r - big_b).abs() <= 1e-12 * big_b, "{r} vs {big_b}");
+            }
+            for (sa, sb) in ua.per_training_set.iter().zip(&ub.per_training_set) {
+                let c = big_b / ua.factor_reward_ranges[sa.factor];
+                assert!(
+                    (sb.r_hat - c * sa.r_hat).abs() <= 1e-9 * (1.0 + sb.r_hat.abs()),
+                    "{} vs {} x {}",
+                    sb.r_hat,
+                    c,
+                    sa.r_hat
+                );
+                checked += 1;
+            }
+            if ua.factors == 1 {
+                assert_eq!(ua.per_training_set, ub.per_training_set);
+            }
+        }
+        assert!(checked > 30);
+        // The normalised panel of the split run is the equal run divided by B, unit by unit.
+        for (ua, ub) in a.results.iter().zip(&b.results) {
+            let lhs = normalised_max(ua) * ua.reward_range;
+            assert!(
+                (lhs - ub.r_hat_max).abs() <= 1e-9 * (1.0 + ub.r_hat_max),
+                "{lhs} vs {}",
+                ub.r_hat_max
+            );
+        }
+    }
 }

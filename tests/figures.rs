@@ -71,6 +71,7 @@ fn estimate_fixture(dir: &Path, sup: SupMode, name: &str) -> PathBuf {
         instances: 2,
         generation: Some(gen.clone()),
         instance_file: None,
+        reward_scale: Default::default(),
     };
     let inst = generate_instances(&gen, 2, 1).unwrap();
     let path = dir.join(name);
@@ -110,8 +111,14 @@ fn fig2a_renders() {
     check(
         &png,
         &svg,
-        (1400, 620),
-        &["horizon H", "sampled supremum", "exact supremum", "|C| = 4"],
+        (1400, 1180),
+        &[
+            "horizon H",
+            "sampled supremum",
+            "exact supremum",
+            "|C| = 4",
+            "divided by B_i",
+        ],
     );
 }
 

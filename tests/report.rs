@@ -27,6 +27,7 @@ fn estimate(sup: SupMode) -> EstimateRecord {
         instances: 12,
         generation: Some(gen.clone()),
         instance_file: None,
+        reward_scale: Default::default(),
     };
     let inst = generate_instances(&gen, 12, SEED).unwrap();
     run(
@@ -264,5 +265,89 @@ fn t3_t4_validation() {
         } else {
             assert!(above < 0.5, "n={} {above}", r.n);
         }
+    }
+}
+
+/// F3, revised (equal reward scale, ours): once every factor's reward range is the unfactored
+/// model's, factoring does not shrink R_hat; the fully factored model's exceeds the unfactored
+/// one's by more than 3 paired standard errors at every H >= 1 (exact supremum).
+#[test]
+fn f3_equal_scale_factoring_does_not_shrink_r_hat() {
+    use rademacher::domains::line_sense::RewardScale;
+    let gen = GenParams::default();
+    let inst = generate_instances(&gen, 12, SEED).unwrap();
+    let p = EstimateParams {
+        samples: 20,
+        sigma: SigmaMode::MonteCarlo { draws: 200 },
+        sup: SupMode::Exact {
+            max_nodes: 10_000_000,
+        },
+        horizons: vec![1, 2, 3],
+        partitions: vec![
+            Partition::canonical(4, 1).unwrap(),
+            Partition::canonical(4, 4).unwrap(),
+        ],
+        instances: 12,
+        generation: Some(gen),
+        instance_file: None,
+        reward_scale: RewardScale::Equal,
+    };
+    let opts = RunOptions {
+        quiet: true,
+        ..Default::default()
+    };
+    let rec = run(&p, &inst, SEED, &opts).unwrap();
+    for h in 1..=3 {
+        let at = |m: usize| -> Vec<f64> {
+            rec.results
+                .iter()
+                .filter(|u| u.factors == m && u.horizon == h)
+                .map(|u| u.r_hat_max)
+                .collect()
+        };
+        let d: Vec<f64> = at(4).iter().zip(at(1)).map(|(f, u)| f - u).collect();
+        let (mean, se) = rademacher::stats::mean_se(d.into_iter());
+        assert!(mean > 3.0 * se, "H={h}: {mean} ± {se}");
+    }
+}
+
+/// F4, revised (ours): divided by each model's own one-step reward range, f_pi does not vary
+/// more over trees under the unfactored model. Over 20 instances at H = 4 (the figure's
+/// horizon), the fully factored model's normalised spread is larger by more than 2 paired SE
+/// with the figure's seed (1), and not smaller by 2 SE with a second seed (7). Run with
+/// `--nocapture` for the numbers the REPORT quotes.
+#[test]
+fn f4_equal_scale_no_more_variation_unfactored() {
+    use rademacher::model::{Explicit, Factored};
+    use std::sync::Arc;
+    for (seed, margin) in [(1u64, 2.0), (7, -2.0)] {
+        let inst = generate_instances(&GenParams::default(), 20, seed).unwrap();
+        let mut raw = (0.0, 0.0);
+        let d: Vec<f64> = inst
+            .iter()
+            .map(|i| {
+                let spread = |p: &str| {
+                    let part = Partition::parse(p, 4).unwrap();
+                    let m = Arc::new(i.clone()).factored(&part).unwrap();
+                    let (lo, hi) = m.factors()[0].reward_bounds();
+                    let s = heatmap_data(i, &part, 0, 4, 10, 20, seed)
+                        .unwrap()
+                        .sd_mean();
+                    (s, s / (hi - lo))
+                };
+                let (u, f) = (spread("0,1,2,3"), spread("0/1/2/3"));
+                raw = (raw.0 + u.1 / 20.0, raw.1 + f.1 / 20.0);
+                f.1 - u.1
+            })
+            .collect();
+        let wins = d.iter().filter(|x| **x > 0.0).count();
+        let (mean, se) = rademacher::stats::mean_se(d.into_iter());
+        println!(
+            "seed {seed}: normalised spread unfactored {:.4}, factored {:.4}; paired difference {mean:.4} ± {se:.4} (z = {:.1}), factored larger on {wins}/20",
+            raw.0,
+            raw.1,
+            mean / se
+        );
+        assert!(mean > margin * se, "seed {seed}: {mean} ± {se}");
     }
 }

@@ -18,7 +18,7 @@ use crate::bound::calculator::{
 };
 use crate::bound::planner_error::{self, PlannerErrorParams, PlannerErrorRecord};
 use crate::bound::validate::{self, ValidateParams, ValidateRecord};
-use crate::domains::line_sense::GenParams;
+use crate::domains::line_sense::{GenParams, RewardScale};
 use crate::error::{Error, Result};
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::model::partition::Partition;
@@ -35,8 +35,9 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The figures, in the order `all` makes them.
-pub const FIGURES: [&str; 6] = [
+pub const FIGURES: [&str; 7] = [
     "fig2a",
+    "fig2a-equal",
     "fig2b",
     "fig2c",
     "bound",
@@ -111,6 +112,9 @@ pub struct Fig2aDef {
     pub max_nodes: u64,
     /// Instance generation.
     pub generation: GenParams,
+    /// How the factors share the reward (the paper's split unless given).
+    #[serde(default)]
+    pub reward_scale: RewardScale,
     /// The reduced scale for `--quick`.
     pub quick: Fig2aQuick,
 }
@@ -331,6 +335,7 @@ pub fn fig2a_params(def: &Fig2aDef, sup: SupMode, quick: bool) -> Result<Estimat
         instances,
         generation: Some(def.generation.clone()),
         instance_file: None,
+        reward_scale: def.reward_scale,
     })
 }
 
@@ -369,13 +374,19 @@ const SAMPLED: SupMode = SupMode::Sampled {
 
 /// Figure 2a's two records (sampled, exact), computed or reused.
 pub fn fig2a_records(ctx: &Context) -> Result<(EstimateRecord, EstimateRecord)> {
-    let def: Fig2aDef = ctx.definition("fig2a")?;
-    check_name("fig2a", &def.figure)?;
+    fig2a_like_records("fig2a", ctx)
+}
+
+/// The two records (sampled, exact) of `fig2a` or of its equal-range variant `fig2a-equal`,
+/// written to `<name>-sampled.json` and `<name>-exact.json`.
+pub fn fig2a_like_records(name: &str, ctx: &Context) -> Result<(EstimateRecord, EstimateRecord)> {
+    let def: Fig2aDef = ctx.definition(name)?;
+    check_name(name, &def.figure)?;
     let dir = ctx.results();
     let sampled = estimate_at(
         &fig2a_params(&def, SAMPLED, ctx.quick)?,
         def.seed,
-        &dir.join("fig2a-sampled.json"),
+        &dir.join(format!("{name}-sampled.json")),
         ctx,
     )?;
     let exact = estimate_at(
@@ -387,7 +398,7 @@ pub fn fig2a_records(ctx: &Context) -> Result<(EstimateRecord, EstimateRecord)> 
             ctx.quick,
         )?,
         def.seed,
-        &dir.join("fig2a-exact.json"),
+        &dir.join(format!("{name}-exact.json")),
         ctx,
     )?;
     Ok((sampled, exact))
@@ -602,8 +613,8 @@ pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
 pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     let stem = ctx.figure_stem(name);
     match name {
-        "fig2a" => {
-            let (s, e) = fig2a_records(ctx)?;
+        "fig2a" | "fig2a-equal" => {
+            let (s, e) = fig2a_like_records(name, ctx)?;
             draw_fig2a(&[s, e], &stem)
         }
         "fig2b" | "fig2c" => draw_heatmap(&heatmap_record(name, ctx)?, &stem),
@@ -646,11 +657,11 @@ pub fn redraw(name: &str, from: &[PathBuf], ctx: &Context) -> Result<(PathBuf, P
         }
     };
     match name {
-        "fig2a" => {
+        "fig2a" | "fig2a-equal" => {
             if from.is_empty() || from.len() > 2 {
                 return Err(Error::invalid(
                     "--from",
-                    "fig2a takes one or two estimate records (sampled, exact)",
+                    format!("{name} takes one or two estimate records (sampled, exact)"),
                 ));
             }
             let recs = from

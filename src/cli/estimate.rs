@@ -1,6 +1,7 @@
 //! `rademacher estimate`: the empirical Rademacher complexity table and JSON.
 
 use super::args::{count, seed, FactorArgs, ModelArgs};
+use crate::domains::line_sense::RewardScale;
 use crate::io::write_json_atomic;
 use crate::policy_tree::TreeDistribution;
 use crate::rademacher::estimate::{
@@ -72,6 +73,10 @@ pub struct EstimateArgs {
     /// Cap on the nodes one exact induction may visit.
     #[arg(long, default_value_t = DEFAULT_MAX_NODES)]
     pub max_nodes: u64,
+    /// How the factors share the reward: the paper's split, or (ours) every factor rescaled
+    /// to the unfactored model's reward range.
+    #[arg(long, value_enum, default_value = "split")]
+    pub reward_scale: RewardScale,
     /// Generated instances [default: 20].
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub instances: Option<usize>,
@@ -128,6 +133,7 @@ pub fn run(a: EstimateArgs) -> Result<()> {
         instances: instances.len(),
         generation,
         instance_file,
+        reward_scale: a.reward_scale,
     };
     params.validate(objects)?;
     let resume = match &a.resume {

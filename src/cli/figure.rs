@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Arguments of `rademacher figure`.
 #[derive(Debug, Args)]
 pub struct FigureArgs {
-    /// fig2a, fig2b, fig2c, bound, validate, or all.
+    /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all.
     pub name: String,
     /// Redraw from existing result file(s) without recomputing (fig2a: sampled and/or exact).
     #[arg(long, value_name = "FILE")]

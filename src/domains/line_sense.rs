@@ -45,6 +45,26 @@ pub const fn sense(t: usize) -> ActionId {
     2 + t
 }
 
+/// How the factors of `M_C` share the reward.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum RewardScale {
+    /// The paper's (spec 01): factor `i` earns `r_s / |C| + r_o[p'][count_i(p')]` plus noise.
+    #[default]
+    Split,
+    /// Ours: factor `i`'s whole reward, noise included, is multiplied by `B / B_i`, where
+    /// `B_i` is its one-step range and `B` the unfactored model's. Every factor then has the
+    /// same range `B`, so that `R_hat` compares policy classes, not reward scales.
+    Equal,
+}
+
+impl RewardScale {
+    /// The paper's split (the default, left out of JSON so older records read unchanged).
+    pub fn is_split(&self) -> bool {
+        matches!(self, Self::Split)
+    }
+}
+
 /// Parameters for generating instances (spec 01's defaults).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GenParams {
@@ -308,8 +328,18 @@ impl Instance {
         hi - lo
     }
 
-    /// The factored model `M_C` for a partition of this instance's objects.
+    /// The factored model `M_C` for a partition of this instance's objects (the paper's split
+    /// of the reward).
     pub fn factored(self: &Arc<Self>, partition: &Partition) -> Result<FactoredLineSense> {
+        self.factored_scaled(partition, RewardScale::Split)
+    }
+
+    /// The factored model `M_C` with the factor rewards scaled as `scale` says.
+    pub fn factored_scaled(
+        self: &Arc<Self>,
+        partition: &Partition,
+        scale: RewardScale,
+    ) -> Result<FactoredLineSense> {
         if partition.objects() != self.objects {
             return Err(Error::invalid(
                 "partition",
@@ -324,7 +354,16 @@ impl Instance {
         let factors = partition
             .groups()
             .iter()
-            .map(|g| FactorModel::new(self.clone(), g.clone(), m))
+            .map(|g| {
+                let f = FactorModel::new(self.clone(), g.clone(), m);
+                match scale {
+                    RewardScale::Split => f,
+                    RewardScale::Equal => {
+                        let (lo, hi) = table_bounds(self, m, g.len());
+                        f.scaled(self.reward_range() / (hi - lo))
+                    }
+                }
+            })
             .collect();
         Ok(FactoredLineSense {
             instance: self.clone(),
@@ -465,6 +504,8 @@ pub struct FactorModel {
     inst: Arc<Instance>,
     group: Vec<usize>,
     m: usize,
+    /// Multiplies the whole reward, noise included ([`RewardScale`]; 1 for the paper's split).
+    scale: f64,
     /// `rho^j` and `(1 - rho)^j` for `j = 0..=MAX_OBJECTS`, for observation probabilities.
     pow_copy: [f64; MAX_OBJECTS + 1],
     pow_own: [f64; MAX_OBJECTS + 1],
@@ -482,9 +523,15 @@ impl FactorModel {
             inst,
             group,
             m,
+            scale: 1.0,
             pow_copy,
             pow_own,
         }
+    }
+
+    fn scaled(mut self, scale: f64) -> Self {
+        self.scale = scale;
+        self
     }
 
     /// The objects of this factor.
@@ -545,7 +592,7 @@ impl Explicit for FactorModel {
     fn expected_reward(&self, s: &CellState, a: ActionId) -> f64 {
         let p2 = next_cell(s.agent, a, self.inst.locations);
         let k = s.count_at(p2);
-        self.inst.r_s[p2 as usize] / self.m as f64 + self.inst.r_o[p2 as usize][k]
+        (self.inst.r_s[p2 as usize] / self.m as f64 + self.inst.r_o[p2 as usize][k]) * self.scale
     }
 
     fn transitions(&self, s: &CellState, a: ActionId, out: &mut Vec<(CellState, f64)>) {
@@ -636,11 +683,16 @@ impl Explicit for FactorModel {
     }
 
     fn reward_bounds(&self) -> (f64, f64) {
-        table_bounds(&self.inst, self.m, self.group.len())
+        let (lo, hi) = table_bounds(&self.inst, self.m, self.group.len());
+        (lo * self.scale, hi * self.scale)
     }
 
     fn reward_noise(&self) -> Option<RewardNoise> {
-        Some(self.inst.noise(1))
+        let n = self.inst.noise(1);
+        Some(RewardNoise {
+            bound: n.bound * self.scale,
+            variance: n.variance * self.scale * self.scale,
+        })
     }
 
     fn deterministic_transitions(&self) -> bool {
@@ -688,7 +740,7 @@ impl Generative for FactorModel {
                 z
             }
         };
-        let reward = self.expected_reward(s, a) + self.inst.sample_noise(rng);
+        let reward = self.expected_reward(s, a) + self.inst.sample_noise(rng) * self.scale;
         Step { next, obs, reward }
     }
 }
@@ -812,7 +864,14 @@ impl Explicit for ProductModel {
     }
     /// Each factor draws its own noise, so the product's is their sum.
     fn reward_noise(&self) -> Option<RewardNoise> {
-        Some(self.inst.noise(self.factors.len()))
+        // Written as (sum of scales) x (one draw's) so that unit scales give `draws x` exactly.
+        let one = self.inst.noise(1);
+        let s1: f64 = self.factors.iter().map(|f| f.scale).sum();
+        let s2: f64 = self.factors.iter().map(|f| f.scale * f.scale).sum();
+        Some(RewardNoise {
+            bound: s1 * one.bound,
+            variance: s2 * one.variance,
+        })
     }
     fn deterministic_transitions(&self) -> bool {
         true

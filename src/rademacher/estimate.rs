@@ -14,7 +14,7 @@ use super::massart::{class_bound, finite_bound};
 use super::sampled::{column_max, f_matrix};
 use super::signs::{SigmaMode, SignDraws, MAX_EXACT_K};
 use super::training::{keyed_training_set, TrainingSet};
-use crate::domains::line_sense::{GenParams, Instance};
+use crate::domains::line_sense::{GenParams, Instance, RewardScale};
 use crate::error::{Error, Result};
 use crate::io::{progress_bar, write_json_atomic, write_json_snapshot, Header};
 use crate::model::partition::Partition;
@@ -69,6 +69,9 @@ pub struct EstimateParams {
     pub generation: Option<GenParams>,
     /// The instance file, when one was given.
     pub instance_file: Option<String>,
+    /// How the factors share the reward (absent from JSON for the paper's split).
+    #[serde(default, skip_serializing_if = "RewardScale::is_split")]
+    pub reward_scale: RewardScale,
 }
 
 impl EstimateParams {
@@ -328,7 +331,7 @@ pub fn estimate_unit(
     params: &EstimateParams,
     seed: u64,
 ) -> Result<UnitResult> {
-    let model = inst.factored(partition)?;
+    let model = inst.factored_scaled(partition, params.reward_scale)?;
     let factors = model.factors();
     let tasks: Vec<(usize, ActionId)> = (0..factors.len())
         .flat_map(|i| (0..factors[i].num_actions()).map(move |a| (i, a)))
@@ -406,6 +409,54 @@ pub fn summarize(params: &EstimateParams, results: &[UnitResult]) -> Vec<Summary
     rows
 }
 
+/// `R_hat_{i,a} / B_i` (each training set's estimate divided by its factor's one-step reward
+/// range), max over `(i, a)`, averaged over instances: the complexity with the reward scale
+/// taken out, per factorisation and horizon.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NormalisedRow {
+    /// The factorisation.
+    pub partition: Partition,
+    /// `H`.
+    pub horizon: usize,
+    /// Instances averaged.
+    pub instances: usize,
+    /// Mean over instances of `max_{i,a} R_hat_{i,a} / B_i`.
+    pub mean: f64,
+    /// Its standard error over instances (0 with one instance).
+    pub std_err: f64,
+}
+
+/// `max_{i,a} R_hat_{i,a} / B_i` of one unit.
+pub fn normalised_max(u: &UnitResult) -> f64 {
+    u.per_training_set
+        .iter()
+        .map(|s| s.r_hat / u.factor_reward_ranges[s.factor])
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The normalised summary of a record, in the order of its summary.
+pub fn normalised_summary(rec: &EstimateRecord) -> Vec<NormalisedRow> {
+    rec.summary
+        .iter()
+        .map(|row| {
+            let vals: Vec<f64> = rec
+                .results
+                .iter()
+                .filter(|u| u.partition == row.partition && u.horizon == row.horizon)
+                .map(normalised_max)
+                .collect();
+            let (mean, se) = crate::stats::mean_se(vals.iter().copied());
+            NormalisedRow {
+                partition: row.partition.clone(),
+                horizon: row.horizon,
+                instances: vals.len(),
+                mean,
+                std_err: se,
+            }
+        })
+        .collect()
+}
+
 /// Before an exact run, count the induction's nodes for the first instance at the largest
 /// horizon, so that a run too large for the cap fails at once with its size, not hours later.
 pub fn precheck_exact(params: &EstimateParams, inst: &Arc<Instance>, seed: u64) -> Result<()> {
@@ -416,7 +467,7 @@ pub fn precheck_exact(params: &EstimateParams, inst: &Arc<Instance>, seed: u64) 
         return Ok(());
     };
     for p in &params.partitions {
-        let model = inst.factored(p)?;
+        let model = inst.factored_scaled(p, params.reward_scale)?;
         for (i, f) in model.factors().iter().enumerate() {
             for a in 0..f.num_actions() {
                 let c = coords(0, p, h, i, a);
@@ -617,7 +668,7 @@ pub fn export_samples(
     for (i, inst) in instances.iter().enumerate() {
         let inst = Arc::new(inst.clone());
         for p in &params.partitions {
-            let model = inst.factored(p)?;
+            let model = inst.factored_scaled(p, params.reward_scale)?;
             for &h in &params.horizons {
                 let mut sets = Vec::new();
                 for (fi, f) in model.factors().iter().enumerate() {
