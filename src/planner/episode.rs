@@ -4,8 +4,7 @@
 //! The environment and the planner draw from separate streams keyed by `(seed, trial)`, and
 //! trials run in parallel, so results do not depend on the thread count (timings do).
 
-use super::belief::{Factored, Particles};
-use super::search::{search, Tree};
+use super::agent::Agent;
 use super::{PlannerKind, SearchParams};
 use crate::error::Result;
 use crate::model::ObjectFactored;
@@ -51,40 +50,23 @@ pub fn run_trial<M: ObjectFactored>(
     let mut env = stream(seed, Purpose::Planner, &[trial as u64, 0]);
     let mut rng = stream(seed, Purpose::Planner, &[trial as u64, 1]);
     let mut s = m.initial_state(&mut env);
-    let mut particles =
-        (kind == PlannerKind::Pomcp).then(|| Particles::initial(m, params.particles, &mut rng));
-    let mut factored = (kind == PlannerKind::OoPomcp).then(|| Factored::initial(m, &mut rng));
-    let mut tree: Tree<M::State, M::Obs> = Tree::new();
+    let mut agent = Agent::new(m, kind, params, &mut rng);
     let (mut ret, mut undiscounted, mut disc) = (0.0, 0.0, 1.0);
     let (mut steps, mut sims, mut deprivations, mut fallbacks) = (0, 0, 0, 0);
     let mut planning = 0.0;
     let gamma = m.discount();
     while steps < max_steps && !m.is_terminal(&s) {
         let t0 = Instant::now();
-        let res = match (&particles, &factored) {
-            (Some(p), _) => search(m, &mut tree, params, true, |r| p.sample(r), &mut rng),
-            (_, Some(f)) => search(m, &mut tree, params, false, |r| f.sample(m, r), &mut rng),
-            _ => unreachable!("one belief is always set"),
-        };
+        let res = agent.plan(m, params, &mut rng);
         planning += t0.elapsed().as_secs_f64();
         sims += res.sims;
         let step = m.step(&s, res.action, &mut env);
         ret += disc * step.reward;
         undiscounted += step.reward;
         disc *= gamma;
-        let info = if let Some(p) = particles.as_mut() {
-            let child = tree
-                .child(res.action, &step.obs)
-                .map(|n| n.particles.as_slice());
-            p.track(m, res.action, &step.obs, child, params, &mut rng)
-        } else if let Some(f) = factored.as_mut() {
-            f.track(m, res.action, &step.obs)
-        } else {
-            unreachable!("one belief is always set")
-        };
+        let info = agent.observe(m, res.action, &step.obs, params, &mut rng);
         deprivations += usize::from(info.deprived);
         fallbacks += usize::from(info.fallback);
-        tree.reroot(res.action, &step.obs);
         s = step.next;
         steps += 1;
     }

@@ -19,6 +19,7 @@
 //! - Wandzel, Oh, Fishman, Kumar, Wong, Tellex (2019), *Multi-object search using
 //!   object-oriented POMDPs*, ICRA.
 
+pub mod agent;
 pub mod belief;
 pub mod episode;
 pub mod search;
