@@ -252,3 +252,39 @@ fn redraw_rejects_the_wrong_record() {
         .to_string();
     assert!(err.contains("expected 'validate'"), "{err}");
 }
+
+#[test]
+fn planner_error_renders_a_panel_per_step_count() {
+    use rademacher::bound::planner_error::{run, PlannerErrorParams};
+    use rademacher::planner::PlannerKind;
+    let dir = tempfile::tempdir().unwrap();
+    let inst = generate_instances(&GenParams::default(), 1, 1)
+        .unwrap()
+        .remove(0);
+    let p = PlannerErrorParams {
+        planners: vec![PlannerKind::Pomcp, PlannerKind::OoPomcp],
+        ns: vec![10, 100],
+        trials: 3,
+        horizon: 1,
+        ucb: 40.0,
+        delta: 0.05,
+        sigma_draws: 10,
+        steps: vec![0, 2],
+        max_joint_n: 10,
+    };
+    let rec = run(&p, &inst, 1).unwrap();
+    let path = dir.path().join("pe.json");
+    write_json_atomic(&path, &rec).unwrap();
+    let (png, svg) = redraw("planner-error", &[path], &ctx(dir.path())).unwrap();
+    check(
+        &png,
+        &svg,
+        (1280, 800),
+        &[
+            "at the prior (t = 0)",
+            "after t = 2 real steps",
+            "joint, Bernstein",
+            "chosen action",
+        ],
+    );
+}

@@ -323,6 +323,8 @@ mod toy {
             ucb: 40.0,
             delta: 0.05,
             sigma_draws: 50,
+            steps: vec![0],
+            max_joint_n: 100,
         };
         let rec = run(&p, &inst(4, 10), 1).unwrap();
         for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
@@ -343,6 +345,165 @@ mod toy {
                 (r.error_mean, sd / k.sqrt())
             };
             let ((a, sa), (b, sb)) = (stat(30), stat(3000));
+            assert!(
+                a - b > 4.0 * (sa * sa + sb * sb).sqrt(),
+                "{kind:?}: {a} ± {sa} vs {b} ± {sb}"
+            );
+        }
+    }
+
+    /// The optimal value of the belief MDP by plain expectimax over exact Bayes updates: an
+    /// oracle that shares nothing with the policy-tree induction.
+    fn expectimax<M: Explicit>(m: &M, b: &[(M::State, f64)], a: usize, d: usize) -> f64 {
+        use rademacher::model::at_belief::bayes_update;
+        let r: f64 = b.iter().map(|(s, p)| p * m.expected_reward(s, a)).sum();
+        if d == 0 {
+            return r;
+        }
+        let (mut tr, mut ob) = (Vec::new(), Vec::new());
+        let mut p_obs = std::collections::BTreeMap::new();
+        for (s, p) in b {
+            m.transitions(s, a, &mut tr);
+            for (s2, pt) in &tr {
+                m.observations(a, s2, &mut ob);
+                for (o, pz) in &ob {
+                    *p_obs.entry(*o).or_insert(0.0) += p * pt * pz;
+                }
+            }
+        }
+        let mut cont = 0.0;
+        for (o, p) in p_obs {
+            let b2 = bayes_update(m, b, a, &o).unwrap();
+            cont += p
+                * (0..m.num_actions())
+                    .map(|a2| expectimax(m, &b2, a2, d - 1))
+                    .fold(f64::NEG_INFINITY, f64::max);
+        }
+        r + m.discount() * cont
+    }
+
+    /// Q*(b, a) at a belief reached after real steps (through `AtBelief`) equals the belief
+    /// MDP's expectimax value, and the exact filter agrees with OO-POMCP's per-object update.
+    #[test]
+    fn q_star_at_a_belief_equals_expectimax() {
+        use rademacher::model::at_belief::{bayes_update, AtBelief};
+        let toy = ObjectToy::new(Arc::new(inst(3, 5)));
+        let m = toy.model();
+        let mut rng = stream(8, Purpose::Validation, &[]);
+        let mut truth = toy.initial_state(&mut rng);
+        let mut b = Vec::new();
+        m.initial_distribution(&mut b);
+        let mut fact = Factored::initial(&toy, &mut rng);
+        for a in [2, 1, 3, 4] {
+            let st = toy.step(&truth, a, &mut rng);
+            b = bayes_update(m, &b, a, &st.obs).unwrap();
+            fact.track(&toy, a, &st.obs);
+            truth = st.next;
+        }
+        assert!(
+            b.len() < 125,
+            "the readings should have narrowed the belief"
+        );
+        for (s, p) in &b {
+            let q: f64 = (0..3)
+                .map(|j| fact.marginals[j][toy.object_value(s, j)])
+                .product();
+            assert!((p - q).abs() < 1e-12, "{p} vs {q}");
+        }
+        let at = AtBelief::new(m, b.clone()).unwrap();
+        for h in [0, 1, 2] {
+            let qs = q_star(&at, h).unwrap();
+            for (a, q) in qs.iter().enumerate() {
+                let e = expectimax(m, &b, a, h);
+                assert!((q - e).abs() < 1e-9, "h={h} a={a}: {q} vs {e}");
+            }
+        }
+    }
+
+    /// `AtBelief` draws its start states with the belief's probabilities (each count within
+    /// 4.5 binomial standard errors).
+    #[test]
+    fn at_belief_samples_the_belief() {
+        use rademacher::model::at_belief::AtBelief;
+        let toy = ObjectToy::new(Arc::new(inst(2, 3)));
+        let m = toy.model();
+        let mut b = Vec::new();
+        m.initial_distribution(&mut b);
+        let w: Vec<f64> = (1..=b.len()).map(|i| i as f64).collect();
+        let z: f64 = w.iter().sum();
+        let b: Vec<_> = b
+            .into_iter()
+            .zip(&w)
+            .map(|((s, _), x)| (s, x / z))
+            .collect();
+        let at = AtBelief::new(m, b.clone()).unwrap();
+        let draws = 90_000;
+        let mut rng = stream(2, Purpose::Validation, &[]);
+        let mut counts = std::collections::HashMap::new();
+        for _ in 0..draws {
+            *counts.entry(at.initial_state(&mut rng)).or_insert(0usize) += 1;
+        }
+        for (s, p) in &b {
+            let c = *counts.get(s).unwrap_or(&0) as f64;
+            let se = (draws as f64 * p * (1.0 - p)).sqrt();
+            assert!(
+                (c - draws as f64 * p).abs() < 4.5 * se,
+                "{s:?}: {c} vs {}",
+                draws as f64 * p
+            );
+        }
+        assert!(AtBelief::new(m, vec![]).is_err());
+        assert!(AtBelief::new(m, vec![(b[0].0, 0.5)]).is_err());
+    }
+
+    /// Away from the prior, both planners search from their own tracked beliefs: OO-POMCP's
+    /// marginals equal the exact filter's, POMCP's particles differ from them, and the chosen
+    /// action's error shrinks with n by more than 4 combined standard errors.
+    #[test]
+    fn planner_error_away_from_the_prior() {
+        let p = PlannerErrorParams {
+            planners: vec![PlannerKind::Pomcp, PlannerKind::OoPomcp],
+            ns: vec![10, 3000],
+            trials: 80,
+            horizon: 1,
+            ucb: 40.0,
+            delta: 0.05,
+            sigma_draws: 50,
+            steps: vec![3],
+            max_joint_n: 100,
+        };
+        let rec = run(&p, &inst(4, 10), 2).unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| run(&p, &inst(4, 10), 2).unwrap());
+        assert_eq!(
+            serde_json::to_string(&one).unwrap(),
+            serde_json::to_string(&rec).unwrap(),
+            "the record depends on the thread count"
+        );
+        assert_eq!(rec.beliefs.len(), 80);
+        assert!(rec.beliefs.iter().all(|b| b.history.len() == 3));
+        for r in &rec.rows {
+            assert_eq!(r.steps, 3);
+            match r.planner {
+                PlannerKind::OoPomcp => assert!(r.belief_tv_mean < 1e-9, "{}", r.belief_tv_mean),
+                PlannerKind::Pomcp => assert!(r.belief_tv_mean > 1e-3, "{}", r.belief_tv_mean),
+            }
+            // The joint forms exist only up to max_joint_n.
+            assert_eq!(r.joint.is_some(), r.n <= 100);
+        }
+        for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
+            let stat = |n: usize| {
+                let r = rec
+                    .rows
+                    .iter()
+                    .find(|r| r.planner == kind && r.n == n)
+                    .unwrap();
+                rademacher::stats::mean_se(r.chosen_errors.iter().copied())
+            };
+            let ((a, sa), (b, sb)) = (stat(10), stat(3000));
             assert!(
                 a - b > 4.0 * (sa * sa + sb * sb).sqrt(),
                 "{kind:?}: {a} ± {sa} vs {b} ± {sb}"

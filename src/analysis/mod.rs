@@ -245,6 +245,10 @@ pub struct PlannerErrorDef {
     pub delta: f64,
     /// Sign draws for the bounds' `R_hat`.
     pub sigma_draws: usize,
+    /// Real steps before the check (0 is the prior).
+    pub steps: Vec<usize>,
+    /// Largest `n` at which the joint-class forms are computed.
+    pub max_joint_n: usize,
     /// Instance generation.
     pub generation: GenParams,
     /// `ns` for `--quick`.
@@ -273,6 +277,8 @@ pub fn planner_error_record(ctx: &Context) -> Result<PlannerErrorRecord> {
         ucb: def.ucb,
         delta: def.delta,
         sigma_draws: def.sigma_draws,
+        steps: def.steps.clone(),
+        max_joint_n: def.max_joint_n,
     };
     let inst = generate_instances(&def.generation, 1, def.seed)?.remove(0);
     let path = ctx.results().join("planner-error.json");

@@ -299,11 +299,9 @@ pub fn joint_rows(
         ..
     } = params;
     let (delta, horizon, sigma_draws) = (*delta, *horizon, *sigma_draws);
-    use super::joint::{class_envelope, joint_bound, same_sample_rademacher, JointForm};
+    use super::joint::{class_envelope, joint_forms_at};
     use crate::domains::line_sense::ProductModel;
     use crate::model::Pomdp;
-    use crate::rademacher::{training::keyed_training_set, SignDraws};
-    use crate::rng::{stream, Purpose};
     use rayon::prelude::*;
     use std::sync::Arc;
     let inst = Arc::new(inst.clone());
@@ -316,38 +314,17 @@ pub fn joint_rows(
             .map(|a| class_envelope(&product, a, horizon, max_nodes))
             .collect::<Result<Vec<_>>>()?;
         for &n in ns.iter() {
-            if n == 0 {
-                return Err(Error::range("n", 0, "whole numbers >= 1 (samples)"));
-            }
-            let per_action = (0..actions)
-                .into_par_iter()
-                .map(|a| {
-                    let c = [p.key(), n as u64, horizon as u64, u64::MAX, a as u64];
-                    let ts = keyed_training_set(&product, seed, Purpose::Validation, n, &c);
-                    let signs = SignDraws::monte_carlo(
-                        n,
-                        sigma_draws,
-                        &mut stream(seed, Purpose::Signs, &c),
-                    )?;
-                    Ok((
-                        envelopes[a],
-                        same_sample_rademacher(&product, &ts, horizon, &signs, max_nodes)?,
-                    ))
-                })
-                .collect::<Result<Vec<_>>>()?;
-            let forms = JointForm::ALL
-                .iter()
-                .map(|&f| {
-                    let best = per_action
-                        .iter()
-                        .map(|(e, r)| joint_bound(f, e, r, actions, delta))
-                        .collect::<Result<Vec<_>>>()?
-                        .into_iter()
-                        .max_by(|x, y| x.total.total_cmp(&y.total))
-                        .expect("at least one action");
-                    Ok((f, best))
-                })
-                .collect::<Result<Vec<_>>>()?;
+            let (per_action, forms) = joint_forms_at(
+                &product,
+                &envelopes,
+                n,
+                horizon,
+                sigma_draws,
+                delta,
+                seed,
+                [p.key(), n as u64, horizon as u64, u64::MAX],
+                max_nodes,
+            )?;
             rows.push(JointRow {
                 partition: p.clone(),
                 factors: p.len(),

@@ -352,3 +352,58 @@ pub fn joint_bound(
         total: complexity + range,
     })
 }
+
+/// Per root action, the class envelope and the same-sample `R_hat` of `n` fresh samples.
+pub type PerAction = Vec<(ClassEnvelope, SameSampleRademacher)>;
+
+/// Draw `n` samples of every root action of `m` (stream coordinates `prefix` then the action),
+/// compute the same-sample `R_hat` over `sigma_draws` sign vectors, and return it per action
+/// beside `envelopes[a]`, with each form's largest value over the actions (the bound on
+/// `max_a sup_pi |Q_pi - Q_hat_pi|`), in [`JointForm::ALL`] order.
+#[allow(clippy::too_many_arguments)]
+pub fn joint_forms_at<M: Explicit + crate::model::Generative>(
+    m: &M,
+    envelopes: &[ClassEnvelope],
+    n: usize,
+    horizon: usize,
+    sigma_draws: usize,
+    delta: f64,
+    seed: u64,
+    prefix: [u64; 4],
+    node_cap: u64,
+) -> Result<(PerAction, Vec<(JointForm, BoundTerms)>)> {
+    use crate::rademacher::training::keyed_training_set;
+    use crate::rng::{stream, Purpose};
+    use rayon::prelude::*;
+    if n == 0 {
+        return Err(Error::range("n", 0, "whole numbers >= 1 (samples)"));
+    }
+    let actions = m.num_actions();
+    let per_action = (0..actions)
+        .into_par_iter()
+        .map(|a| {
+            let c = [prefix[0], prefix[1], prefix[2], prefix[3], a as u64];
+            let ts = keyed_training_set(m, seed, Purpose::Validation, n, &c);
+            let signs =
+                SignDraws::monte_carlo(n, sigma_draws, &mut stream(seed, Purpose::Signs, &c))?;
+            Ok((
+                envelopes[a],
+                same_sample_rademacher(m, &ts, horizon, &signs, node_cap)?,
+            ))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let forms = JointForm::ALL
+        .iter()
+        .map(|&f| {
+            let best = per_action
+                .iter()
+                .map(|(e, r)| joint_bound(f, e, r, actions, delta))
+                .collect::<Result<Vec<_>>>()?
+                .into_iter()
+                .max_by(|x, y| x.total.total_cmp(&y.total))
+                .expect("at least one action");
+            Ok((f, best))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok((per_action, forms))
+}

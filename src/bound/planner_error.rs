@@ -1,33 +1,55 @@
-//! # Bounds against a planner's real error
+//! # Bounds against a planner's real error, at the prior and after real steps
 //!
-//! On the toy domain's joint model, run POMCP (particles) or OO-POMCP (the exact factored
-//! belief) from the prior with `n` simulations and search depth `H + 1` (the root action and
-//! `H` more), and compare each root estimate `Q_hat(b, a)` with the exact optimal `Q*(b, a)` at
-//! the same depth, `E_b[Rbar(s, a)] + gamma sup_pi sum b(c) T O V_pi`, which is the induction of
-//! [`crate::policy_tree::induction`] with the belief's non-negative weights. The error of a
-//! trial is `max_a |Q_hat - Q*|`; the bounds beside it are Theorem 1's at `n`, with `R_hat`
-//! measured at `n` as in [`super::validate`].
+//! On the toy domain's joint model, POMCP (particles) and OO-POMCP (the factored belief) search
+//! with `n` simulations and depth `H + 1` (the root action and `H` more) from a belief `b_t`
+//! reached after `t` real steps, and each root estimate `Q_hat(b_t, a)` is compared with the
+//! exact optimum `Q*(b_t, a)` at the same depth, `E_b[Rbar(s, a)] + gamma sup_pi sum b(c) T O
+//! V_pi`: the induction of [`crate::policy_tree::induction`] with the belief's weights.
+//!
+//! - **The beliefs.** For `t > 0`, trajectory `j` draws a true state from the prior and takes
+//!   `t` uniformly random actions in it (a fixed behaviour policy, so that both planners and
+//!   every `n` face the same beliefs); its exact belief `b_t` is the Bayes filter
+//!   ([`crate::model::at_belief::bayes_update`]) over all `L^n` object configurations. The
+//!   beliefs after `t = 2` are the prefixes of those after `t = 5`.
+//! - **The planners track their own beliefs.** Each planner searches at every one of the `t`
+//!   steps, is told the trajectory's action and observation, and updates as in a real episode
+//!   ([`crate::planner::agent::Agent`]): POMCP from the tree child's particles, reinvigorated
+//!   by rejection when too few; OO-POMCP by the per-object Bayes update. It then searches from
+//!   that belief with the subtree it kept. The record gives how far each planner's per-object
+//!   marginals are from the exact ones (total variation).
+//! - **The bounds** are computed at each trajectory's own `b_t`
+//!   ([`crate::model::at_belief::AtBelief`]): the joint-class forms of [`super::joint`] (valid
+//!   for the class of the model's trees under their assumptions; `n` samples of `b_t`, the
+//!   same-sample `R_hat`, computed up to `max_joint_n`) and the paper's forms, with `R_hat` on
+//!   `min(n, max_joint_n)` samples. They bound the deviation of an `n`-sample mean over a
+//!   fixed tree class. A planner's estimate is not such a mean (its samples follow its own
+//!   adaptive choices), so comparing them is a check of scale, not a test of a theorem.
 
+use super::joint::{class_envelope, joint_forms_at, JointForm};
 use super::validate::{bound_forms, quantile, Variants};
-use crate::domains::line_sense::{Instance, ObjectToy};
+use super::BoundTerms;
+use crate::domains::line_sense::{CellState, Instance, ObjectToy};
 use crate::error::{Error, Result};
 use crate::io::Header;
+use crate::model::at_belief::{bayes_update, AtBelief};
 use crate::model::partition::Partition;
-use crate::model::{Explicit, Pomdp};
-use crate::planner::belief::{Factored, Particles};
-use crate::planner::search::{search, Tree};
+use crate::model::{ActionId, Explicit, Generative, ObjectFactored, Pomdp};
+use crate::planner::agent::{Agent, AgentBelief};
+use crate::planner::search::Tree;
 use crate::planner::{Budget, PlannerKind, SearchParams};
 use crate::policy_tree::{Induction, RootEntry};
-use crate::rademacher::exact::exact_sup;
-use crate::rademacher::training::keyed_training_set;
-use crate::rademacher::SignDraws;
 use crate::rng::{stream, Purpose};
+use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Schema version of planner-error records.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// Default largest `n` at which the joint-class forms are computed (the same-sample `R_hat`
+/// costs about `n` times the work of one induction).
+pub const DEFAULT_MAX_JOINT_N: usize = 1000;
 
 /// `Q*(b, a)` for every action at depth `horizon` after the root action.
 pub fn q_star<M: Explicit>(m: &M, horizon: usize) -> Result<Vec<f64>> {
@@ -68,7 +90,7 @@ pub struct PlannerErrorParams {
     pub planners: Vec<PlannerKind>,
     /// Simulation counts `n`.
     pub ns: Vec<usize>,
-    /// Trials per planner and `n`.
+    /// Trials per planner, `n` and number of steps (and trajectories per `t > 0`).
     pub trials: usize,
     /// Depth `H` after the root action.
     pub horizon: usize,
@@ -78,11 +100,83 @@ pub struct PlannerErrorParams {
     pub delta: f64,
     /// Sign draws for the bounds' `R_hat`.
     pub sigma_draws: usize,
+    /// Real steps `t` before the check (0 is the prior).
+    pub steps: Vec<usize>,
+    /// Largest `n` at which the joint-class forms are computed.
+    pub max_joint_n: usize,
 }
 
-/// One planner and `n`.
+impl PlannerErrorParams {
+    /// Check every parameter against its allowed range.
+    pub fn validate(&self) -> Result<()> {
+        if self.planners.is_empty() {
+            return Err(Error::invalid("--planner", "give at least one planner"));
+        }
+        if self.ns.is_empty() || self.ns.contains(&0) {
+            return Err(Error::range("--n", 0, "whole numbers >= 1 (simulations)"));
+        }
+        if self.trials == 0 {
+            return Err(Error::range("--trials", 0, "at least 1"));
+        }
+        if self.horizon > 4 {
+            return Err(Error::range("--horizon", self.horizon, "0..=4"));
+        }
+        super::check_delta(self.delta)?;
+        if self.sigma_draws < 2 {
+            return Err(Error::range(
+                "--sigma-draws",
+                self.sigma_draws,
+                "at least 2",
+            ));
+        }
+        if self.steps.is_empty() {
+            return Err(Error::invalid("--steps", "give at least one step count"));
+        }
+        if let Some(&t) = self.steps.iter().find(|&&t| t > 20) {
+            return Err(Error::range("--steps", t, "0..=20"));
+        }
+        if self.max_joint_n == 0 {
+            return Err(Error::range("max_joint_n", 0, "at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// One belief the planners are checked at, with its exact values and bounds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BeliefPoint {
+    /// Real steps taken to reach it.
+    pub steps: usize,
+    /// The trajectory (0 at the prior).
+    pub trajectory: usize,
+    /// The real actions and observations.
+    pub history: Vec<(ActionId, u16)>,
+    /// States with positive probability.
+    pub support: usize,
+    /// `Q*(b, a)` per action.
+    pub q_star: Vec<f64>,
+    /// Per `n` (in `ns` order): the paper's forms, `R_hat` on `min(n, max_joint_n)` samples.
+    pub paper: Vec<Variants>,
+    /// Per `n`: the joint-class forms (max over actions), when `n <= max_joint_n`.
+    pub joint: Vec<Option<Vec<(JointForm, BoundTerms)>>>,
+}
+
+/// A joint-class form against the trials' errors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointCheck {
+    /// The form.
+    pub form: JointForm,
+    /// Its mean over the trials' beliefs.
+    pub bound_mean: f64,
+    /// Trials whose error is above their own belief's bound.
+    pub exceedances: usize,
+}
+
+/// One number of steps, planner and `n`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlannerErrorRow {
+    /// Real steps before the check.
+    pub steps: usize,
     /// The planner.
     pub planner: PlannerKind,
     /// Simulations.
@@ -93,8 +187,24 @@ pub struct PlannerErrorRow {
     pub error_mean: f64,
     /// Their 95th percentile.
     pub error_p95: f64,
-    /// Theorem 1 at `n` for the unfactored model (the planner's model).
+    /// `|Q_hat - Q*|` at the action the planner chose (its most valuable), per trial.
+    pub chosen_errors: Vec<f64>,
+    /// Their mean.
+    pub chosen_error_mean: f64,
+    /// 95th percentile of the same.
+    pub chosen_error_p95: f64,
+    /// Mean simple regret `max_a Q*(b, a) - Q*(b, chosen)`.
+    pub regret_mean: f64,
+    /// The paper's forms at `n` (the unfactored model, the planner's), mean over the trials'
+    /// beliefs.
     pub bounds: Variants,
+    /// The joint-class forms at `n`, when computed.
+    pub joint: Option<Vec<JointCheck>>,
+    /// Mean over trials of the mean over objects of the total variation between the
+    /// planner's and the exact per-object marginals, at the searched belief.
+    pub belief_tv_mean: f64,
+    /// Tracking steps where no particle (POMCP) or object prediction matched.
+    pub deprivations: usize,
 }
 
 /// A planner-error record.
@@ -107,94 +217,290 @@ pub struct PlannerErrorRecord {
     pub params: PlannerErrorParams,
     /// The instance.
     pub instance: Instance,
-    /// `Q*(b, a)` per action.
-    pub q_star: Vec<f64>,
-    /// One row per planner and `n`.
+    /// The beliefs, by steps then trajectory.
+    pub beliefs: Vec<BeliefPoint>,
+    /// One row per number of steps, planner and `n`.
     pub rows: Vec<PlannerErrorRow>,
+}
+
+impl PlannerErrorRecord {
+    /// `Q*` at the prior, if the record has it.
+    pub fn q_star_prior(&self) -> Option<&[f64]> {
+        self.beliefs
+            .iter()
+            .find(|b| b.steps == 0)
+            .map(|b| b.q_star.as_slice())
+    }
+}
+
+/// A trajectory's real actions and observations, and the exact belief they lead to.
+type Trajectory = (Vec<(ActionId, u16)>, Vec<(CellState, f64)>);
+
+/// What one trial measured.
+struct TrialOutcome {
+    error: f64,
+    chosen_error: f64,
+    regret: f64,
+    tv: f64,
+    deprived: usize,
+}
+
+/// Per-object marginals of a belief over the toy's states.
+fn exact_marginals(toy: &ObjectToy, belief: &[(CellState, f64)]) -> Vec<Vec<f64>> {
+    let mut out: Vec<Vec<f64>> = (0..toy.num_objects())
+        .map(|j| vec![0.0; toy.object_domain(j)])
+        .collect();
+    for (s, p) in belief {
+        for (j, row) in out.iter_mut().enumerate() {
+            row[toy.object_value(s, j)] += p;
+        }
+    }
+    out
+}
+
+/// Mean over objects of the total variation between the agent's marginals and `exact`.
+fn marginal_tv(toy: &ObjectToy, agent: &AgentBelief<CellState>, exact: &[Vec<f64>]) -> f64 {
+    let tv = |j: usize, q: &dyn Fn(usize) -> f64| -> f64 {
+        0.5 * exact[j]
+            .iter()
+            .enumerate()
+            .map(|(v, p)| (p - q(v)).abs())
+            .sum::<f64>()
+    };
+    let per: Vec<f64> = (0..exact.len())
+        .map(|j| match agent {
+            AgentBelief::Factored(f) => tv(j, &|v| f.marginals[j][v]),
+            AgentBelief::Particles(p) => {
+                let mut c = vec![0.0; exact[j].len()];
+                for s in &p.states {
+                    c[toy.object_value(s, j)] += 1.0 / p.states.len() as f64;
+                }
+                tv(j, &|v| c[v])
+            }
+        })
+        .collect();
+    per.iter().sum::<f64>() / per.len() as f64
+}
+
+fn mean_terms<'a>(xs: impl Iterator<Item = &'a BoundTerms>) -> BoundTerms {
+    let v: Vec<&BoundTerms> = xs.collect();
+    let n = v.len() as f64;
+    let complexity = v.iter().map(|t| t.complexity).sum::<f64>() / n;
+    let range = v.iter().map(|t| t.range).sum::<f64>() / n;
+    BoundTerms {
+        complexity,
+        range,
+        total: complexity + range,
+    }
+}
+
+/// The beliefs after `t` steps: the prior for `t = 0`, else one per trajectory.
+fn trajectories(toy: &ObjectToy, t: usize, count: usize, seed: u64) -> Result<Vec<Trajectory>> {
+    let m = toy.model();
+    let mut prior = Vec::new();
+    m.initial_distribution(&mut prior);
+    if t == 0 {
+        return Ok(vec![(Vec::new(), prior)]);
+    }
+    (0..count as u64)
+        .into_par_iter()
+        .map(|j| {
+            let mut env = stream(seed, Purpose::Planner, &[u64::MAX, j]);
+            let mut s = toy.initial_state(&mut env);
+            let mut belief = prior.clone();
+            let mut history = Vec::with_capacity(t);
+            for _ in 0..t {
+                let a = env.random_range(0..toy.num_actions());
+                let st = toy.step(&s, a, &mut env);
+                belief = bayes_update(m, &belief, a, &st.obs)?;
+                history.push((a, st.obs));
+                s = st.next;
+            }
+            Ok((history, belief))
+        })
+        .collect()
+}
+
+/// `Q*`, and the bounds at every `n`, at one belief.
+fn belief_point(
+    inst: &Instance,
+    toy: &ObjectToy,
+    params: &PlannerErrorParams,
+    (steps, trajectory): (usize, usize),
+    (history, belief): Trajectory,
+    seed: u64,
+) -> Result<BeliefPoint> {
+    let h = params.horizon;
+    let at = AtBelief::new(toy.model(), belief)?;
+    let q_star = q_star(&at, h)?;
+    let envelopes = (0..at.num_actions())
+        .into_par_iter()
+        .map(|a| class_envelope(&at, a, h, u64::MAX))
+        .collect::<Result<Vec<_>>>()?;
+    let joint_partition = Partition::canonical(inst.objects, 1)?;
+    let (mut paper, mut joint) = (Vec::new(), Vec::new());
+    for &n in &params.ns {
+        let k = n.min(params.max_joint_n);
+        let (per_action, forms) = joint_forms_at(
+            &at,
+            &envelopes,
+            k,
+            h,
+            params.sigma_draws,
+            params.delta,
+            seed,
+            [steps as u64, trajectory as u64, k as u64, u64::MAX - 1],
+            u64::MAX,
+        )?;
+        let r_hat: Vec<f64> = per_action.iter().map(|(_, r)| r.raw).collect();
+        let (fp, ff, fr) = bound_forms(inst, &joint_partition, &[r_hat], h, params.delta, false)?;
+        paper.push(Variants {
+            paper: fp.at(n as u64)?,
+            paper_finite: ff.at(n as u64)?,
+            per_factor: fr.at(n as u64)?,
+        });
+        joint.push((k == n).then_some(forms));
+    }
+    Ok(BeliefPoint {
+        steps,
+        trajectory,
+        history,
+        support: at.belief().len(),
+        q_star,
+        paper,
+        joint,
+    })
 }
 
 /// Run the planner-error check.
 pub fn run(params: &PlannerErrorParams, inst: &Instance, seed: u64) -> Result<PlannerErrorRecord> {
-    if params.ns.is_empty() || params.ns.contains(&0) {
-        return Err(Error::range("--n", 0, "whole numbers >= 1 (simulations)"));
-    }
-    if params.trials == 0 {
-        return Err(Error::range("--trials", 0, "at least 1"));
-    }
+    params.validate()?;
     let toy = ObjectToy::new(Arc::new(inst.clone()));
-    let m = toy.model();
     let h = params.horizon;
-    let qs = q_star(m, h)?;
-    let actions = m.num_actions();
-    let joint = Partition::canonical(inst.objects, 1)?;
+    let mut beliefs: Vec<BeliefPoint> = Vec::new();
     let mut rows = Vec::new();
-    for &n in &params.ns {
-        // R_hat_{1,a} at sample size n (capped at 1000: the exact supremum costs about n^2).
-        let k = n.min(1000);
-        let r_hat = (0..actions)
+    for &t in &params.steps {
+        let trajs = trajectories(&toy, t, params.trials, seed)?;
+        let marginals: Vec<Vec<Vec<f64>>> = trajs
+            .iter()
+            .map(|(_, b)| exact_marginals(&toy, b))
+            .collect();
+        let points = trajs
             .into_par_iter()
-            .map(|a| -> Result<f64> {
-                let c = [joint.key(), k as u64, u64::MAX - 1, 0, a as u64];
-                let ts = keyed_training_set(m, seed, Purpose::Validation, k, &c);
-                let signs = SignDraws::monte_carlo(
-                    k,
-                    params.sigma_draws,
-                    &mut stream(seed, Purpose::Signs, &c),
-                )?;
-                Ok(signs
-                    .mean_se(&exact_sup(m, &ts, h, &signs, u64::MAX)?.0)
-                    .mean)
-            })
-            .collect::<Result<Vec<f64>>>()?;
-        let (fp, ff, fr) = bound_forms(inst, &joint, &[r_hat], h, params.delta, false)?;
-        let bounds = Variants {
-            paper: fp.at(n as u64)?,
-            paper_finite: ff.at(n as u64)?,
-            per_factor: fr.at(n as u64)?,
-        };
-        for &kind in &params.planners {
-            let mut sp = SearchParams::new(Budget::Sims(n as u64));
-            sp.max_depth = h + 1;
-            sp.ucb = params.ucb;
-            sp.gamma = inst.gamma;
-            sp.validate()?;
-            let errors: Vec<f64> = (0..params.trials as u64)
-                .into_par_iter()
-                .map(|t| {
-                    let mut rng = stream(seed, Purpose::Planner, &[n as u64, t, kind as u64]);
-                    let mut tree = Tree::new();
-                    let res = match kind {
-                        PlannerKind::Pomcp => {
-                            let p = Particles::initial(&toy, sp.particles, &mut rng);
-                            search(&toy, &mut tree, &sp, true, |r| p.sample(r), &mut rng)
+            .enumerate()
+            .map(|(j, tb)| belief_point(inst, &toy, params, (t, j), tb, seed))
+            .collect::<Result<Vec<_>>>()?;
+        for (ni, &n) in params.ns.iter().enumerate() {
+            for &kind in &params.planners {
+                let mut sp = SearchParams::new(Budget::Sims(n as u64));
+                sp.max_depth = h + 1;
+                sp.ucb = params.ucb;
+                sp.gamma = inst.gamma;
+                sp.validate()?;
+                let per_trial: Vec<TrialOutcome> = (0..params.trials)
+                    .into_par_iter()
+                    .map(|i| {
+                        let j = i % points.len();
+                        let key: Vec<u64> = if t == 0 {
+                            vec![n as u64, i as u64, kind as u64]
+                        } else {
+                            vec![n as u64, i as u64, kind as u64, t as u64]
+                        };
+                        let mut rng = stream(seed, Purpose::Planner, &key);
+                        let mut agent = Agent::new(&toy, kind, &sp, &mut rng);
+                        let mut deprived = 0;
+                        for &(a, o) in &points[j].history {
+                            agent.plan(&toy, &sp, &mut rng);
+                            deprived +=
+                                usize::from(agent.observe(&toy, a, &o, &sp, &mut rng).deprived);
                         }
-                        PlannerKind::OoPomcp => {
-                            let f = Factored::initial(&toy, &mut rng);
-                            search(&toy, &mut tree, &sp, false, |r| f.sample(&toy, r), &mut rng)
+                        // The kept subtree's statistics are returns over a shorter depth
+                        // (its nodes were deeper in the earlier searches), so the checked
+                        // search starts a fresh tree from the tracked belief.
+                        agent.tree = Tree::new();
+                        let res = agent.plan(&toy, &sp, &mut rng);
+                        let qs = &points[j].q_star;
+                        let err = res
+                            .root
+                            .iter()
+                            .filter(|(_, visits, _)| *visits > 0)
+                            .map(|&(a, _, q)| (q - qs[a]).abs())
+                            .fold(0.0, f64::max);
+                        let best = qs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                        let chosen_q = res
+                            .root
+                            .iter()
+                            .find(|(a, _, _)| *a == res.action)
+                            .map_or(0.0, |x| x.2);
+                        TrialOutcome {
+                            error: err,
+                            chosen_error: (chosen_q - qs[res.action]).abs(),
+                            regret: best - qs[res.action],
+                            tv: marginal_tv(&toy, &agent.belief, &marginals[j]),
+                            deprived,
                         }
-                    };
-                    res.root
+                    })
+                    .collect();
+                let errors: Vec<f64> = per_trial.iter().map(|x| x.error).collect();
+                let chosen: Vec<f64> = per_trial.iter().map(|x| x.chosen_error).collect();
+                let of_trial = |i: usize| &points[i % points.len()];
+                let bounds = Variants {
+                    paper: mean_terms((0..params.trials).map(|i| &of_trial(i).paper[ni].paper)),
+                    paper_finite: mean_terms(
+                        (0..params.trials).map(|i| &of_trial(i).paper[ni].paper_finite),
+                    ),
+                    per_factor: mean_terms(
+                        (0..params.trials).map(|i| &of_trial(i).paper[ni].per_factor),
+                    ),
+                };
+                let joint = points[0].joint[ni].as_ref().map(|forms| {
+                    forms
                         .iter()
-                        .filter(|(_, visits, _)| *visits > 0)
-                        .map(|&(a, _, q)| (q - qs[a]).abs())
-                        .fold(0.0, f64::max)
-                })
-                .collect();
-            rows.push(PlannerErrorRow {
-                planner: kind,
-                n,
-                error_mean: errors.iter().sum::<f64>() / errors.len() as f64,
-                error_p95: quantile(&errors, 0.95),
-                errors,
-                bounds,
-            });
+                        .enumerate()
+                        .map(|(fi, &(form, _))| {
+                            let bound_of = |i: usize| {
+                                of_trial(i).joint[ni].as_ref().expect("computed for this n")[fi]
+                                    .1
+                                    .total
+                            };
+                            JointCheck {
+                                form,
+                                bound_mean: (0..params.trials).map(bound_of).sum::<f64>()
+                                    / params.trials as f64,
+                                exceedances: (0..params.trials)
+                                    .filter(|&i| errors[i] > bound_of(i))
+                                    .count(),
+                            }
+                        })
+                        .collect()
+                });
+                rows.push(PlannerErrorRow {
+                    steps: t,
+                    planner: kind,
+                    n,
+                    error_mean: errors.iter().sum::<f64>() / errors.len() as f64,
+                    error_p95: quantile(&errors, 0.95),
+                    chosen_error_mean: chosen.iter().sum::<f64>() / chosen.len() as f64,
+                    chosen_error_p95: quantile(&chosen, 0.95),
+                    chosen_errors: chosen,
+                    regret_mean: per_trial.iter().map(|x| x.regret).sum::<f64>()
+                        / per_trial.len() as f64,
+                    belief_tv_mean: per_trial.iter().map(|x| x.tv).sum::<f64>()
+                        / per_trial.len() as f64,
+                    deprivations: per_trial.iter().map(|x| x.deprived).sum(),
+                    errors,
+                    bounds,
+                    joint,
+                });
+            }
         }
+        beliefs.extend(points);
     }
     Ok(PlannerErrorRecord {
         header: Header::new("planner-error", SCHEMA_VERSION, seed),
         params: params.clone(),
         instance: inst.clone(),
-        q_star: qs,
+        beliefs,
         rows,
     })
 }

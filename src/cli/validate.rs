@@ -44,6 +44,10 @@ pub struct ValidateArgs {
     /// n simulations (repeat or list for several planners).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub planner: Vec<super::plan::PlannerArg>,
+    /// Real steps before the planner check, comma-separated (0 is the prior); for t > 0, one
+    /// trajectory of uniformly random actions per trial.
+    #[arg(long, value_parser = count, value_delimiter = ',', default_value = "0", allow_negative_numbers = true)]
+    pub steps: Vec<usize>,
     /// UCB constant for --planner [default: the instance's reward range].
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub ucb: Option<f64>,
@@ -136,7 +140,7 @@ fn print_table(r: &ValidateRecord) {
 }
 
 fn run_planner_check(a: &ValidateArgs, inst: &crate::domains::line_sense::Instance) -> Result<()> {
-    use crate::bound::planner_error::{run, PlannerErrorParams};
+    use crate::bound::planner_error::{run, PlannerErrorParams, DEFAULT_MAX_JOINT_N};
     let params = PlannerErrorParams {
         planners: a.planner.iter().map(|p| p.kind()).collect(),
         ns: a.ns.clone(),
@@ -145,34 +149,56 @@ fn run_planner_check(a: &ValidateArgs, inst: &crate::domains::line_sense::Instan
         ucb: a.ucb.unwrap_or(inst.reward_range()),
         delta: a.delta,
         sigma_draws: a.sigma_draws,
+        steps: a.steps.clone(),
+        max_joint_n: DEFAULT_MAX_JOINT_N,
     };
-    if !(a.delta > 0.0 && a.delta < 1.0) {
-        anyhow::bail!("--delta = {} is out of range: allowed (0, 1)", a.delta);
-    }
     let rec = run(&params, inst, a.seed)?;
     match a.json.as_deref() {
         Some(p) if p.as_os_str() == "-" => println!("{}", serde_json::to_string_pretty(&rec)?),
         other => {
             println!(
-                "Planner error max_a |Q_hat - Q*| at the prior, depth H + 1 = {}, {} trials; Q* = {:?}",
+                "Planner error max_a |Q_hat - Q*|, depth H + 1 = {}, {} trials per row; bounds are means over the trials' beliefs",
                 a.horizon + 1,
                 a.trials,
-                rec.q_star.iter().map(|q| (q * 1000.0).round() / 1000.0).collect::<Vec<_>>()
             );
+            if let Some(q) = rec.q_star_prior() {
+                let q: Vec<f64> = q.iter().map(|q| (q * 1000.0).round() / 1000.0).collect();
+                println!("Q* at the prior: {q:?}");
+            }
             println!(
-                "{:<9} {:>6}  {:>9} {:>9}  {:>10} {:>10} {:>10}",
-                "planner", "n", "mean", "p95", "Eq.7", "Eq.7 (H)", "per-factor"
+                "{:>2} {:<9} {:>6}  {:>8} {:>8} {:>8} {:>7} {:>7}  {:>9} {:>9} {:>9}  {:>11}",
+                "t",
+                "planner",
+                "n",
+                "max_a",
+                "p95",
+                "chosen",
+                "regret",
+                "TV",
+                "Eq.7 (H)",
+                "per-fact",
+                "joint-B",
+                "joint-B exc"
             );
             for r in &rec.rows {
+                let bern = r.joint.as_ref().and_then(|j| {
+                    j.iter()
+                        .find(|c| c.form == crate::bound::joint::JointForm::Bernstein)
+                });
                 println!(
-                    "{:<9} {:>6}  {:>9.4} {:>9.4}  {:>10.3} {:>10.3} {:>10.3}",
+                    "{:>2} {:<9} {:>6}  {:>8.4} {:>8.4} {:>8.4} {:>7.4} {:>7.4}  {:>9.3} {:>9.3} {:>9}  {:>11}",
+                    r.steps,
                     format!("{:?}", r.planner),
                     r.n,
                     r.error_mean,
                     r.error_p95,
-                    r.bounds.paper.total,
+                    r.chosen_error_mean,
+                    r.regret_mean,
+                    r.belief_tv_mean,
                     r.bounds.paper_finite.total,
-                    r.bounds.per_factor.total
+                    r.bounds.per_factor.total,
+                    bern.map_or("-".into(), |c| format!("{:.3}", c.bound_mean)),
+                    bern.map_or("-".into(), |c| format!("{}/{}", c.exceedances, r.errors.len())),
                 );
             }
             if let Some(p) = other {

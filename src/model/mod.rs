@@ -16,6 +16,7 @@
 //! - Egorov et al. (2017), *POMDPs.jl: A Framework for Sequential Decision Making under Uncertainty*.
 //! - Kaelbling, Littman, Cassandra (1998), *Planning and acting in partially observable stochastic domains*.
 
+pub mod at_belief;
 pub mod check;
 pub mod partition;
 

@@ -1,0 +1,156 @@
+//! # A model restarted at a belief, and the exact Bayes filter
+//!
+//! [`AtBelief`] is any explicit model whose initial belief is replaced by a given distribution
+//! over states. Everything that works from "the prior" (the exact `Q*`, training sets, the
+//! same-sample `R_hat`, the class envelope and the joint-class bounds) then works from a belief
+//! reached after real steps, unchanged. [`bayes_update`] computes that belief exactly:
+//! `b'(s') ∝ O(o | s', a) sum_s T(s' | s, a) b(s)`.
+
+use super::{ActionId, Explicit, Generative, Pomdp, RewardNoise, Step};
+use crate::error::{Error, Result};
+use rand::{Rng, RngExt};
+use std::collections::BTreeMap;
+
+/// The exact posterior after `(a, o)`; an error when `o` has probability 0 under `belief`.
+pub fn bayes_update<M: Explicit>(
+    m: &M,
+    belief: &[(M::State, f64)],
+    a: ActionId,
+    o: &M::Obs,
+) -> Result<Vec<(M::State, f64)>> {
+    let (mut trans, mut obs) = (Vec::new(), Vec::new());
+    let mut post: BTreeMap<M::State, f64> = BTreeMap::new();
+    for (s, p) in belief {
+        m.transitions(s, a, &mut trans);
+        for (s2, pt) in &trans {
+            m.observations(a, s2, &mut obs);
+            if let Some(&(_, po)) = obs.iter().find(|(z, _)| z == o) {
+                *post.entry(s2.clone()).or_insert(0.0) += p * pt * po;
+            }
+        }
+    }
+    let z: f64 = post.values().sum();
+    if z.is_nan() || z <= 0.0 {
+        return Err(Error::invalid(
+            "observation",
+            format!(
+                "{o:?} after {} has probability 0 under the belief",
+                m.action_name(a)
+            ),
+        ));
+    }
+    Ok(post
+        .into_iter()
+        .filter(|(_, p)| *p > 0.0)
+        .map(|(s, p)| (s, p / z))
+        .collect())
+}
+
+/// `m` with its initial belief replaced by `belief` (states with positive weights summing to 1).
+#[derive(Debug, Clone)]
+pub struct AtBelief<'m, M: Pomdp> {
+    model: &'m M,
+    belief: Vec<(M::State, f64)>,
+    cumulative: Vec<f64>,
+}
+
+impl<'m, M: Pomdp> AtBelief<'m, M> {
+    /// Restart `model` at `belief`; an error unless the weights are positive and sum to 1.
+    pub fn new(model: &'m M, belief: Vec<(M::State, f64)>) -> Result<Self> {
+        if let Some((_, p)) = belief.iter().find(|(_, p)| !(p.is_finite() && *p > 0.0)) {
+            return Err(Error::range("belief weight", p, "a finite number > 0"));
+        }
+        let total: f64 = belief.iter().map(|(_, p)| p).sum();
+        if (total - 1.0).abs() > 1e-9 {
+            return Err(Error::range("belief total", total, "1 (within 1e-9)"));
+        }
+        let cumulative = belief
+            .iter()
+            .scan(0.0, |acc, (_, p)| {
+                *acc += p;
+                Some(*acc)
+            })
+            .collect();
+        Ok(Self {
+            model,
+            belief,
+            cumulative,
+        })
+    }
+
+    /// The belief.
+    pub fn belief(&self) -> &[(M::State, f64)] {
+        &self.belief
+    }
+}
+
+impl<M: Pomdp> Pomdp for AtBelief<'_, M> {
+    type State = M::State;
+    type Obs = M::Obs;
+    fn num_actions(&self) -> usize {
+        self.model.num_actions()
+    }
+    fn discount(&self) -> f64 {
+        self.model.discount()
+    }
+    fn action_name(&self, a: ActionId) -> String {
+        self.model.action_name(a)
+    }
+}
+
+impl<M: Explicit> Explicit for AtBelief<'_, M> {
+    fn expected_reward(&self, s: &M::State, a: ActionId) -> f64 {
+        self.model.expected_reward(s, a)
+    }
+    fn transitions(&self, s: &M::State, a: ActionId, out: &mut Vec<(M::State, f64)>) {
+        self.model.transitions(s, a, out)
+    }
+    fn observations(&self, a: ActionId, next: &M::State, out: &mut Vec<(M::Obs, f64)>) {
+        self.model.observations(a, next, out)
+    }
+    fn observation_space(&self, a: ActionId) -> Vec<M::Obs> {
+        self.model.observation_space(a)
+    }
+    fn observation_count(&self, a: ActionId) -> u64 {
+        self.model.observation_count(a)
+    }
+    fn initial_distribution(&self, out: &mut Vec<(M::State, f64)>) {
+        out.clear();
+        out.extend(self.belief.iter().cloned());
+    }
+    fn reward_bounds(&self) -> (f64, f64) {
+        self.model.reward_bounds()
+    }
+    fn reward_noise(&self) -> Option<RewardNoise> {
+        self.model.reward_noise()
+    }
+    fn deterministic_transitions(&self) -> bool {
+        self.model.deterministic_transitions()
+    }
+    fn abstract_state(&self, s: &M::State, remaining: usize) -> M::State {
+        self.model.abstract_state(s, remaining)
+    }
+}
+
+impl<M: Generative> Generative for AtBelief<'_, M> {
+    /// A state drawn from the belief (one uniform per draw, by inverse CDF).
+    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> M::State {
+        let u = rng.random::<f64>() * self.cumulative[self.cumulative.len() - 1];
+        let i = self.cumulative.partition_point(|&c| c <= u);
+        self.belief[i.min(self.belief.len() - 1)].0.clone()
+    }
+    fn step<R: Rng + ?Sized>(
+        &self,
+        s: &M::State,
+        a: ActionId,
+        rng: &mut R,
+    ) -> Step<M::State, M::Obs> {
+        self.model.step(s, a, rng)
+    }
+    fn is_terminal(&self, s: &M::State) -> bool {
+        self.model.is_terminal(s)
+    }
+    fn legal_actions(&self, s: &M::State, out: &mut Vec<ActionId>) {
+        self.model.legal_actions(s, out)
+    }
+}
