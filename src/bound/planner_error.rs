@@ -168,8 +168,10 @@ pub struct JointCheck {
     pub form: JointForm,
     /// Its mean over the trials' beliefs.
     pub bound_mean: f64,
-    /// Trials whose error is above their own belief's bound.
+    /// Trials whose `max_a` error is above their own belief's bound.
     pub exceedances: usize,
+    /// Trials whose chosen action's error is above it.
+    pub chosen_exceedances: usize,
 }
 
 /// One number of steps, planner and `n`.
@@ -469,6 +471,9 @@ pub fn run(params: &PlannerErrorParams, inst: &Instance, seed: u64) -> Result<Pl
                                     / params.trials as f64,
                                 exceedances: (0..params.trials)
                                     .filter(|&i| errors[i] > bound_of(i))
+                                    .count(),
+                                chosen_exceedances: (0..params.trials)
+                                    .filter(|&i| chosen[i] > bound_of(i))
                                     .count(),
                             }
                         })
