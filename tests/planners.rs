@@ -311,21 +311,26 @@ mod toy {
         }
     }
 
-    /// The planners' root error shrinks with the simulation count, well beyond the trials'
-    /// standard errors.
-    #[test]
-    fn planner_error_shrinks_with_n() {
-        let p = PlannerErrorParams {
+    /// Both planners, depth 2, c = 40, the joint forms up to n = 100, after `steps` real steps.
+    fn check_params(ns: Vec<usize>, trials: usize, steps: usize) -> PlannerErrorParams {
+        PlannerErrorParams {
             planners: vec![PlannerKind::Pomcp, PlannerKind::OoPomcp],
-            ns: vec![30, 3000],
-            trials: 24,
+            ns,
+            trials,
             horizon: 1,
             ucb: 40.0,
             delta: 0.05,
             sigma_draws: 50,
-            steps: vec![0],
+            steps: vec![steps],
             max_joint_n: 100,
-        };
+        }
+    }
+
+    /// The planners' root error shrinks with the simulation count, well beyond the trials'
+    /// standard errors.
+    #[test]
+    fn planner_error_shrinks_with_n() {
+        let p = check_params(vec![30, 3000], 24, 0);
         let rec = run(&p, &inst(4, 10), 1).unwrap();
         for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
             let stat = |n: usize| {
@@ -334,15 +339,7 @@ mod toy {
                     .iter()
                     .find(|r| r.planner == kind && r.n == n)
                     .unwrap();
-                let k = r.errors.len() as f64;
-                let sd = (r
-                    .errors
-                    .iter()
-                    .map(|e| (e - r.error_mean).powi(2))
-                    .sum::<f64>()
-                    / (k - 1.0))
-                    .sqrt();
-                (r.error_mean, sd / k.sqrt())
+                rademacher::stats::mean_se(r.errors.iter().copied())
             };
             let ((a, sa), (b, sb)) = (stat(30), stat(3000));
             assert!(
@@ -461,17 +458,7 @@ mod toy {
     /// action's error shrinks with n by more than 4 combined standard errors.
     #[test]
     fn planner_error_away_from_the_prior() {
-        let p = PlannerErrorParams {
-            planners: vec![PlannerKind::Pomcp, PlannerKind::OoPomcp],
-            ns: vec![10, 3000],
-            trials: 80,
-            horizon: 1,
-            ucb: 40.0,
-            delta: 0.05,
-            sigma_draws: 50,
-            steps: vec![3],
-            max_joint_n: 100,
-        };
+        let p = check_params(vec![10, 3000], 80, 3);
         let rec = run(&p, &inst(4, 10), 2).unwrap();
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
