@@ -208,6 +208,18 @@ fn bad_inputs_get_one_line_errors() {
     );
     rejects(&["estimate", "--gamma", "1.5"], &["gamma = 1.5", "[0, 1)"]);
     rejects(&["estimate", "--rho", "2"], &["rho = 2"]);
+    rejects(
+        &["estimate", "--reward-scale", "half"],
+        &["'half'", "split", "equal"],
+    );
+    rejects(
+        &["validate", "--planner", "pomcp", "--steps", "30"],
+        &["--steps = 30", "0..=20"],
+    );
+    rejects(
+        &["validate", "--planner", "pomcp", "--steps", "-1"],
+        &["-1", "negative"],
+    );
 }
 
 #[test]

@@ -64,7 +64,14 @@ pub fn main_exit_code() -> i32 {
                 .lines()
                 .find(|l| !l.trim().is_empty())
                 .unwrap_or("invalid arguments");
-            eprintln!("{line}");
+            // For an enum argument, clap lists the allowed values on a later line: keep them.
+            use clap::error::{ContextKind, ContextValue};
+            match e.get(ContextKind::ValidValue) {
+                Some(ContextValue::Strings(v)) if !v.is_empty() => {
+                    eprintln!("{line} (allowed: {})", v.join(", "))
+                }
+                _ => eprintln!("{line}"),
+            }
             return 2;
         }
     };
