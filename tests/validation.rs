@@ -123,9 +123,10 @@ fn nearest_rank_quantile() {
 }
 
 mod product {
+    use super::common::toy_oracle::JointModel;
     use super::common::{factored, instance};
     use rademacher::bound::validate::exact_deviation;
-    use rademacher::domains::line_sense::{JointModel, ProductModel};
+    use rademacher::domains::line_sense::ProductModel;
     use rademacher::model::check::{check_model, CheckConfig};
     use rademacher::model::{Explicit, Factored, Generative, Pomdp};
     use rademacher::policy_tree::{enumerate_trees, Evaluator};
@@ -218,13 +219,13 @@ mod product {
                     .factors()
                     .iter()
                     .map(|f| {
-                        let cells: Vec<usize> = f
-                            .group()
-                            .iter()
-                            .map(|&o| s.objects().nth(o).unwrap().unwrap())
-                            .collect();
+                        let cells: Vec<usize> =
+                            f.group().iter().map(|&o| s.values()[o] as usize).collect();
                         f.expected_reward(
-                            &rademacher::domains::line_sense::CellState::new(s.agent(), &cells),
+                            &rademacher::domains::line_sense::cell_state(
+                                *s.known() as usize,
+                                &cells,
+                            ),
                             a,
                         )
                     })

@@ -9,25 +9,27 @@
 //! - The reward of a step into cell `p'` is `r_s[p'] + r_o[p'][count(p')]` plus truncated
 //!   Gaussian noise, where `r_o[l][k]` is a random, non-additive function of the object count.
 //!
-//! A factorisation `C` (a [`Partition`]) gives the factored model `M_C`: factor `i` holds the
-//! agent cell and its own objects, earns `r_s / |C| + r_o[p'][count_i(p')]`, and, when the sensed
-//! object lies outside it, replaces `z_t` by a fair coin (its maximum-entropy stand-in). With one
-//! group, `M_C` is the joint model; [`JointModel`] is an independent, formula-by-formula
-//! implementation of the joint model that the tests hold the factor model to.
+//! [`Instance`] states the domain once, as an [`ObjectDomain`]; the factored model `M_C`, its
+//! product and the joint model are derived ([`crate::model::object`]). Factor `i` holds the
+//! agent cell and its own objects, earns `r_s / |C| + r_o[p'][count_i(p')]` (the shared term
+//! `r_s` split evenly), and, when the sensed object lies outside it, replaces `z_t` by a fair
+//! coin (its maximum-entropy stand-in). A reading is a bit per object of the group, in group
+//! order; placed into the joint reading, bit `k` goes to the group's `k`-th object.
 //!
 //! ## References
 //! - Appendix B of the seed paper; `shared/spec/01-toy-oo-pomdp.md`.
 
 use crate::error::{check_closed, check_half_open, Error, Result};
+use crate::model::object::{self, ObjState, ObjectDomain};
 use crate::model::partition::Partition;
-use crate::model::{
-    ActionId, Explicit, Factored, Generative, ObjectFactored, Pomdp, RewardNoise, Step,
-};
+use crate::model::{ActionId, RewardNoise};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{Continuous, ContinuousCDF, Normal};
 use std::path::Path;
 use std::sync::Arc;
+
+pub use crate::model::object::RewardScale;
 
 /// Most objects a model may hold (an observation is a `u16` bit vector over a factor's objects).
 pub const MAX_OBJECTS: usize = 14;
@@ -43,26 +45,6 @@ pub const RIGHT: ActionId = 1;
 /// Action index of `Sense(t)`.
 pub const fn sense(t: usize) -> ActionId {
     2 + t
-}
-
-/// How the factors of `M_C` share the reward.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum RewardScale {
-    /// The paper's (spec 01): factor `i` earns `r_s / |C| + r_o[p'][count_i(p')]` plus noise.
-    #[default]
-    Split,
-    /// Ours: factor `i`'s whole reward, noise included, is multiplied by `B / B_i`, where
-    /// `B_i` is its one-step range and `B` the unfactored model's. Every factor then has the
-    /// same range `B`, so that `R_hat` compares policy classes, not reward scales.
-    Equal,
-}
-
-impl RewardScale {
-    /// The paper's split (the default, left out of JSON so older records read unchanged).
-    pub fn is_split(&self) -> bool {
-        matches!(self, Self::Split)
-    }
 }
 
 /// Parameters for generating instances (spec 01's defaults).
@@ -340,39 +322,10 @@ impl Instance {
         partition: &Partition,
         scale: RewardScale,
     ) -> Result<FactoredLineSense> {
-        if partition.objects() != self.objects {
-            return Err(Error::invalid(
-                "partition",
-                format!(
-                    "{partition} covers {} objects, but the instance has {}",
-                    partition.objects(),
-                    self.objects
-                ),
-            ));
-        }
-        let m = partition.len();
-        let factors = partition
-            .groups()
-            .iter()
-            .map(|g| {
-                let f = FactorModel::new(self.clone(), g.clone(), m);
-                match scale {
-                    RewardScale::Split => f,
-                    RewardScale::Equal => {
-                        let (lo, hi) = table_bounds(self, m, g.len());
-                        f.scaled(self.reward_range() / (hi - lo))
-                    }
-                }
-            })
-            .collect();
-        Ok(FactoredLineSense {
-            instance: self.clone(),
-            partition: partition.clone(),
-            factors,
-        })
+        object::Factorisation::new(self.clone(), partition, scale)
     }
 
-    fn sample_noise<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+    fn draw_noise<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         let a = self.noise_bound();
         if a == 0.0 {
             return 0.0;
@@ -401,85 +354,24 @@ fn table_bounds(inst: &Instance, m: usize, group_len: usize) -> (f64, f64) {
 }
 
 /// A state of a factor (or of the joint model): the agent cell and the cells of the factor's
-/// objects, in group order. Small and `Copy`, so exact computations can hold many.
-#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct CellState {
-    agent: u8,
-    len: u8,
-    cells: [u8; MAX_OBJECTS],
-}
+/// objects, in group order ([`FAR`] for an object abstracted away).
+pub type CellState = ObjState<u8>;
+/// The model of one factor `G_i` of `M_C`.
+pub type FactorModel = object::FactorModel<Instance>;
+/// The factored model `M_C` of one instance.
+pub type FactoredLineSense = object::Factorisation<Instance>;
+/// `M_C` assembled as one POMDP (the class of Theorem 1's left side).
+pub type ProductModel = object::ProductModel<Instance>;
+/// The joint model as an object-factored model, for OO-POMCP. Given the reading `z` of
+/// `Sense(t)`, its likelihood `[z_t = e_t] prod_{j != t} ((1 - rho)[z_j = e_j] + rho [z_j =
+/// z_t])` is a product over objects, so each object's Bayes update is exact. (A factor whose
+/// sensed object lies outside it shares one coin across its bits and is not object-factored.)
+pub type ObjectToy = object::ObjectModel<Instance>;
 
-impl CellState {
-    /// A state from the agent cell and the objects' cells.
-    pub fn new(agent: usize, cells: &[usize]) -> Self {
-        let mut c = [0u8; MAX_OBJECTS];
-        for (slot, &x) in c.iter_mut().zip(cells) {
-            *slot = x as u8;
-        }
-        Self {
-            agent: agent as u8,
-            len: cells.len() as u8,
-            cells: c,
-        }
-    }
-
-    /// The agent's cell.
-    pub fn agent(&self) -> usize {
-        self.agent as usize
-    }
-
-    /// The objects' cells in group order (`None` for an object abstracted away as far).
-    pub fn objects(&self) -> impl Iterator<Item = Option<usize>> + '_ {
-        self.cells[..self.len as usize]
-            .iter()
-            .map(|&c| (c != FAR).then_some(c as usize))
-    }
-
-    /// Bit `j` set when object `j` is in the agent's cell.
-    fn here_mask(&self) -> u16 {
-        self.cells[..self.len as usize]
-            .iter()
-            .enumerate()
-            .fold(
-                0,
-                |m, (j, &c)| if c == self.agent { m | (1 << j) } else { m },
-            )
-    }
-
-    fn count_at(&self, cell: u8) -> usize {
-        self.cells[..self.len as usize]
-            .iter()
-            .filter(|&&c| c == cell)
-            .count()
-    }
-}
-
-impl std::fmt::Debug for CellState {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "(p={};", self.agent)?;
-        for o in self.objects() {
-            match o {
-                Some(c) => write!(f, " {c}")?,
-                None => write!(f, " far")?,
-            }
-        }
-        write!(f, ")")
-    }
-}
-
-impl Serialize for CellState {
-    fn serialize<S: serde::Serializer>(&self, ser: S) -> std::result::Result<S::Ok, S::Error> {
-        #[derive(Serialize)]
-        struct Repr {
-            agent: usize,
-            objects: Vec<Option<usize>>,
-        }
-        Repr {
-            agent: self.agent(),
-            objects: self.objects().collect(),
-        }
-        .serialize(ser)
-    }
+/// A state from the agent cell and the objects' cells.
+pub fn cell_state(agent: usize, cells: &[usize]) -> CellState {
+    let c: Vec<u8> = cells.iter().map(|&x| x as u8).collect();
+    ObjState::new(agent as u8, &c)
 }
 
 fn next_cell(p: u8, a: ActionId, locations: usize) -> u8 {
@@ -490,126 +382,94 @@ fn next_cell(p: u8, a: ActionId, locations: usize) -> u8 {
     }
 }
 
-fn action_label(a: ActionId) -> String {
-    match a {
-        LEFT => "Left".into(),
-        RIGHT => "Right".into(),
-        t => format!("Sense({})", t - 2),
-    }
+/// Bit `j` set when object `j` of `cells` is in cell `p`.
+fn here_mask(p: u8, cells: &[u8]) -> u16 {
+    cells
+        .iter()
+        .enumerate()
+        .fold(0, |m, (j, &c)| if c == p { m | (1 << j) } else { m })
 }
 
-/// The model of one factor `G_i` of `M_C`.
-#[derive(Debug, Clone)]
-pub struct FactorModel {
-    inst: Arc<Instance>,
-    group: Vec<usize>,
-    m: usize,
-    /// Multiplies the whole reward, noise included ([`RewardScale`]; 1 for the paper's split).
-    scale: f64,
-    /// `rho^j` and `(1 - rho)^j` for `j = 0..=MAX_OBJECTS`, for observation probabilities.
-    pow_copy: [f64; MAX_OBJECTS + 1],
-    pow_own: [f64; MAX_OBJECTS + 1],
+/// `rho^j` or `(1 - rho)^j`, by repeated multiplication (as the tables of the first version).
+fn power(x: f64, j: usize) -> f64 {
+    (0..j).fold(1.0, |acc, _| acc * x)
 }
 
-impl FactorModel {
-    fn new(inst: Arc<Instance>, group: Vec<usize>, m: usize) -> Self {
-        let mut pow_copy = [1.0; MAX_OBJECTS + 1];
-        let mut pow_own = [1.0; MAX_OBJECTS + 1];
-        for j in 1..=MAX_OBJECTS {
-            pow_copy[j] = pow_copy[j - 1] * inst.rho;
-            pow_own[j] = pow_own[j - 1] * (1.0 - inst.rho);
-        }
-        Self {
-            inst,
-            group,
-            m,
-            scale: 1.0,
-            pow_copy,
-            pow_own,
-        }
-    }
-
-    fn scaled(mut self, scale: f64) -> Self {
-        self.scale = scale;
-        self
-    }
-
-    /// The objects of this factor.
-    pub fn group(&self) -> &[usize] {
-        &self.group
-    }
-
-    /// The instance this factor belongs to.
-    pub fn instance(&self) -> &Instance {
-        &self.inst
-    }
-
-    /// `|S_i| = L^{|G_i|}`: the object configurations of this factor.
-    pub fn object_configurations(&self) -> f64 {
-        (self.inst.locations as f64).powi(self.group.len() as i32)
-    }
-
-    /// Position in the group of the sensed object, if it belongs to this factor.
-    fn sensed_position(&self, a: ActionId) -> Option<Option<usize>> {
-        if a < 2 {
-            return None;
-        }
-        Some(self.group.iter().position(|&o| o == a - 2))
-    }
-}
-
-/// Replace every object farther than `remaining` cells from the agent by [`FAR`]: such an
-/// object can influence neither a reward nor a reading within `remaining` steps.
-fn abstract_far(s: &CellState, remaining: usize) -> CellState {
-    let mut out = *s;
-    let p = s.agent as isize;
-    for c in out.cells[..s.len as usize].iter_mut() {
-        if *c != FAR && (*c as isize - p).unsigned_abs() > remaining {
-            *c = FAR;
-        }
-    }
-    out
-}
-
-impl Pomdp for FactorModel {
-    type State = CellState;
+impl ObjectDomain for Instance {
+    type Known = u8;
     type Obs = u16;
 
+    fn num_objects(&self) -> usize {
+        self.objects
+    }
+    fn object_domain(&self, _j: usize) -> usize {
+        self.locations
+    }
     fn num_actions(&self) -> usize {
-        2 + self.inst.objects
+        2 + self.objects
     }
-
     fn discount(&self) -> f64 {
-        self.inst.gamma
+        self.gamma
     }
-
     fn action_name(&self, a: ActionId) -> String {
-        action_label(a)
+        match a {
+            LEFT => "Left".into(),
+            RIGHT => "Right".into(),
+            t => format!("Sense({})", t - 2),
+        }
     }
-}
-
-impl Explicit for FactorModel {
-    fn expected_reward(&self, s: &CellState, a: ActionId) -> f64 {
-        let p2 = next_cell(s.agent, a, self.inst.locations);
-        let k = s.count_at(p2);
-        (self.inst.r_s[p2 as usize] / self.m as f64 + self.inst.r_o[p2 as usize][k]) * self.scale
+    fn initial_known(&self) -> u8 {
+        self.start as u8
+    }
+    fn object_prior(&self, _j: usize) -> Vec<f64> {
+        vec![1.0 / self.locations as f64; self.locations]
+    }
+    /// `1 / L^|G|`, in one division.
+    fn prior_weight(&self, group: &[usize], _values: &[u8]) -> f64 {
+        1.0 / self.locations.pow(group.len() as u32) as f64
+    }
+    fn sample_object<R: Rng + ?Sized>(&self, _j: usize, rng: &mut R) -> u8 {
+        rng.random_range(0..self.locations) as u8
+    }
+    fn known_step(&self, p: &u8, a: ActionId) -> u8 {
+        next_cell(*p, a, self.locations)
+    }
+    fn deterministic(&self) -> bool {
+        true
+    }
+    fn shared_reward(&self, p: &u8, a: ActionId) -> f64 {
+        self.r_s[next_cell(*p, a, self.locations) as usize]
+    }
+    fn group_reward(&self, p: &u8, a: ActionId, _group: &[usize], values: &[u8]) -> f64 {
+        let p2 = next_cell(*p, a, self.locations);
+        self.r_o[p2 as usize][values.iter().filter(|&&c| c == p2).count()]
+    }
+    fn reward_bounds(&self, group: &[usize], factors: usize) -> (f64, f64) {
+        table_bounds(self, factors, group.len())
+    }
+    fn reward_noise(&self) -> Option<RewardNoise> {
+        Some(self.noise(1))
+    }
+    fn sample_noise<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        self.draw_noise(rng)
     }
 
-    fn transitions(&self, s: &CellState, a: ActionId, out: &mut Vec<(CellState, f64)>) {
+    fn observations(
+        &self,
+        p: &u8,
+        a: ActionId,
+        group: &[usize],
+        cells: &[u8],
+        out: &mut Vec<(u16, f64)>,
+    ) {
         out.clear();
-        let mut s2 = *s;
-        s2.agent = next_cell(s.agent, a, self.inst.locations);
-        out.push((s2, 1.0));
-    }
-
-    fn observations(&self, a: ActionId, next: &CellState, out: &mut Vec<(u16, f64)>) {
-        out.clear();
-        let Some(tpos) = self.sensed_position(a) else {
+        if a < 2 {
             out.push((0, 1.0));
             return;
-        };
-        let e = next.here_mask();
-        let full: u16 = ((1u32 << self.group.len()) - 1) as u16;
+        }
+        let tpos = group.iter().position(|&o| o == a - 2);
+        let e = here_mask(*p, cells);
+        let full: u16 = ((1u32 << group.len()) - 1) as u16;
         // Each bit in `free` independently keeps its own indicator (1 - rho) or copies the
         // reference bit `c` (rho); flipping it to `c` is the same as xor-ing it.
         let push_subsets = |free: u16, weight: f64, out: &mut Vec<(u16, f64)>| {
@@ -617,7 +477,7 @@ impl Explicit for FactorModel {
             let mut sub = free;
             loop {
                 let k = sub.count_ones() as usize;
-                let p = weight * self.pow_copy[k] * self.pow_own[nfree - k];
+                let p = weight * power(self.rho, k) * power(1.0 - self.rho, nfree - k);
                 if p > 0.0 {
                     out.push((e ^ sub, p));
                 }
@@ -630,8 +490,7 @@ impl Explicit for FactorModel {
         match tpos {
             Some(t) => {
                 // z_t is exact; bits that disagree with it may be copies of it.
-                let et = (e >> t) & 1;
-                let reference = if et == 1 { full } else { 0 };
+                let reference = if (e >> t) & 1 == 1 { full } else { 0 };
                 let free = (e ^ reference) & !(1 << t) & full;
                 push_subsets(free, 1.0, out);
             }
@@ -651,688 +510,76 @@ impl Explicit for FactorModel {
             }
         }
     }
-
-    fn observation_space(&self, a: ActionId) -> Vec<u16> {
-        (0..self.observation_count(a) as u32)
+    fn sample_observation<R: Rng + ?Sized>(
+        &self,
+        p: &u8,
+        a: ActionId,
+        group: &[usize],
+        cells: &[u8],
+        rng: &mut R,
+    ) -> u16 {
+        if a < 2 {
+            return 0;
+        }
+        let tpos = group.iter().position(|&o| o == a - 2);
+        let e = here_mask(*p, cells);
+        let reference = match tpos {
+            Some(t) => (e >> t) & 1 == 1,
+            None => rng.random_bool(0.5),
+        };
+        let mut z = e;
+        for j in 0..group.len() {
+            if Some(j) != tpos && rng.random_bool(self.rho) {
+                z = (z & !(1 << j)) | (u16::from(reference) << j);
+            }
+        }
+        z
+    }
+    fn observation_space(&self, a: ActionId, group: &[usize]) -> Vec<u16> {
+        (0..self.observation_count(a, group) as u32)
             .map(|z| z as u16)
             .collect()
     }
-
-    fn observation_count(&self, a: ActionId) -> u64 {
+    fn observation_count(&self, a: ActionId, group: &[usize]) -> u64 {
         if a < 2 {
             1
         } else {
-            1 << self.group.len()
+            1 << group.len()
         }
     }
-
-    fn initial_distribution(&self, out: &mut Vec<(CellState, f64)>) {
-        out.clear();
-        let l = self.inst.locations;
-        let g = self.group.len();
-        let total = l.pow(g as u32);
-        let p = 1.0 / total as f64;
-        let mut cells = vec![0usize; g];
-        for mut idx in 0..total {
-            for c in cells.iter_mut() {
-                *c = idx % l;
-                idx /= l;
-            }
-            out.push((CellState::new(self.inst.start, &cells), p));
-        }
-    }
-
-    fn reward_bounds(&self) -> (f64, f64) {
-        let (lo, hi) = table_bounds(&self.inst, self.m, self.group.len());
-        (lo * self.scale, hi * self.scale)
-    }
-
-    fn reward_noise(&self) -> Option<RewardNoise> {
-        let n = self.inst.noise(1);
-        Some(RewardNoise {
-            bound: n.bound * self.scale,
-            variance: n.variance * self.scale * self.scale,
-        })
-    }
-
-    fn deterministic_transitions(&self) -> bool {
-        true
-    }
-
-    /// An object farther than `remaining` cells from the agent can influence neither a reward
-    /// (which reads the agent's next cell) nor a reading (which reads the agent's cell) within
-    /// `remaining` steps, since the agent moves at most one cell a step.
-    fn abstract_state(&self, s: &CellState, remaining: usize) -> CellState {
-        abstract_far(s, remaining)
-    }
-}
-
-impl Generative for FactorModel {
-    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> CellState {
-        let cells: Vec<usize> = (0..self.group.len())
-            .map(|_| rng.random_range(0..self.inst.locations))
-            .collect();
-        CellState::new(self.inst.start, &cells)
-    }
-
-    fn step<R: Rng + ?Sized>(
-        &self,
-        s: &CellState,
-        a: ActionId,
-        rng: &mut R,
-    ) -> Step<CellState, u16> {
-        let mut next = *s;
-        next.agent = next_cell(s.agent, a, self.inst.locations);
-        let obs = match self.sensed_position(a) {
-            None => 0,
-            Some(tpos) => {
-                let e = next.here_mask();
-                let reference = match tpos {
-                    Some(t) => (e >> t) & 1 == 1,
-                    None => rng.random_bool(0.5),
-                };
-                let mut z = e;
-                for j in 0..self.group.len() {
-                    if Some(j) != tpos && rng.random_bool(self.inst.rho) {
-                        z = (z & !(1 << j)) | (u16::from(reference) << j);
-                    }
-                }
-                z
-            }
-        };
-        let reward = self.expected_reward(s, a) + self.inst.sample_noise(rng) * self.scale;
-        Step { next, obs, reward }
-    }
-}
-
-/// The factored model `M_C` of one instance.
-#[derive(Debug, Clone)]
-pub struct FactoredLineSense {
-    /// The instance.
-    pub instance: Arc<Instance>,
-    /// The factorisation.
-    pub partition: Partition,
-    factors: Vec<FactorModel>,
-}
-
-impl Factored for FactoredLineSense {
-    type Factor = FactorModel;
-    fn factors(&self) -> &[FactorModel] {
-        &self.factors
-    }
-}
-
-/// The factored model `M_C` assembled as one POMDP: the product of its factors, sharing the
-/// agent cell and the action. A state holds every object's cell (in object order); a reading
-/// is every factor's bits placed at its objects' positions; the reward is the sum of the factor
-/// rewards. A policy tree over this model chooses one action sequence for all factors from all
-/// their readings, so `sup_pi |Q_pi - Q_hat_pi|` on it is exactly the left side of Theorem 1 for
-/// `M_C` (with one group it is the joint model itself).
-#[derive(Debug, Clone)]
-pub struct ProductModel {
-    factors: Vec<FactorModel>,
-    inst: Arc<Instance>,
-}
-
-impl ProductModel {
-    /// The product of the factors of `M_C`.
-    pub fn new(fm: &FactoredLineSense) -> Self {
-        Self {
-            factors: fm.factors.clone(),
-            inst: fm.instance.clone(),
-        }
-    }
-
-    fn project(&self, s: &CellState, f: &FactorModel) -> CellState {
-        let mut c = [0u8; MAX_OBJECTS];
-        for (k, &o) in f.group.iter().enumerate() {
-            c[k] = s.cells[o];
-        }
-        CellState {
-            agent: s.agent,
-            len: f.group.len() as u8,
-            cells: c,
-        }
-    }
-
-    fn place(f: &FactorModel, z: u16) -> u16 {
-        f.group
+    fn place(&self, group: &[usize], z: u16) -> u16 {
+        group
             .iter()
             .enumerate()
             .fold(0, |acc, (k, &o)| acc | (((z >> k) & 1) << o))
     }
-}
-
-impl Pomdp for ProductModel {
-    type State = CellState;
-    type Obs = u16;
-    fn num_actions(&self) -> usize {
-        2 + self.inst.objects
+    fn merge(&self, a: u16, b: u16) -> u16 {
+        a | b
     }
-    fn discount(&self) -> f64 {
-        self.inst.gamma
+    fn no_reading(&self) -> u16 {
+        0
     }
-    fn action_name(&self, a: ActionId) -> String {
-        action_label(a)
-    }
-}
-
-impl Explicit for ProductModel {
-    fn expected_reward(&self, s: &CellState, a: ActionId) -> f64 {
-        self.factors
-            .iter()
-            .map(|f| f.expected_reward(&self.project(s, f), a))
-            .sum()
-    }
-    fn transitions(&self, s: &CellState, a: ActionId, out: &mut Vec<(CellState, f64)>) {
-        out.clear();
-        let mut t = *s;
-        t.agent = next_cell(s.agent, a, self.inst.locations);
-        out.push((t, 1.0));
-    }
-    fn observations(&self, a: ActionId, next: &CellState, out: &mut Vec<(u16, f64)>) {
-        out.clear();
-        out.push((0, 1.0));
-        if a < 2 {
-            return;
-        }
-        let mut part = Vec::new();
-        for f in &self.factors {
-            f.observations(a, &self.project(next, f), &mut part);
-            let prev = std::mem::take(out);
-            for &(z0, p0) in &prev {
-                for &(z, p) in &part {
-                    out.push((z0 | Self::place(f, z), p0 * p));
-                }
-            }
-        }
-        out.sort_unstable_by_key(|x| x.0);
-    }
-    fn observation_space(&self, a: ActionId) -> Vec<u16> {
-        let count = if a < 2 { 1u32 } else { 1 << self.inst.objects };
-        (0..count).map(|z| z as u16).collect()
-    }
-    fn initial_distribution(&self, out: &mut Vec<(CellState, f64)>) {
-        let joint = FactorModel::new(self.inst.clone(), (0..self.inst.objects).collect(), 1);
-        joint.initial_distribution(out);
-    }
-    fn reward_bounds(&self) -> (f64, f64) {
-        self.factors.iter().fold((0.0, 0.0), |(lo, hi), f| {
-            let (a, b) = f.reward_bounds();
-            (lo + a, hi + b)
-        })
-    }
-    /// Each factor draws its own noise, so the product's is their sum.
-    fn reward_noise(&self) -> Option<RewardNoise> {
-        // Written as (sum of scales) x (one draw's) so that unit scales give `draws x` exactly.
-        let one = self.inst.noise(1);
-        let s1: f64 = self.factors.iter().map(|f| f.scale).sum();
-        let s2: f64 = self.factors.iter().map(|f| f.scale * f.scale).sum();
-        Some(RewardNoise {
-            bound: s1 * one.bound,
-            variance: s2 * one.variance,
-        })
-    }
-    fn deterministic_transitions(&self) -> bool {
-        true
-    }
-    fn abstract_state(&self, s: &CellState, remaining: usize) -> CellState {
-        // Every factor's rewards and readings look only at the agent's cells, so the far-object
-        // abstraction of the factors applies to their product.
-        abstract_far(s, remaining)
-    }
-}
-
-impl Generative for ProductModel {
-    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> CellState {
-        let cells: Vec<usize> = (0..self.inst.objects)
-            .map(|_| rng.random_range(0..self.inst.locations))
-            .collect();
-        CellState::new(self.inst.start, &cells)
-    }
-    fn step<R: Rng + ?Sized>(
-        &self,
-        s: &CellState,
-        a: ActionId,
-        rng: &mut R,
-    ) -> Step<CellState, u16> {
-        let mut obs = 0;
-        let mut reward = 0.0;
-        for f in &self.factors {
-            let st = f.step(&self.project(s, f), a, rng);
-            obs |= Self::place(f, st.obs);
-            reward += st.reward;
-        }
-        let mut next = *s;
-        next.agent = next_cell(s.agent, a, self.inst.locations);
-        Step { next, obs, reward }
-    }
-}
-
-/// The joint model (one group) as an object-factored model, for OO-POMCP. Given the reading
-/// `z` of `Sense(t)`, its likelihood `[z_t = e_t] prod_{j != t} ((1 - rho)[z_j = e_j] + rho [z_j
-/// = z_t])` is a product over objects, so each object's Bayes update is exact. (A factor whose
-/// sensed object lies outside it shares one coin across its bits and is not object-factored,
-/// hence this wrapper takes the joint model only.)
-#[derive(Debug, Clone)]
-pub struct ObjectToy {
-    model: FactorModel,
-}
-
-impl ObjectToy {
-    /// The joint model of an instance.
-    pub fn new(inst: Arc<Instance>) -> Self {
-        let n = inst.objects;
-        Self {
-            model: FactorModel::new(inst, (0..n).collect(), 1),
-        }
-    }
-
-    /// The underlying one-group factor model (for exact computations).
-    pub fn model(&self) -> &FactorModel {
-        &self.model
-    }
-}
-
-impl Pomdp for ObjectToy {
-    type State = CellState;
-    type Obs = u16;
-    fn num_actions(&self) -> usize {
-        self.model.num_actions()
-    }
-    fn discount(&self) -> f64 {
-        self.model.discount()
-    }
-    fn action_name(&self, a: ActionId) -> String {
-        action_label(a)
-    }
-}
-
-impl Generative for ObjectToy {
-    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> CellState {
-        self.model.initial_state(rng)
-    }
-    fn step<R: Rng + ?Sized>(
-        &self,
-        s: &CellState,
-        a: ActionId,
-        rng: &mut R,
-    ) -> Step<CellState, u16> {
-        self.model.step(s, a, rng)
-    }
-}
-
-impl ObjectFactored for ObjectToy {
-    fn num_objects(&self) -> usize {
-        self.model.group.len()
-    }
-    fn object_domain(&self, _j: usize) -> usize {
-        self.model.inst.locations
-    }
-    fn object_value(&self, s: &CellState, j: usize) -> usize {
-        s.cells[j] as usize
-    }
-    fn with_object(&self, s: &CellState, j: usize, v: usize) -> CellState {
-        let mut t = *s;
-        t.cells[j] = v as u8;
-        t
-    }
-    fn object_prior(&self, _j: usize) -> Vec<f64> {
-        let l = self.model.inst.locations;
-        vec![1.0 / l as f64; l]
-    }
-    fn object_transition(
-        &self,
-        _s: &CellState,
-        _a: ActionId,
-        _j: usize,
-        v: usize,
-    ) -> Vec<(usize, f64)> {
-        vec![(v, 1.0)]
-    }
-    fn object_likelihood(&self, next: &CellState, a: ActionId, o: &u16, j: usize, v: usize) -> f64 {
+    fn object_likelihood(&self, p: &u8, a: ActionId, o: &u16, j: usize, v: u8) -> f64 {
         if a < 2 {
             return 1.0;
         }
         let t = a - 2;
-        let here = u16::from(v == next.agent as usize);
+        let here = u16::from(v == *p);
         let zj = (o >> j) & 1;
         if j == t {
             return if zj == here { 1.0 } else { 0.0 };
         }
         let zt = (o >> t) & 1;
-        let rho = self.model.inst.rho;
-        (if zj == here { 1.0 - rho } else { 0.0 }) + if zj == zt { rho } else { 0.0 }
+        (if zj == here { 1.0 - self.rho } else { 0.0 }) + if zj == zt { self.rho } else { 0.0 }
     }
-    fn known_step(&self, s: &CellState, a: ActionId) -> CellState {
-        let mut t = *s;
-        t.agent = next_cell(s.agent, a, self.model.inst.locations);
-        t
-    }
-}
-
-/// The joint (ground) model, written directly from spec 01's formulas, state by state and
-/// observation by observation. It is slow and exists as an oracle: [`FactorModel`] with one
-/// group must agree with it exactly.
-#[derive(Debug, Clone)]
-pub struct JointModel {
-    inst: Arc<Instance>,
-}
-
-impl JointModel {
-    /// The joint model of an instance.
-    pub fn new(inst: Arc<Instance>) -> Self {
-        Self { inst }
-    }
-}
-
-impl Pomdp for JointModel {
-    type State = CellState;
-    type Obs = u16;
-    fn num_actions(&self) -> usize {
-        2 + self.inst.objects
-    }
-    fn discount(&self) -> f64 {
-        self.inst.gamma
-    }
-}
-
-impl Explicit for JointModel {
-    fn expected_reward(&self, s: &CellState, a: ActionId) -> f64 {
-        let p2 = match a {
-            LEFT => s.agent().saturating_sub(1),
-            RIGHT => (s.agent() + 1).min(self.inst.locations - 1),
-            _ => s.agent(),
-        };
-        let count = s.objects().filter(|&x| x == Some(p2)).count();
-        self.inst.r_s[p2] + self.inst.r_o[p2][count]
-    }
-
-    fn transitions(&self, s: &CellState, a: ActionId, out: &mut Vec<(CellState, f64)>) {
-        out.clear();
-        let p2 = match a {
-            LEFT => s.agent().saturating_sub(1),
-            RIGHT => (s.agent() + 1).min(self.inst.locations - 1),
-            _ => s.agent(),
-        };
-        let cells: Vec<usize> = s.objects().map(|x| x.unwrap_or(FAR as usize)).collect();
-        out.push((CellState::new(p2, &cells), 1.0));
-    }
-
-    fn observations(&self, a: ActionId, next: &CellState, out: &mut Vec<(u16, f64)>) {
-        out.clear();
-        if a < 2 {
-            out.push((0, 1.0));
-            return;
-        }
-        let t = a - 2;
-        let n = self.inst.objects;
-        let rho = self.inst.rho;
-        let e: Vec<bool> = next.objects().map(|x| x == Some(next.agent())).collect();
-        for z in 0..(1u32 << n) {
-            let bit = |j: usize| (z >> j) & 1 == 1;
-            if bit(t) != e[t] {
-                continue;
-            }
-            let mut p = 1.0;
-            for j in (0..n).filter(|&j| j != t) {
-                let own = if bit(j) == e[j] { 1.0 - rho } else { 0.0 };
-                let copy = if bit(j) == bit(t) { rho } else { 0.0 };
-                p *= own + copy;
-            }
-            if p > 0.0 {
-                out.push((z as u16, p));
+    /// An object farther than `remaining` cells from the agent can influence neither a reward
+    /// (which reads the agent's next cell) nor a reading (which reads the agent's cell) within
+    /// `remaining` steps, since the agent moves at most one cell a step.
+    fn abstract_values(&self, p: &u8, _group: &[usize], cells: &mut [u8], remaining: usize) {
+        for c in cells.iter_mut() {
+            if *c != FAR && (*c as isize - *p as isize).unsigned_abs() > remaining {
+                *c = FAR;
             }
         }
-    }
-
-    fn observation_space(&self, a: ActionId) -> Vec<u16> {
-        let count = if a < 2 { 1 } else { 1u32 << self.inst.objects };
-        (0..count).map(|z| z as u16).collect()
-    }
-
-    fn initial_distribution(&self, out: &mut Vec<(CellState, f64)>) {
-        let f = FactorModel::new(self.inst.clone(), (0..self.inst.objects).collect(), 1);
-        f.initial_distribution(out);
-    }
-
-    fn reward_bounds(&self) -> (f64, f64) {
-        table_bounds(&self.inst, 1, self.inst.objects)
-    }
-    fn reward_noise(&self) -> Option<RewardNoise> {
-        Some(self.inst.noise(1))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::check::{check_model, CheckConfig};
-    use crate::rng::{stream, Purpose};
-
-    fn instance(n: usize, l: usize, seed: u64) -> Arc<Instance> {
-        let p = GenParams {
-            objects: n,
-            locations: l,
-            ..GenParams::default()
-        };
-        Arc::new(Instance::generate(&p, &mut stream(seed, Purpose::Instance, &[0])).unwrap())
-    }
-
-    fn all_states(model: &impl Explicit<State = CellState>) -> Vec<CellState> {
-        let mut init = Vec::new();
-        model.initial_distribution(&mut init);
-        init.into_iter().map(|(s, _)| s).collect()
-    }
-
-    #[test]
-    fn one_group_reproduces_the_joint_model() {
-        for seed in 0..3 {
-            let inst = instance(3, 5, seed);
-            let joint = JointModel::new(inst.clone());
-            let fm = inst.factored(&Partition::canonical(3, 1).unwrap()).unwrap();
-            let factor = &fm.factors()[0];
-            let (mut t1, mut t2, mut o1, mut o2) = (vec![], vec![], vec![], vec![]);
-            for base in all_states(factor) {
-                for p in 0..inst.locations {
-                    let cells: Vec<usize> = base.objects().map(|x| x.unwrap()).collect();
-                    let s = CellState::new(p, &cells);
-                    for a in 0..factor.num_actions() {
-                        assert_eq!(factor.expected_reward(&s, a), joint.expected_reward(&s, a));
-                        factor.transitions(&s, a, &mut t1);
-                        joint.transitions(&s, a, &mut t2);
-                        assert_eq!(t1, t2);
-                        factor.observations(a, &t1[0].0, &mut o1);
-                        joint.observations(a, &t1[0].0, &mut o2);
-                        o1.sort_by_key(|x| x.0);
-                        assert_eq!(o1.len(), o2.len(), "state {s:?} action {a}");
-                        for (x, y) in o1.iter().zip(&o2) {
-                            assert_eq!(x.0, y.0);
-                            assert!((x.1 - y.1).abs() < 1e-12);
-                        }
-                    }
-                }
-            }
-            assert_eq!(factor.reward_bounds(), joint.reward_bounds());
-        }
-    }
-
-    /// Outside-factor sensing against the formula `1/2 sum_c prod_j ((1-rho)[z_j=e_j] + rho[z_j=c])`.
-    #[test]
-    fn outside_sense_matches_the_coin_formula() {
-        let inst = instance(4, 4, 9);
-        let fm = inst
-            .factored(&Partition::parse("0,1,2/3", 4).unwrap())
-            .unwrap();
-        let f = &fm.factors()[0];
-        let rho = inst.rho;
-        let mut out = vec![];
-        for s in all_states(f) {
-            f.observations(sense(3), &s, &mut out);
-            let e: Vec<bool> = s.objects().map(|x| x == Some(s.agent())).collect();
-            let total: f64 = out.iter().map(|x| x.1).sum();
-            assert!((total - 1.0).abs() < 1e-12);
-            for z in 0..8u16 {
-                let mut p = 0.0;
-                for c in [false, true] {
-                    let mut q = 0.5;
-                    for (j, &ej) in e.iter().enumerate() {
-                        let zj = (z >> j) & 1 == 1;
-                        q *= (if zj == ej { 1.0 - rho } else { 0.0 })
-                            + (if zj == c { rho } else { 0.0 });
-                    }
-                    p += q;
-                }
-                let got = out.iter().find(|x| x.0 == z).map_or(0.0, |x| x.1);
-                assert!((got - p).abs() < 1e-12, "z={z} state {s:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn every_factorisation_passes_the_model_checker() {
-        let inst = instance(4, 6, 3);
-        for m in 1..=4 {
-            let fm = inst.factored(&Partition::canonical(4, m).unwrap()).unwrap();
-            for (i, f) in fm.factors().iter().enumerate() {
-                let mut rng = stream(11, Purpose::Validation, &[m as u64, i as u64]);
-                let cfg = CheckConfig {
-                    probe_states: 6,
-                    samples_per_pair: 3000,
-                    ..CheckConfig::default()
-                };
-                let report = check_model(f, &cfg, &mut rng).unwrap();
-                assert!(report.passed(), "m={m} factor {i}: {:?}", report.failures);
-                assert!(report.comparisons > 50);
-            }
-        }
-    }
-
-    /// The checker must catch a wrong model: here observation probabilities are reported for a
-    /// different rho than the one sampled with.
-    #[test]
-    fn model_checker_catches_a_mismatch() {
-        struct Skewed(FactorModel, FactorModel);
-        impl Pomdp for Skewed {
-            type State = CellState;
-            type Obs = u16;
-            fn num_actions(&self) -> usize {
-                self.0.num_actions()
-            }
-            fn discount(&self) -> f64 {
-                0.9
-            }
-        }
-        impl Explicit for Skewed {
-            fn expected_reward(&self, s: &CellState, a: ActionId) -> f64 {
-                self.0.expected_reward(s, a)
-            }
-            fn transitions(&self, s: &CellState, a: ActionId, out: &mut Vec<(CellState, f64)>) {
-                self.0.transitions(s, a, out)
-            }
-            fn observations(&self, a: ActionId, n: &CellState, out: &mut Vec<(u16, f64)>) {
-                self.1.observations(a, n, out)
-            }
-            fn observation_space(&self, a: ActionId) -> Vec<u16> {
-                self.0.observation_space(a)
-            }
-            fn initial_distribution(&self, out: &mut Vec<(CellState, f64)>) {
-                self.0.initial_distribution(out)
-            }
-            fn reward_bounds(&self) -> (f64, f64) {
-                self.0.reward_bounds()
-            }
-        }
-        impl Generative for Skewed {
-            fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> CellState {
-                // Start on top of object 0 so sense readings are informative.
-                let s = self.0.initial_state(rng);
-                let cells: Vec<usize> = s.objects().map(|x| x.unwrap()).collect();
-                CellState::new(cells[0], &cells)
-            }
-            fn step<R: Rng + ?Sized>(
-                &self,
-                s: &CellState,
-                a: ActionId,
-                rng: &mut R,
-            ) -> Step<CellState, u16> {
-                self.0.step(s, a, rng)
-            }
-        }
-        let inst = instance(2, 3, 1);
-        let mut other = (*inst).clone();
-        other.rho = 0.2;
-        let a = inst.factored(&Partition::canonical(2, 1).unwrap()).unwrap();
-        let b = Arc::new(other)
-            .factored(&Partition::canonical(2, 1).unwrap())
-            .unwrap();
-        let skewed = Skewed(a.factors()[0].clone(), b.factors()[0].clone());
-        let mut rng = stream(5, Purpose::Validation, &[]);
-        let report = check_model(&skewed, &CheckConfig::default(), &mut rng).unwrap();
-        assert!(!report.passed());
-    }
-
-    #[test]
-    fn abstraction_only_hides_far_objects() {
-        let inst = instance(3, 10, 2);
-        let fm = inst.factored(&Partition::canonical(3, 1).unwrap()).unwrap();
-        let f = &fm.factors()[0];
-        let s = CellState::new(5, &[5, 7, 1]);
-        let a = f.abstract_state(&s, 2);
-        let cells: Vec<Option<usize>> = a.objects().collect();
-        assert_eq!(cells, vec![Some(5), Some(7), None]);
-        assert_eq!(
-            f.abstract_state(&a, 1).objects().collect::<Vec<_>>(),
-            vec![Some(5), None, None]
-        );
-    }
-
-    #[test]
-    fn instance_validation_names_the_field() {
-        let mut inst = (*instance(2, 4, 0)).clone();
-        inst.r_o[1].pop();
-        let e = inst.validate().unwrap_err().to_string();
-        assert!(e.contains("r_o[1]"), "{e}");
-        let mut inst = (*instance(2, 4, 0)).clone();
-        inst.start = 9;
-        assert!(inst
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("start = 9"));
-        let mut inst = (*instance(2, 4, 0)).clone();
-        inst.gamma = 1.0;
-        assert!(inst.validate().unwrap_err().to_string().contains("gamma"));
-    }
-
-    /// A saved instance loads back bit for bit, so a run on the file repeats the original.
-    #[test]
-    fn json_round_trip_is_exact() {
-        for seed in 0..20 {
-            let inst = instance(4, 10, seed);
-            let text = serde_json::to_string(&*inst).unwrap();
-            let back: Instance = serde_json::from_str(&text).unwrap();
-            assert_eq!(&back, &*inst);
-        }
-    }
-
-    #[test]
-    fn reward_range_is_below_the_a_priori_range() {
-        let inst = instance(4, 10, 0);
-        // By hand from the instance's tables: every cell and count, plus the noise band.
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for l in 0..inst.locations {
-            for k in 0..=inst.objects {
-                lo = lo.min(inst.r_s[l] + inst.r_o[l][k]);
-                hi = hi.max(inst.r_s[l] + inst.r_o[l][k]);
-            }
-        }
-        let expected = hi - lo + 2.0 * inst.noise_trunc;
-        assert!(
-            (inst.reward_range() - expected).abs() < 1e-12,
-            "{} vs {expected}",
-            inst.reward_range()
-        );
-        assert!(expected <= 1.0 + 40.0 + 0.6 + 1e-12, "{expected}");
     }
 }

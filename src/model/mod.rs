@@ -18,6 +18,7 @@
 
 pub mod at_belief;
 pub mod check;
+pub mod object;
 pub mod partition;
 
 use rand::Rng;

@@ -77,3 +77,4 @@ pub fn max_per_draw(f: &[Vec<f64>], signs: &rademacher::rademacher::SignDraws) -
         })
         .collect()
 }
+pub mod toy_oracle;

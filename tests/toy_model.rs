@@ -1,0 +1,237 @@
+//! The toy domain: the derived factor, product and joint models against spec 01's formulas
+//! (the oracle in `common/toy_oracle.rs`), the model checker, abstraction and instance files.
+
+mod common;
+
+use common::toy_oracle::JointModel;
+use rademacher::domains::line_sense::{
+    cell_state, sense, CellState, FactorModel, GenParams, Instance, FAR,
+};
+use rademacher::model::check::{check_model, CheckConfig};
+use rademacher::model::partition::Partition;
+use rademacher::model::{ActionId, Explicit, Factored, Generative, Pomdp, Step};
+use rademacher::rng::{stream, Purpose};
+use rand::Rng;
+use std::sync::Arc;
+
+fn instance(n: usize, l: usize, seed: u64) -> Arc<Instance> {
+    let p = GenParams {
+        objects: n,
+        locations: l,
+        ..GenParams::default()
+    };
+    Arc::new(Instance::generate(&p, &mut stream(seed, Purpose::Instance, &[0])).unwrap())
+}
+
+fn all_states(model: &impl Explicit<State = CellState>) -> Vec<CellState> {
+    let mut init = Vec::new();
+    model.initial_distribution(&mut init);
+    init.into_iter().map(|(s, _)| s).collect()
+}
+
+#[test]
+fn one_group_reproduces_the_joint_model() {
+    for seed in 0..3 {
+        let inst = instance(3, 5, seed);
+        let joint = JointModel::new(inst.clone());
+        let fm = inst.factored(&Partition::canonical(3, 1).unwrap()).unwrap();
+        let factor = &fm.factors()[0];
+        let (mut t1, mut t2, mut o1, mut o2) = (vec![], vec![], vec![], vec![]);
+        for base in all_states(factor) {
+            for p in 0..inst.locations {
+                let cells: Vec<usize> = base.values().iter().map(|&x| x as usize).collect();
+                let s = cell_state(p, &cells);
+                for a in 0..factor.num_actions() {
+                    assert_eq!(factor.expected_reward(&s, a), joint.expected_reward(&s, a));
+                    factor.transitions(&s, a, &mut t1);
+                    joint.transitions(&s, a, &mut t2);
+                    assert_eq!(t1, t2);
+                    factor.observations(a, &t1[0].0, &mut o1);
+                    joint.observations(a, &t1[0].0, &mut o2);
+                    o1.sort_by_key(|x| x.0);
+                    assert_eq!(o1.len(), o2.len(), "state {s:?} action {a}");
+                    for (x, y) in o1.iter().zip(&o2) {
+                        assert_eq!(x.0, y.0);
+                        assert!((x.1 - y.1).abs() < 1e-12);
+                    }
+                }
+            }
+        }
+        assert_eq!(factor.reward_bounds(), joint.reward_bounds());
+    }
+}
+
+/// Outside-factor sensing against the formula `1/2 sum_c prod_j ((1-rho)[z_j=e_j] + rho[z_j=c])`.
+#[test]
+fn outside_sense_matches_the_coin_formula() {
+    let inst = instance(4, 4, 9);
+    let fm = inst
+        .factored(&Partition::parse("0,1,2/3", 4).unwrap())
+        .unwrap();
+    let f = &fm.factors()[0];
+    let rho = inst.rho;
+    let mut out = vec![];
+    for s in all_states(f) {
+        f.observations(sense(3), &s, &mut out);
+        let e: Vec<bool> = s.values().iter().map(|&x| x == *s.known()).collect();
+        let total: f64 = out.iter().map(|x| x.1).sum();
+        assert!((total - 1.0).abs() < 1e-12);
+        for z in 0..8u16 {
+            let mut p = 0.0;
+            for c in [false, true] {
+                let mut q = 0.5;
+                for (j, &ej) in e.iter().enumerate() {
+                    let zj = (z >> j) & 1 == 1;
+                    q *= (if zj == ej { 1.0 - rho } else { 0.0 })
+                        + (if zj == c { rho } else { 0.0 });
+                }
+                p += q;
+            }
+            let got = out.iter().find(|x| x.0 == z).map_or(0.0, |x| x.1);
+            assert!((got - p).abs() < 1e-12, "z={z} state {s:?}");
+        }
+    }
+}
+
+#[test]
+fn every_factorisation_passes_the_model_checker() {
+    let inst = instance(4, 6, 3);
+    for m in 1..=4 {
+        let fm = inst.factored(&Partition::canonical(4, m).unwrap()).unwrap();
+        for (i, f) in fm.factors().iter().enumerate() {
+            let mut rng = stream(11, Purpose::Validation, &[m as u64, i as u64]);
+            let cfg = CheckConfig {
+                probe_states: 6,
+                samples_per_pair: 3000,
+                ..CheckConfig::default()
+            };
+            let report = check_model(f, &cfg, &mut rng).unwrap();
+            assert!(report.passed(), "m={m} factor {i}: {:?}", report.failures);
+            assert!(report.comparisons > 50);
+        }
+    }
+}
+
+/// The checker must catch a wrong model: here observation probabilities are reported for a
+/// different rho than the one sampled with.
+#[test]
+fn model_checker_catches_a_mismatch() {
+    struct Skewed(FactorModel, FactorModel);
+    impl Pomdp for Skewed {
+        type State = CellState;
+        type Obs = u16;
+        fn num_actions(&self) -> usize {
+            self.0.num_actions()
+        }
+        fn discount(&self) -> f64 {
+            0.9
+        }
+    }
+    impl Explicit for Skewed {
+        fn expected_reward(&self, s: &CellState, a: ActionId) -> f64 {
+            self.0.expected_reward(s, a)
+        }
+        fn transitions(&self, s: &CellState, a: ActionId, out: &mut Vec<(CellState, f64)>) {
+            self.0.transitions(s, a, out)
+        }
+        fn observations(&self, a: ActionId, n: &CellState, out: &mut Vec<(u16, f64)>) {
+            self.1.observations(a, n, out)
+        }
+        fn observation_space(&self, a: ActionId) -> Vec<u16> {
+            self.0.observation_space(a)
+        }
+        fn initial_distribution(&self, out: &mut Vec<(CellState, f64)>) {
+            self.0.initial_distribution(out)
+        }
+        fn reward_bounds(&self) -> (f64, f64) {
+            self.0.reward_bounds()
+        }
+    }
+    impl Generative for Skewed {
+        fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> CellState {
+            // Start on top of object 0 so sense readings are informative.
+            let s = self.0.initial_state(rng);
+            let cells: Vec<usize> = s.values().iter().map(|&x| x as usize).collect();
+            cell_state(cells[0], &cells)
+        }
+        fn step<R: Rng + ?Sized>(
+            &self,
+            s: &CellState,
+            a: ActionId,
+            rng: &mut R,
+        ) -> Step<CellState, u16> {
+            self.0.step(s, a, rng)
+        }
+    }
+    let inst = instance(2, 3, 1);
+    let mut other = (*inst).clone();
+    other.rho = 0.2;
+    let a = inst.factored(&Partition::canonical(2, 1).unwrap()).unwrap();
+    let b = Arc::new(other)
+        .factored(&Partition::canonical(2, 1).unwrap())
+        .unwrap();
+    let skewed = Skewed(a.factors()[0].clone(), b.factors()[0].clone());
+    let mut rng = stream(5, Purpose::Validation, &[]);
+    let report = check_model(&skewed, &CheckConfig::default(), &mut rng).unwrap();
+    assert!(!report.passed());
+}
+
+#[test]
+fn abstraction_only_hides_far_objects() {
+    let inst = instance(3, 10, 2);
+    let fm = inst.factored(&Partition::canonical(3, 1).unwrap()).unwrap();
+    let f = &fm.factors()[0];
+    let s = cell_state(5, &[5, 7, 1]);
+    let a = f.abstract_state(&s, 2);
+    assert_eq!(a.values(), &[5, 7, FAR]);
+    assert_eq!(f.abstract_state(&a, 1).values(), &[5, FAR, FAR]);
+}
+
+#[test]
+fn instance_validation_names_the_field() {
+    let mut inst = (*instance(2, 4, 0)).clone();
+    inst.r_o[1].pop();
+    let e = inst.validate().unwrap_err().to_string();
+    assert!(e.contains("r_o[1]"), "{e}");
+    let mut inst = (*instance(2, 4, 0)).clone();
+    inst.start = 9;
+    assert!(inst
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("start = 9"));
+    let mut inst = (*instance(2, 4, 0)).clone();
+    inst.gamma = 1.0;
+    assert!(inst.validate().unwrap_err().to_string().contains("gamma"));
+}
+
+/// A saved instance loads back bit for bit, so a run on the file repeats the original.
+#[test]
+fn json_round_trip_is_exact() {
+    for seed in 0..20 {
+        let inst = instance(4, 10, seed);
+        let text = serde_json::to_string(&*inst).unwrap();
+        let back: Instance = serde_json::from_str(&text).unwrap();
+        assert_eq!(&back, &*inst);
+    }
+}
+
+#[test]
+fn reward_range_is_below_the_a_priori_range() {
+    let inst = instance(4, 10, 0);
+    // By hand from the instance's tables: every cell and count, plus the noise band.
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for l in 0..inst.locations {
+        for k in 0..=inst.objects {
+            lo = lo.min(inst.r_s[l] + inst.r_o[l][k]);
+            hi = hi.max(inst.r_s[l] + inst.r_o[l][k]);
+        }
+    }
+    let expected = hi - lo + 2.0 * inst.noise_trunc;
+    assert!(
+        (inst.reward_range() - expected).abs() < 1e-12,
+        "{} vs {expected}",
+        inst.reward_range()
+    );
+    assert!(expected <= 1.0 + 40.0 + 0.6 + 1e-12, "{expected}");
+}
