@@ -128,7 +128,11 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
 
 fn planners(c: &mut Criterion) {
     bench_domain(c, "Tiger", &Tiger::default());
-    bench_domain(c, "RS(11,11)", &RockSample::new(11, 11, false, 0).unwrap());
+    bench_domain(
+        c,
+        "RS(11,11)",
+        &RockSample::new(11, 11, false, 0).unwrap().joint_model(),
+    );
 }
 
 criterion_group! {

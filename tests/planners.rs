@@ -1,16 +1,22 @@
 //! Planners and their domains: model checks, the factored belief update against the joint Bayes
 //! update, reproducibility, deprivation handling, and Tiger against its exact optimum.
 
-use rademacher::domains::rock_sample::{RockSample, CHECK, EAST, NORTH, SAMPLE};
+use rademacher::domains::rock_sample::{Robot, RockSample, CHECK, EAST, NORTH, SAMPLE};
 use rademacher::domains::tiger::Tiger;
 use rademacher::model::check::{check_model, CheckConfig};
-use rademacher::model::{Explicit, Generative, ObjectFactored, Pomdp};
+use rademacher::model::object::{ObjectDomain, ObjectModel};
+use rademacher::model::{Explicit, Generative, ObjectFactored};
 use rademacher::planner::belief::Factored;
 use rademacher::planner::episode::run_trials;
 use rademacher::planner::{Budget, PlannerKind, SearchParams};
 use rademacher::rng::{stream, Purpose};
 use rademacher::stats::mean_se;
 use rand::RngExt;
+
+/// The derived joint Rock Sample model.
+fn rs(m: usize, n: usize, joint: bool, seed: u64) -> ObjectModel<RockSample> {
+    RockSample::new(m, n, joint, seed).unwrap().joint_model()
+}
 
 #[test]
 fn domains_pass_the_model_checker() {
@@ -23,14 +29,14 @@ fn domains_pass_the_model_checker() {
     let r = check_model(&Tiger::default(), &cfg, &mut rng).unwrap();
     assert!(r.passed(), "tiger: {:?}", r.failures);
     for (m, n, joint) in [(7, 8, false), (5, 3, true), (4, 2, false)] {
-        let rs = RockSample::new(m, n, joint, 3).unwrap();
+        let model = rs(m, n, joint, 3);
         let cfg = CheckConfig {
             probe_states: 6,
             max_walk: 6,
             samples_per_pair: 3000,
             ..CheckConfig::default()
         };
-        let r = check_model(&rs, &cfg, &mut rng).unwrap();
+        let r = check_model(&model, &cfg, &mut rng).unwrap();
         assert!(
             r.passed(),
             "RS({m},{n}) joint={joint}: {:?}",
@@ -70,7 +76,8 @@ fn fixed_layouts_and_bad_sizes() {
 #[test]
 fn factored_update_equals_joint_bayes() {
     for joint in [false, true] {
-        let m = RockSample::new(5, 4, joint, 9).unwrap();
+        let m = rs(5, 4, joint, 9);
+        let size = m.model().domain().size();
         let mut rng = stream(2, Purpose::Validation, &[joint as u64]);
         let mut init = Vec::new();
         m.initial_distribution(&mut init);
@@ -85,7 +92,7 @@ fn factored_update_equals_joint_bayes() {
             }
             m.legal_actions(&truth, &mut legal);
             let a = legal[rng.random_range(0..legal.len())];
-            if a == EAST && truth.x as usize + 1 == m.size() {
+            if a == EAST && truth.known().x as usize + 1 == size {
                 continue; // keep the episode going
             }
             let step = m.step(&truth, a, &mut rng);
@@ -109,7 +116,7 @@ fn factored_update_equals_joint_bayes() {
                     .map(|j| fact.marginals[j][m.object_value(s, j)])
                     .product();
                 assert!((p - q).abs() < 1e-12, "joint={joint}: {p} vs {q} at {s:?}");
-                assert_eq!((s.x, s.y), (fact.known.x, fact.known.y));
+                assert_eq!(s.known(), fact.known.known());
             }
         }
     }
@@ -124,7 +131,7 @@ fn params(sims: u64, depth: usize, ucb: f64) -> SearchParams {
 
 #[test]
 fn trials_do_not_depend_on_the_thread_count() {
-    let m = RockSample::new(5, 3, false, 1).unwrap();
+    let m = rs(5, 3, false, 1);
     for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
         let run = |threads| {
             rayon::ThreadPoolBuilder::new()
@@ -148,7 +155,7 @@ fn trials_do_not_depend_on_the_thread_count() {
 /// count the deprivations and keep going, while OO-POMCP's exact belief is never deprived.
 #[test]
 fn pomcp_survives_particle_deprivation() {
-    let m = RockSample::new(7, 8, true, 0).unwrap();
+    let m = rs(7, 8, true, 0);
     let mut p = params(50, 20, 20.0);
     p.particles = 50;
     p.reinvigorate_to = 20;
@@ -182,7 +189,7 @@ fn tiger_planners_against_the_optimum() {
 
 #[test]
 fn rock_sample_rewards_and_legal_actions() {
-    let m = RockSample::new(7, 8, false, 0).unwrap();
+    let m = rs(7, 8, false, 0);
     let mut rng = stream(4, Purpose::Validation, &[]);
     let mut s = m.initial_state(&mut rng);
     let mut legal = Vec::new();
@@ -193,10 +200,10 @@ fn rock_sample_rewards_and_legal_actions() {
     for _ in 0..2 {
         s = m.step(&s, 2, &mut rng).next;
     }
-    assert_eq!((s.x, s.y), (0, 1));
+    assert_eq!((s.known().x, s.known().y), (0, 1));
     m.legal_actions(&s, &mut legal);
     assert!(legal.contains(&SAMPLE));
-    let good = s.good >> 1 & 1 == 1;
+    let good = s.values()[1] == 1;
     let first = m.step(&s, SAMPLE, &mut rng);
     assert_eq!(first.reward, if good { 10.0 } else { -10.0 });
     assert_eq!(
@@ -209,8 +216,7 @@ fn rock_sample_rewards_and_legal_actions() {
     let far = m.object_likelihood(&s, CHECK + 3, &1, 3, 1);
     assert!(near > far && far > 0.5);
     // Exiting east pays 10 and ends the episode.
-    let mut e = s;
-    e.x = 6;
+    let e = s.with_known(Robot { x: 6, ..*s.known() });
     let out = m.step(&e, EAST, &mut rng);
     assert_eq!(out.reward, 10.0);
     assert!(m.is_terminal(&out.next));

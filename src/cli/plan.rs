@@ -169,7 +169,14 @@ pub fn run(a: PlanArgs) -> Result<()> {
             let mut m =
                 RockSample::new(size, rocks, a.domain == DomainArg::JointRocksample, a.seed)?;
             m.set_gamma(a.gamma)?;
-            go(&m, &a, kind, budget, Some((size, rocks)), (200, 30))
+            go(
+                &m.joint_model(),
+                &a,
+                kind,
+                budget,
+                Some((size, rocks)),
+                (200, 30),
+            )
         }
     }
 }

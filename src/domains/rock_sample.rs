@@ -13,16 +13,29 @@
 //! - `gamma = 0.95`. RS(7,8) and RS(11,11) use the standard layouts; other sizes draw rocks at
 //!   distinct cells (never the start, `(0, m/2)`) from a seed.
 //!
-//! Objects are the rocks (0 bad, 1 good); the robot's cell is the known part.
+//! Stated once as an [`ObjectDomain`]: the rocks are the objects (0 bad, 1 good); the robot's
+//! cell and whether it has exited are the known part. The models are derived
+//! ([`crate::model::object`]); [`RockSample::joint_model`] is the one the planners use.
+//!
+//! **`M_C` for Rock Sample** (a partition of the rocks):
+//! - factor `i` holds the robot and its own rocks; sampling one of its rocks pays that rock's
+//!   +10 or -10 to it alone, and the exit reward (+10) is split evenly over the factors;
+//! - a check of a rock outside the factor gives no reading in that factor (reading 0); a joint
+//!   check reads the factor's own rocks only;
+//! - the product model combines the readings (a single check: the one factor that holds the
+//!   rock; a joint check: every factor's bits).
 //!
 //! ## References
 //! - Smith, Simmons (2004), *Heuristic search value iteration for POMDPs*.
 //! - Silver, Veness (2010), *Monte-Carlo planning in large POMDPs* (the rock layouts).
 
 use crate::error::{Error, Result};
-use crate::model::{ActionId, Explicit, Generative, ObjectFactored, Pomdp, Step};
+use crate::model::object::{ObjState, ObjectDomain, ObjectModel};
+use crate::model::ActionId;
 use crate::rng::{stream, Purpose};
 use rand::{Rng, RngExt};
+use serde::Serialize;
+use std::sync::Arc;
 
 /// Most rocks (the rock qualities are a `u32` bit set; a joint reading is a `2^n` vector).
 pub const MAX_ROCKS: usize = 16;
@@ -39,18 +52,22 @@ pub const SAMPLE: ActionId = 4;
 /// The first check action.
 pub const CHECK: ActionId = 5;
 
-/// A state: the robot's cell, the good rocks as a bit set, and whether the robot has exited.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct RsState {
-    /// Robot column.
+/// The known part: the robot's cell, and whether it has exited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub struct Robot {
+    /// Column.
     pub x: u8,
-    /// Robot row.
+    /// Row.
     pub y: u8,
-    /// Bit `i` set when rock `i` is good.
-    pub good: u32,
     /// The robot has left the grid.
     pub exited: bool,
 }
+
+/// A state of a derived Rock Sample model: the robot and its rocks' qualities (1 good).
+pub type RsState = ObjState<Robot>;
+
+/// Marks a joint check's reading; the low bits are the rocks read good.
+pub const JOINT_READING: u64 = 1 << 32;
 
 /// Rock Sample, or Joint Rock Sample when `joint`.
 #[derive(Debug, Clone)]
@@ -181,54 +198,17 @@ impl RockSample {
         self.joint
     }
 
-    fn cell(&self, s: &RsState) -> usize {
-        s.y as usize * self.size + s.x as usize
+    /// The derived joint model, for the planners.
+    pub fn joint_model(self) -> ObjectModel<Self> {
+        ObjectModel::new(Arc::new(self))
     }
 
-    fn rock_here(&self, s: &RsState) -> Option<usize> {
-        self.rock_at[self.cell(s)].map(|r| r as usize)
+    fn cell(&self, r: &Robot) -> usize {
+        r.y as usize * self.size + r.x as usize
     }
 
-    /// Robot motion (known part). Moving east off the grid exits.
-    fn moved(&self, s: &RsState, a: ActionId) -> RsState {
-        let mut t = *s;
-        match a {
-            NORTH if (s.y as usize) + 1 < self.size => t.y += 1,
-            SOUTH if s.y > 0 => t.y -= 1,
-            WEST if s.x > 0 => t.x -= 1,
-            EAST if (s.x as usize) + 1 == self.size => t.exited = true,
-            EAST => t.x += 1,
-            _ => {}
-        }
-        t
-    }
-
-    fn reward(&self, s: &RsState, a: ActionId) -> f64 {
-        if s.exited {
-            return 0.0;
-        }
-        match a {
-            EAST if (s.x as usize) + 1 == self.size => 10.0,
-            SAMPLE => match self.rock_here(s) {
-                Some(i) if s.good >> i & 1 == 1 => 10.0,
-                Some(_) => -10.0,
-                None => 0.0,
-            },
-            _ => 0.0,
-        }
-    }
-
-    fn next_state(&self, s: &RsState, a: ActionId) -> RsState {
-        if s.exited {
-            return *s;
-        }
-        let mut t = self.moved(s, a);
-        if a == SAMPLE {
-            if let Some(i) = self.rock_here(s) {
-                t.good &= !(1 << i);
-            }
-        }
-        t
+    fn rock_here(&self, r: &Robot) -> Option<usize> {
+        self.rock_at[self.cell(r)].map(|i| i as usize)
     }
 
     /// Which rocks action `a` reads: `None` for a non-check.
@@ -243,23 +223,42 @@ impl RockSample {
         })
     }
 
-    /// Observation codes: 0 none; single check 1 good / 2 bad; joint check `1 + reads-good bits`.
-    fn obs_code(&self, reads_good: u32, single: bool) -> u64 {
-        if single {
-            if reads_good & 1 == 1 {
-                1
-            } else {
-                2
-            }
+    /// The group's rocks that `a` reads, as `(position in group, rock)`.
+    fn read_by(&self, a: ActionId, r: &Robot, group: &[usize]) -> Vec<(usize, usize)> {
+        match self.checked(a).filter(|_| !r.exited) {
+            None => Vec::new(),
+            Some(range) => group
+                .iter()
+                .enumerate()
+                .filter(|(_, j)| range.contains(j))
+                .map(|(k, &j)| (k, j))
+                .collect(),
+        }
+    }
+
+    /// The reading whose reads-good bits are `bits`, in the order of [`Self::read_by`] (for a
+    /// joint check, that is group order).
+    fn code(&self, bits: u64) -> u64 {
+        if self.joint {
+            JOINT_READING | bits
+        } else if bits & 1 == 1 {
+            1
         } else {
-            1 + reads_good as u64
+            2
         }
     }
 }
 
-impl Pomdp for RockSample {
-    type State = RsState;
+impl ObjectDomain for RockSample {
+    type Known = Robot;
     type Obs = u64;
+
+    fn num_objects(&self) -> usize {
+        self.rocks.len()
+    }
+    fn object_domain(&self, _j: usize) -> usize {
+        2
+    }
     fn num_actions(&self) -> usize {
         if self.joint {
             CHECK + 1
@@ -281,203 +280,163 @@ impl Pomdp for RockSample {
             c => format!("Check({})", c - CHECK),
         }
     }
-}
-
-impl Generative for RockSample {
-    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> RsState {
-        let good =
-            (0..self.rocks.len()).fold(
-                0u32,
-                |g, i| if rng.random_bool(0.5) { g | 1 << i } else { g },
-            );
-        RsState {
+    fn initial_known(&self) -> Robot {
+        Robot {
             x: self.start.0,
             y: self.start.1,
-            good,
             exited: false,
         }
-    }
-
-    fn step<R: Rng + ?Sized>(&self, s: &RsState, a: ActionId, rng: &mut R) -> Step<RsState, u64> {
-        let reward = self.reward(s, a);
-        let next = self.next_state(s, a);
-        let obs = match (s.exited, self.checked(a)) {
-            (false, Some(range)) => {
-                let acc = &self.accuracy[self.cell(&next)];
-                let single = range.len() == 1;
-                let base = range.start;
-                let mut reads = 0u32;
-                for i in range {
-                    let truth = next.good >> i & 1 == 1;
-                    let read = if rng.random_bool(acc[i]) {
-                        truth
-                    } else {
-                        !truth
-                    };
-                    if read {
-                        reads |= 1 << (i - base);
-                    }
-                }
-                self.obs_code(reads, single)
-            }
-            _ => 0,
-        };
-        Step { next, obs, reward }
-    }
-
-    fn is_terminal(&self, s: &RsState) -> bool {
-        s.exited
-    }
-
-    /// The rollout heuristic: sample a rock that is good in the simulated state, else head
-    /// east to the exit. It reads the simulated state, as rollout policies do; it is not a
-    /// policy the agent could follow.
-    fn preferred_action<R: Rng + ?Sized>(
-        &self,
-        s: &RsState,
-        legal: &[ActionId],
-        _rng: &mut R,
-    ) -> Option<ActionId> {
-        match self.rock_here(s) {
-            Some(i) if s.good >> i & 1 == 1 && legal.contains(&SAMPLE) => Some(SAMPLE),
-            _ => legal.contains(&EAST).then_some(EAST),
-        }
-    }
-
-    /// Flip one rock's quality.
-    fn perturb<R: Rng + ?Sized>(&self, s: &RsState, rng: &mut R) -> Option<RsState> {
-        let mut t = *s;
-        t.good ^= 1 << rng.random_range(0..self.rocks.len());
-        Some(t)
-    }
-
-    fn legal_actions(&self, s: &RsState, out: &mut Vec<ActionId>) {
-        out.clear();
-        if s.exited {
-            return;
-        }
-        if (s.y as usize) + 1 < self.size {
-            out.push(NORTH);
-        }
-        out.push(EAST);
-        if s.y > 0 {
-            out.push(SOUTH);
-        }
-        if s.x > 0 {
-            out.push(WEST);
-        }
-        if self.rock_here(s).is_some() {
-            out.push(SAMPLE);
-        }
-        out.extend(CHECK..self.num_actions());
-    }
-}
-
-impl Explicit for RockSample {
-    fn expected_reward(&self, s: &RsState, a: ActionId) -> f64 {
-        self.reward(s, a)
-    }
-    fn transitions(&self, s: &RsState, a: ActionId, out: &mut Vec<(RsState, f64)>) {
-        out.clear();
-        out.push((self.next_state(s, a), 1.0));
-    }
-    fn observations(&self, a: ActionId, next: &RsState, out: &mut Vec<(u64, f64)>) {
-        out.clear();
-        let Some(range) = self.checked(a).filter(|_| !next.exited) else {
-            out.push((0, 1.0));
-            return;
-        };
-        let acc = &self.accuracy[self.cell(next)];
-        let single = range.len() == 1;
-        let base = range.start;
-        let k = range.len();
-        for reads in 0..(1u32 << k) {
-            let mut p = 1.0;
-            for i in range.clone() {
-                let truth = next.good >> i & 1 == 1;
-                let read = reads >> (i - base) & 1 == 1;
-                p *= if read == truth { acc[i] } else { 1.0 - acc[i] };
-            }
-            if p > 0.0 {
-                out.push((self.obs_code(reads, single), p));
-            }
-        }
-    }
-    fn observation_space(&self, a: ActionId) -> Vec<u64> {
-        match self.checked(a) {
-            None => vec![0],
-            Some(r) if r.len() == 1 => vec![1, 2],
-            Some(r) => (1..=(1u64 << r.len())).collect(),
-        }
-    }
-    fn observation_count(&self, a: ActionId) -> u64 {
-        match self.checked(a) {
-            None => 1,
-            Some(r) if r.len() == 1 => 2,
-            Some(r) => 1 << r.len(),
-        }
-    }
-    fn initial_distribution(&self, out: &mut Vec<(RsState, f64)>) {
-        out.clear();
-        let n = self.rocks.len();
-        let p = 0.5f64.powi(n as i32);
-        for good in 0..(1u32 << n) {
-            out.push((
-                RsState {
-                    x: self.start.0,
-                    y: self.start.1,
-                    good,
-                    exited: false,
-                },
-                p,
-            ));
-        }
-    }
-    fn reward_bounds(&self) -> (f64, f64) {
-        (-10.0, 10.0)
-    }
-    fn deterministic_transitions(&self) -> bool {
-        true
-    }
-}
-
-impl ObjectFactored for RockSample {
-    fn num_objects(&self) -> usize {
-        self.rocks.len()
-    }
-    fn object_domain(&self, _j: usize) -> usize {
-        2
-    }
-    fn object_value(&self, s: &RsState, j: usize) -> usize {
-        (s.good >> j & 1) as usize
-    }
-    fn with_object(&self, s: &RsState, j: usize, v: usize) -> RsState {
-        let mut t = *s;
-        t.good = (t.good & !(1 << j)) | ((v as u32) << j);
-        t
     }
     fn object_prior(&self, _j: usize) -> Vec<f64> {
         vec![0.5, 0.5]
     }
-    fn object_transition(&self, s: &RsState, a: ActionId, j: usize, v: usize) -> Vec<(usize, f64)> {
-        if a == SAMPLE && !s.exited && self.rock_here(s) == Some(j) {
-            vec![(0, 1.0)]
+    fn sample_object<R: Rng + ?Sized>(&self, _j: usize, rng: &mut R) -> u8 {
+        u8::from(rng.random_bool(0.5))
+    }
+    /// Moving east off the grid exits; after that nothing moves.
+    fn known_step(&self, r: &Robot, a: ActionId) -> Robot {
+        let mut t = *r;
+        if r.exited {
+            return t;
+        }
+        match a {
+            NORTH if (r.y as usize) + 1 < self.size => t.y += 1,
+            SOUTH if r.y > 0 => t.y -= 1,
+            WEST if r.x > 0 => t.x -= 1,
+            EAST if (r.x as usize) + 1 == self.size => t.exited = true,
+            EAST => t.x += 1,
+            _ => {}
+        }
+        t
+    }
+    /// Sampling a rock turns it bad.
+    fn object_transition(&self, r: &Robot, a: ActionId, j: usize, v: u8, out: &mut Vec<(u8, f64)>) {
+        out.clear();
+        let sampled = a == SAMPLE && !r.exited && self.rock_here(r) == Some(j);
+        out.push((if sampled { 0 } else { v }, 1.0));
+    }
+    fn deterministic(&self) -> bool {
+        true
+    }
+    /// The exit reward, split over the factors.
+    fn shared_reward(&self, r: &Robot, a: ActionId) -> f64 {
+        if !r.exited && a == EAST && (r.x as usize) + 1 == self.size {
+            10.0
         } else {
-            vec![(v, 1.0)]
+            0.0
         }
     }
-    fn object_likelihood(&self, next: &RsState, a: ActionId, o: &u64, j: usize, v: usize) -> f64 {
+    /// Sampling one of the group's rocks: +10 if good, -10 if bad.
+    fn group_reward(&self, r: &Robot, a: ActionId, group: &[usize], values: &[u8]) -> f64 {
+        if r.exited || a != SAMPLE {
+            return 0.0;
+        }
+        match self
+            .rock_here(r)
+            .and_then(|i| group.iter().position(|&j| j == i))
+        {
+            Some(k) if values[k] == 1 => 10.0,
+            Some(_) => -10.0,
+            None => 0.0,
+        }
+    }
+    fn reward_bounds(&self, group: &[usize], factors: usize) -> (f64, f64) {
+        let exit = 10.0 / factors as f64;
+        if group.is_empty() {
+            (0.0, exit)
+        } else {
+            (-10.0, exit.max(10.0))
+        }
+    }
+    /// A check reads each of the group's rocks it aims at correctly with probability
+    /// `(1 + 2^(-d/20)) / 2`; other rocks give no reading.
+    fn observations(
+        &self,
+        next: &Robot,
+        a: ActionId,
+        group: &[usize],
+        values: &[u8],
+        out: &mut Vec<(u64, f64)>,
+    ) {
+        out.clear();
+        let read = self.read_by(a, next, group);
+        if read.is_empty() {
+            out.push((0, 1.0));
+            return;
+        }
+        let acc = &self.accuracy[self.cell(next)];
+        for bits in 0..(1u64 << read.len()) {
+            let mut p = 1.0;
+            for (i, &(k, j)) in read.iter().enumerate() {
+                let truth = values[k] == 1;
+                let good = bits >> i & 1 == 1;
+                p *= if good == truth { acc[j] } else { 1.0 - acc[j] };
+            }
+            if p > 0.0 {
+                out.push((self.code(bits), p));
+            }
+        }
+    }
+    fn sample_observation<R: Rng + ?Sized>(
+        &self,
+        next: &Robot,
+        a: ActionId,
+        group: &[usize],
+        values: &[u8],
+        rng: &mut R,
+    ) -> u64 {
+        let read = self.read_by(a, next, group);
+        if read.is_empty() {
+            return 0;
+        }
+        let acc = &self.accuracy[self.cell(next)];
+        let mut bits = 0u64;
+        for (i, &(k, j)) in read.iter().enumerate() {
+            let truth = values[k] == 1;
+            let good = if rng.random_bool(acc[j]) {
+                truth
+            } else {
+                !truth
+            };
+            bits |= u64::from(good) << i;
+        }
+        self.code(bits)
+    }
+    fn observation_space(&self, a: ActionId, group: &[usize]) -> Vec<u64> {
+        let Some(range) = self.checked(a) else {
+            return vec![0];
+        };
+        let k = group.iter().filter(|j| range.contains(j)).count();
+        match (self.joint, k) {
+            (_, 0) => vec![0],
+            (false, _) => vec![1, 2],
+            (true, k) => (0..1u64 << k).map(|b| JOINT_READING | b).collect(),
+        }
+    }
+    /// A joint check's bits move from group positions to rock indices.
+    fn place(&self, group: &[usize], z: u64) -> u64 {
+        if z & JOINT_READING == 0 {
+            return z;
+        }
+        group
+            .iter()
+            .enumerate()
+            .fold(JOINT_READING, |acc, (k, &j)| acc | ((z >> k) & 1) << j)
+    }
+    fn merge(&self, a: u64, b: u64) -> u64 {
+        a | b
+    }
+    fn no_reading(&self) -> u64 {
+        0
+    }
+    fn object_likelihood(&self, next: &Robot, a: ActionId, o: &u64, j: usize, v: u8) -> f64 {
         let Some(range) = self.checked(a).filter(|_| !next.exited) else {
             return 1.0;
         };
         if !range.contains(&j) || *o == 0 {
             return 1.0;
         }
-        let read_good = if range.len() == 1 {
-            *o == 1
-        } else {
-            (*o - 1) >> j & 1 == 1
-        };
+        let read_good = if self.joint { o >> j & 1 == 1 } else { *o == 1 };
         let acc = self.accuracy[self.cell(next)][j];
         if read_good == (v == 1) {
             acc
@@ -485,13 +444,48 @@ impl ObjectFactored for RockSample {
             1.0 - acc
         }
     }
-    fn known_step(&self, s: &RsState, a: ActionId) -> RsState {
-        if s.exited {
-            *s
-        } else {
-            let mut t = self.moved(s, a);
-            t.good = s.good;
-            t
+    fn is_terminal(&self, r: &Robot) -> bool {
+        r.exited
+    }
+    /// Moves that stay on the grid (or exit east), Sample on a rock's cell, and the checks.
+    fn legal_actions(&self, r: &Robot, out: &mut Vec<ActionId>) {
+        out.clear();
+        if r.exited {
+            return;
         }
+        if (r.y as usize) + 1 < self.size {
+            out.push(NORTH);
+        }
+        out.push(EAST);
+        if r.y > 0 {
+            out.push(SOUTH);
+        }
+        if r.x > 0 {
+            out.push(WEST);
+        }
+        if self.rock_here(r).is_some() {
+            out.push(SAMPLE);
+        }
+        out.extend(CHECK..self.num_actions());
+    }
+    /// The rollout heuristic: sample a rock that is good in the simulated state, else head
+    /// east to the exit. It reads the simulated state, as rollout policies do; it is not a
+    /// policy the agent could follow.
+    fn preferred_action<R: Rng + ?Sized>(
+        &self,
+        r: &Robot,
+        values: &[u8],
+        legal: &[ActionId],
+        _rng: &mut R,
+    ) -> Option<ActionId> {
+        match self.rock_here(r) {
+            Some(i) if values[i] == 1 && legal.contains(&SAMPLE) => Some(SAMPLE),
+            _ => legal.contains(&EAST).then_some(EAST),
+        }
+    }
+    /// Flip one rock's quality.
+    fn perturb<R: Rng + ?Sized>(&self, values: &mut [u8], rng: &mut R) -> bool {
+        values[rng.random_range(0..values.len())] ^= 1;
+        true
     }
 }

@@ -271,7 +271,8 @@ pub trait ObjectDomain: Sync + Send {
         out.clear();
         out.extend(0..self.num_actions());
     }
-    /// A rollout heuristic that reads the (simulated) state, for the joint model.
+    /// A rollout heuristic that reads the (simulated) state; `values` holds every object, by
+    /// index (it is offered for the joint model only).
     fn preferred_action<R: Rng + ?Sized>(
         &self,
         _k: &Self::Known,
@@ -517,8 +518,13 @@ impl<D: ObjectDomain> Generative for FactorModel<D> {
         legal: &[ActionId],
         rng: &mut R,
     ) -> Option<ActionId> {
-        self.domain
-            .preferred_action(s.known(), s.values(), legal, rng)
+        // The heuristic reads objects by index, so it is offered for the joint model only.
+        (self.group.len() == self.domain.num_objects())
+            .then(|| {
+                self.domain
+                    .preferred_action(s.known(), s.values(), legal, rng)
+            })
+            .flatten()
     }
     fn perturb<R: Rng + ?Sized>(&self, s: &Self::State, rng: &mut R) -> Option<Self::State> {
         let mut t = *s;
@@ -801,6 +807,39 @@ impl<D: ObjectDomain> Generative for ObjectModel<D> {
     }
     fn perturb<R: Rng + ?Sized>(&self, s: &Self::State, rng: &mut R) -> Option<Self::State> {
         self.model.perturb(s, rng)
+    }
+}
+
+impl<D: ObjectDomain> Explicit for ObjectModel<D> {
+    fn expected_reward(&self, s: &Self::State, a: ActionId) -> f64 {
+        self.model.expected_reward(s, a)
+    }
+    fn transitions(&self, s: &Self::State, a: ActionId, out: &mut Vec<(Self::State, f64)>) {
+        self.model.transitions(s, a, out)
+    }
+    fn observations(&self, a: ActionId, next: &Self::State, out: &mut Vec<(D::Obs, f64)>) {
+        self.model.observations(a, next, out)
+    }
+    fn observation_space(&self, a: ActionId) -> Vec<D::Obs> {
+        self.model.observation_space(a)
+    }
+    fn observation_count(&self, a: ActionId) -> u64 {
+        self.model.observation_count(a)
+    }
+    fn initial_distribution(&self, out: &mut Vec<(Self::State, f64)>) {
+        self.model.initial_distribution(out)
+    }
+    fn reward_bounds(&self) -> (f64, f64) {
+        self.model.reward_bounds()
+    }
+    fn reward_noise(&self) -> Option<RewardNoise> {
+        self.model.reward_noise()
+    }
+    fn deterministic_transitions(&self) -> bool {
+        self.model.deterministic_transitions()
+    }
+    fn abstract_state(&self, s: &Self::State, remaining: usize) -> Self::State {
+        self.model.abstract_state(s, remaining)
     }
 }
 
