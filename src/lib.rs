@@ -28,6 +28,7 @@ pub mod bound;
 pub mod cli;
 pub mod domains;
 pub mod error;
+pub mod experiment;
 pub mod io;
 pub mod kernels;
 pub mod model;

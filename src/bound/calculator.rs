@@ -147,7 +147,7 @@ pub fn from_estimate(rec: &EstimateRecord, params: &BoundParams) -> Result<Vec<B
                 let cells = rec
                     .instances
                     .get(u.instance)
-                    .map(|i| i.locations as f64)
+                    .map(|i| i.known_configurations())
                     .ok_or_else(|| {
                         Error::invalid(
                             "estimate record",

@@ -3,9 +3,10 @@
 
 use crate::domains::line_sense::{GenParams, Instance};
 use crate::error::{Error, Result};
+use crate::experiment::{DomainSpec, RockSampleParams};
 use crate::model::partition::Partition;
 use crate::rademacher::estimate::generate_instances;
-use clap::Args;
+use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 /// Parse a count (a whole number `>= 0`).
@@ -30,6 +31,83 @@ pub fn number(s: &str) -> std::result::Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         _ => Err(format!("'{s}' is not a finite number")),
+    }
+}
+
+/// Parse Rock Sample's `M,N` (grid side, rocks).
+pub fn size(text: &str) -> std::result::Result<(usize, usize), String> {
+    let bad =
+        || format!("'{text}' is not M,N: allowed two whole numbers, grid side and rocks, like 4,4");
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    match parts.as_slice() {
+        [m, n] => Ok((m.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?)),
+        _ => Err(bad()),
+    }
+}
+
+/// The domains an analysis runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DomainName {
+    /// The paper's Appendix B toy (objects on a line).
+    Toy,
+    /// Rock Sample RS(m, n); the rocks are the objects.
+    Rocksample,
+}
+
+/// Which domain an analysis runs on.
+#[derive(Debug, Clone, Args)]
+pub struct DomainArgs {
+    /// The domain.
+    #[arg(long, value_enum, default_value = "toy")]
+    pub domain: DomainName,
+    /// Rock Sample's grid side and rock count, `m,n`, with --domain rocksample [default: 4,4].
+    #[arg(long, value_name = "M,N", value_parser = size)]
+    pub size: Option<(usize, usize)>,
+}
+
+impl DomainArgs {
+    /// The instances of a run: the toy's from `model` (generated or read), or the one Rock
+    /// Sample layout (seeded by `seed` for sizes without a standard layout); the generation
+    /// parameters and the instance file, if any.
+    pub fn resolve(
+        &self,
+        model: &ModelArgs,
+        count: Option<usize>,
+        default_count: usize,
+        seed: u64,
+    ) -> Result<(Vec<DomainSpec>, Option<GenParams>, Option<String>)> {
+        match self.domain {
+            DomainName::Toy => {
+                if let Some((m, n)) = self.size {
+                    return Err(Error::invalid(
+                        "--size",
+                        format!(
+                            "{m},{n} is Rock Sample's; the toy takes --objects and --locations"
+                        ),
+                    ));
+                }
+                let (inst, gen, file) = model.resolve(count, default_count, seed)?;
+                Ok((inst.into_iter().map(DomainSpec::Toy).collect(), gen, file))
+            }
+            DomainName::Rocksample => {
+                model.reject_for("rocksample")?;
+                if let Some(n) = count.filter(|&n| n != 1) {
+                    return Err(Error::range(
+                        "--instances",
+                        n,
+                        "1 with --domain rocksample (one layout)",
+                    ));
+                }
+                let (size, rocks) = self.size.unwrap_or((4, 4));
+                let spec = DomainSpec::rock_sample(RockSampleParams {
+                    size,
+                    rocks,
+                    joint: false,
+                    layout_seed: seed,
+                })?;
+                Ok((vec![spec], None, None))
+            }
+        }
     }
 }
 
@@ -64,6 +142,27 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
+    /// An error if any toy flag is given for another domain (a flag is never silently ignored).
+    pub fn reject_for(&self, domain: &str) -> Result<()> {
+        let given = [
+            ("--instance", self.instance.is_some()),
+            ("--objects", self.objects.is_some()),
+            ("--locations", self.locations.is_some()),
+            ("--gamma", self.gamma.is_some()),
+            ("--rho", self.rho.is_some()),
+            ("--noise-sd", self.noise_sd.is_some()),
+            ("--noise-trunc", self.noise_trunc.is_some()),
+            ("--bonus-scale", self.bonus_scale.is_some()),
+        ];
+        match given.iter().find(|(_, g)| *g) {
+            Some((flag, _)) => Err(Error::invalid(
+                *flag,
+                format!("is a toy-domain flag; --domain {domain} does not take it"),
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Generation parameters from the flags and the defaults.
     pub fn gen_params(&self) -> Result<GenParams> {
         let d = GenParams::default();

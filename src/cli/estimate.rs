@@ -1,12 +1,12 @@
 //! `rademacher estimate`: the empirical Rademacher complexity table and JSON.
 
-use super::args::{count, seed, FactorArgs, ModelArgs};
-use crate::domains::line_sense::RewardScale;
+use super::args::{count, seed, DomainArgs, FactorArgs, ModelArgs};
 use crate::io::write_json_atomic;
+use crate::model::object::RewardScale;
 use crate::policy_tree::TreeDistribution;
 use crate::rademacher::estimate::{
-    export_samples, load_record, run as run_estimate, EstimateParams, EstimateRecord, RunOptions,
-    SupMode, DEFAULT_MAX_NODES,
+    export_samples, load_record, run_specs as run_estimate, EstimateParams, EstimateRecord,
+    RunOptions, SupMode, DEFAULT_MAX_NODES,
 };
 use crate::rademacher::SigmaMode;
 use anyhow::{Context, Result};
@@ -95,16 +95,20 @@ pub struct EstimateArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Model parameters.
+    /// The domain.
+    #[command(flatten)]
+    pub domain: DomainArgs,
+    /// Model parameters (the toy's).
     #[command(flatten)]
     pub model: ModelArgs,
 }
 
 /// Run `rademacher estimate`.
 pub fn run(a: EstimateArgs) -> Result<()> {
-    let objects = a.model.objects()?;
+    let (instances, generation, instance_file) =
+        a.domain.resolve(&a.model, a.instances, 20, a.seed)?;
+    let objects = instances[0].num_objects()?;
     let parts = a.factorisations.partitions(objects)?;
-    let (instances, generation, instance_file) = a.model.resolve(a.instances, 20, a.seed)?;
     let params = EstimateParams {
         samples: a.samples,
         sigma: match a.sigma {

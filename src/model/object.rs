@@ -129,7 +129,7 @@ pub trait ObjectDomain: Sync + Send {
     /// The known part of a state.
     type Known: Copy + Eq + Hash + Ord + Debug + Send + Sync + Serialize;
     /// A reading (of a group, or placed into the joint reading).
-    type Obs: Copy + Eq + Hash + Ord + Debug + Send + Sync;
+    type Obs: Copy + Eq + Hash + Ord + Debug + Send + Sync + Serialize;
 
     /// Number of objects.
     fn num_objects(&self) -> usize;

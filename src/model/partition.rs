@@ -83,6 +83,19 @@ impl Partition {
 
     /// Parse `"0,1/2/3"` and validate it against `n` objects.
     pub fn parse(text: &str, n: usize) -> Result<Self> {
+        let listed: Vec<usize> = text
+            .split(['/', ','])
+            .filter_map(|t| t.trim().parse().ok())
+            .collect();
+        if let Some(&o) = listed.iter().find(|&&o| o >= n) {
+            return Err(Error::invalid(
+                "partition",
+                format!(
+                    "'{text}' names object {o}, but the model has {n} (objects 0..={}, each exactly once)",
+                    n.saturating_sub(1)
+                ),
+            ));
+        }
         let p = Self::parse_any(text)?;
         if p.n != n {
             let mut missing: Vec<usize> = (0..n).filter(|o| !p.contains(*o)).collect();

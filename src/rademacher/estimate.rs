@@ -14,13 +14,16 @@ use super::massart::{class_bound, finite_bound};
 use super::sampled::{column_max, f_matrix};
 use super::signs::{SigmaMode, SignDraws, MAX_EXACT_K};
 use super::training::{keyed_training_set, TrainingSet};
-use crate::domains::line_sense::{GenParams, Instance, RewardScale};
+use crate::domains::line_sense::{GenParams, Instance};
 use crate::error::{Error, Result};
+use crate::experiment::DomainSpec;
 use crate::io::{progress_bar, write_json_atomic, write_json_snapshot, Header};
+use crate::model::object::{Factorisation, ObjectDomain, RewardScale};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
 use crate::policy_tree::{count_trees, TreeDistribution, TreeSampler};
 use crate::rng::{mix64, stream, stream_key, Purpose};
+use crate::with_domain;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -233,8 +236,9 @@ pub struct EstimateRecord {
     pub units_done: usize,
     /// Units in the run.
     pub units_total: usize,
-    /// The instances, so every number can be recomputed.
-    pub instances: Vec<Instance>,
+    /// The instances, so every number can be recomputed (for the toy, each instance's tables;
+    /// for another domain, its parameters).
+    pub instances: Vec<DomainSpec>,
     /// One entry per finished unit, in canonical order.
     pub results: Vec<UnitResult>,
     /// Means over instances.
@@ -322,16 +326,30 @@ pub fn estimate_set<M: Explicit + Generative>(
     })
 }
 
-/// Estimate one unit.
+/// Estimate one unit, on the domain that `spec` names.
 pub fn estimate_unit(
-    inst: &Arc<Instance>,
+    spec: &DomainSpec,
     instance: usize,
     partition: &Partition,
     horizon: usize,
     params: &EstimateParams,
     seed: u64,
 ) -> Result<UnitResult> {
-    let model = inst.factored_scaled(partition, params.reward_scale)?;
+    with_domain!(spec, |d| estimate_unit_on(
+        &d, instance, partition, horizon, params, seed
+    ))
+}
+
+/// Estimate one unit on any object-factored domain.
+pub fn estimate_unit_on<D: ObjectDomain>(
+    domain: &Arc<D>,
+    instance: usize,
+    partition: &Partition,
+    horizon: usize,
+    params: &EstimateParams,
+    seed: u64,
+) -> Result<UnitResult> {
+    let model = Factorisation::new(domain.clone(), partition, params.reward_scale)?;
     let factors = model.factors();
     let tasks: Vec<(usize, ActionId)> = (0..factors.len())
         .flat_map(|i| (0..factors[i].num_actions()).map(move |a| (i, a)))
@@ -365,7 +383,7 @@ pub fn estimate_unit(
         argmax: (sets[best].factor, sets[best].action),
         actions: factors[0].num_actions(),
         k_states: factors.iter().map(|f| f.object_configurations()).sum(),
-        reward_range: inst.reward_range(),
+        reward_range: crate::experiment::reward_range(&**domain),
         factor_reward_ranges: factors
             .iter()
             .map(|f| {
@@ -373,7 +391,7 @@ pub fn estimate_unit(
                 hi - lo
             })
             .collect(),
-        gamma: inst.gamma,
+        gamma: domain.discount(),
         per_training_set: sets,
     })
 }
@@ -459,7 +477,15 @@ pub fn normalised_summary(rec: &EstimateRecord) -> Vec<NormalisedRow> {
 
 /// Before an exact run, count the induction's nodes for the first instance at the largest
 /// horizon, so that a run too large for the cap fails at once with its size, not hours later.
-pub fn precheck_exact(params: &EstimateParams, inst: &Arc<Instance>, seed: u64) -> Result<()> {
+pub fn precheck_exact(params: &EstimateParams, spec: &DomainSpec, seed: u64) -> Result<()> {
+    with_domain!(spec, |d| precheck_exact_on(params, &d, seed))
+}
+
+fn precheck_exact_on<D: ObjectDomain>(
+    params: &EstimateParams,
+    domain: &Arc<D>,
+    seed: u64,
+) -> Result<()> {
     let SupMode::Exact { max_nodes } = params.sup else {
         return Ok(());
     };
@@ -467,7 +493,7 @@ pub fn precheck_exact(params: &EstimateParams, inst: &Arc<Instance>, seed: u64) 
         return Ok(());
     };
     for p in &params.partitions {
-        let model = inst.factored_scaled(p, params.reward_scale)?;
+        let model = Factorisation::new(domain.clone(), p, params.reward_scale)?;
         for (i, f) in model.factors().iter().enumerate() {
             for a in 0..f.num_actions() {
                 let c = coords(0, p, h, i, a);
@@ -505,17 +531,29 @@ pub struct RunOptions {
     pub quiet: bool,
 }
 
-/// Run every unit (those not already in `opts.resume`), writing after each one.
+/// Run every unit on toy instances (those not already in `opts.resume`), writing after each one.
 pub fn run(
     params: &EstimateParams,
     instances: &[Instance],
     seed: u64,
     opts: &RunOptions,
 ) -> Result<EstimateRecord> {
+    let specs: Vec<DomainSpec> = instances.iter().cloned().map(DomainSpec::Toy).collect();
+    run_specs(params, &specs, seed, opts)
+}
+
+/// Run every unit on the domains `instances` name (those not already in `opts.resume`),
+/// writing after each one.
+pub fn run_specs(
+    params: &EstimateParams,
+    instances: &[DomainSpec],
+    seed: u64,
+    opts: &RunOptions,
+) -> Result<EstimateRecord> {
     let objects = instances
         .first()
-        .map(|i| i.objects)
-        .ok_or_else(|| Error::invalid("instances", "no instance given"))?;
+        .ok_or_else(|| Error::invalid("instances", "no instance given"))?
+        .num_objects()?;
     params.validate(objects)?;
     if instances.len() != params.instances {
         return Err(Error::invalid(
@@ -523,8 +561,7 @@ pub fn run(
             format!("{} given, params say {}", instances.len(), params.instances),
         ));
     }
-    let arcs: Vec<Arc<Instance>> = instances.iter().cloned().map(Arc::new).collect();
-    precheck_exact(params, &arcs[0], seed)?;
+    precheck_exact(params, &instances[0], seed)?;
     let units: Vec<(usize, usize, usize)> = (0..instances.len())
         .flat_map(|i| {
             (0..params.partitions.len())
@@ -561,7 +598,7 @@ pub fn run(
     let shared = Mutex::new(slots);
     todo.par_iter().try_for_each(|&u| -> Result<()> {
         let (i, p, h) = units[u];
-        let res = estimate_unit(&arcs[i], i, &params.partitions[p], h, params, seed)?;
+        let res = estimate_unit(&instances[i], i, &params.partitions[p], h, params, seed)?;
         let mut slots = shared
             .lock()
             .map_err(|_| Error::invalid("run", "a worker panicked"))?;
@@ -586,7 +623,7 @@ pub fn run(
 fn check_resumable(
     prev: &EstimateRecord,
     params: &EstimateParams,
-    instances: &[Instance],
+    instances: &[DomainSpec],
     seed: u64,
 ) -> Result<()> {
     if prev.header.kind != "estimate" || prev.header.schema_version != SCHEMA_VERSION {
@@ -640,7 +677,7 @@ pub struct SampleExport {
     /// The parameters.
     pub params: EstimateParams,
     /// The instances.
-    pub instances: Vec<Instance>,
+    pub instances: Vec<DomainSpec>,
     /// One entry per unit.
     pub units: Vec<ExportUnit>,
 }
@@ -655,40 +692,18 @@ pub struct ExportUnit {
     /// `H`.
     pub horizon: usize,
     /// One per `(factor, action)`; each sample's state lists the factor's objects in group order.
-    pub training_sets: Vec<TrainingSet<crate::domains::line_sense::CellState, u16>>,
+    pub training_sets: Vec<serde_json::Value>,
 }
 
 /// Build the sample export of a run.
 pub fn export_samples(
     params: &EstimateParams,
-    instances: &[Instance],
+    instances: &[DomainSpec],
     seed: u64,
 ) -> Result<SampleExport> {
     let mut units = Vec::new();
-    for (i, inst) in instances.iter().enumerate() {
-        let inst = Arc::new(inst.clone());
-        for p in &params.partitions {
-            let model = inst.factored_scaled(p, params.reward_scale)?;
-            for &h in &params.horizons {
-                let mut sets = Vec::new();
-                for (fi, f) in model.factors().iter().enumerate() {
-                    for a in 0..f.num_actions() {
-                        sets.push(training_set_for(
-                            f,
-                            seed,
-                            params.samples,
-                            &coords(i, p, h, fi, a),
-                        ));
-                    }
-                }
-                units.push(ExportUnit {
-                    instance: i,
-                    partition: p.clone(),
-                    horizon: h,
-                    training_sets: sets,
-                });
-            }
-        }
+    for (i, spec) in instances.iter().enumerate() {
+        with_domain!(spec, |d| export_instance(params, &d, i, seed, &mut units))?;
     }
     Ok(SampleExport {
         header: Header::new("samples", SCHEMA_VERSION, seed),
@@ -696,4 +711,37 @@ pub fn export_samples(
         instances: instances.to_vec(),
         units,
     })
+}
+
+fn export_instance<D: ObjectDomain>(
+    params: &EstimateParams,
+    domain: &Arc<D>,
+    i: usize,
+    seed: u64,
+    units: &mut Vec<ExportUnit>,
+) -> Result<()> {
+    for p in &params.partitions {
+        let model = Factorisation::new(domain.clone(), p, params.reward_scale)?;
+        for &h in &params.horizons {
+            let mut sets = Vec::new();
+            for (fi, f) in model.factors().iter().enumerate() {
+                for a in 0..f.num_actions() {
+                    let ts = training_set_for(f, seed, params.samples, &coords(i, p, h, fi, a));
+                    sets.push(serde_json::to_value(&ts).map_err(|e| {
+                        Error::invalid(
+                            "--export-samples",
+                            format!("cannot write a training set: {e}"),
+                        )
+                    })?);
+                }
+            }
+            units.push(ExportUnit {
+                instance: i,
+                partition: p.clone(),
+                horizon: h,
+                training_sets: sets,
+            });
+        }
+    }
+    Ok(())
 }
