@@ -6,7 +6,7 @@ use rademacher::domains::line_sense::{GenParams, Instance};
 use rademacher::model::partition::Partition;
 use rademacher::model::Factored;
 use rademacher::policy_tree::{TreeDistribution, TreeSampler};
-use rademacher::rademacher::estimate::{estimate_unit, EstimateParams, SupMode};
+use rademacher::rademacher::estimate::{estimate_unit_on, EstimateParams, SupMode};
 use rademacher::rademacher::exact::exact_sup;
 use rademacher::rademacher::sampled::{column_max, f_matrix};
 use rademacher::rademacher::{draw_training_set, SigmaMode, SignDraws};
@@ -82,7 +82,7 @@ fn units(c: &mut Criterion) {
         };
         g.bench_function(format!("{name} |C|=1 H=4 (6 training sets)"), |b| {
             b.iter(|| {
-                black_box(estimate_unit(&inst, 0, &params.partitions[0], 4, &params, 1).unwrap())
+                black_box(estimate_unit_on(&inst, 0, &params.partitions[0], 4, &params, 1).unwrap())
             })
         });
     }
