@@ -129,52 +129,8 @@ mod product {
     use rademacher::domains::line_sense::ProductModel;
     use rademacher::model::check::{check_model, CheckConfig};
     use rademacher::model::{Explicit, Factored, Generative, Pomdp};
-    use rademacher::policy_tree::{enumerate_trees, Evaluator};
     use rademacher::rademacher::draw_training_set;
     use rademacher::rng::{stream, Purpose};
-
-    /// `max over enumerated trees |Q_hat - Q|` on any explicit model.
-    fn brute<M: Explicit>(
-        m: &M,
-        ts: &rademacher::rademacher::TrainingSet<M::State, M::Obs>,
-        h: usize,
-    ) -> f64 {
-        let a = ts.action;
-        let mut init = Vec::new();
-        m.initial_distribution(&mut init);
-        let mut ev = Evaluator::new(m, h);
-        let (mut trans, mut obs) = (Vec::new(), Vec::new());
-        let n = ts.len() as f64;
-        enumerate_trees(m, a, h, 100_000)
-            .unwrap()
-            .iter()
-            .map(|t| {
-                let q_hat = ts
-                    .samples
-                    .iter()
-                    .map(|x| ev.f(t, x.reward, x.obs, &x.next))
-                    .sum::<f64>()
-                    / n;
-                let q: f64 = init
-                    .iter()
-                    .map(|(c, pc)| {
-                        let mut v = m.expected_reward(c, a);
-                        if h > 0 {
-                            m.transitions(c, a, &mut trans);
-                            for (c2, pt) in &trans {
-                                m.observations(a, c2, &mut obs);
-                                for &(o, po) in &obs {
-                                    v += m.discount() * pt * po * ev.value_first(t, o, c2);
-                                }
-                            }
-                        }
-                        pc * v
-                    })
-                    .sum();
-                (q_hat - q).abs()
-            })
-            .fold(0.0, f64::max)
-    }
 
     #[test]
     fn one_group_product_is_the_joint_model() {
@@ -251,7 +207,7 @@ mod product {
                         &mut stream(3, Purpose::Validation, &[a as u64, n as u64, h as u64]),
                     );
                     let exact = exact_deviation(&p, &ts, h, u64::MAX).unwrap();
-                    let b = brute(&p, &ts, h);
+                    let b = super::common::brute_deviation(&p, &ts, h);
                     assert!(
                         (exact - b).abs() <= 1e-9 * (1.0 + b),
                         "L={l} H={h} a={a} n={n}: {exact} vs {b}"

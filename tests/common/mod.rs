@@ -77,4 +77,48 @@ pub fn max_per_draw(f: &[Vec<f64>], signs: &rademacher::rademacher::SignDraws) -
         })
         .collect()
 }
+
+/// `max over enumerated trees |Q_hat - Q|` on any explicit model.
+pub fn brute_deviation<M: rademacher::model::Explicit>(
+    m: &M,
+    ts: &rademacher::rademacher::TrainingSet<M::State, M::Obs>,
+    h: usize,
+) -> f64 {
+    let a = ts.action;
+    let mut init = Vec::new();
+    m.initial_distribution(&mut init);
+    let mut ev = rademacher::policy_tree::Evaluator::new(m, h);
+    let (mut trans, mut obs) = (Vec::new(), Vec::new());
+    let n = ts.len() as f64;
+    rademacher::policy_tree::enumerate_trees(m, a, h, 200_000)
+        .unwrap()
+        .iter()
+        .map(|t| {
+            let q_hat = ts
+                .samples
+                .iter()
+                .map(|x| ev.f(t, x.reward, x.obs, &x.next))
+                .sum::<f64>()
+                / n;
+            let q: f64 = init
+                .iter()
+                .map(|(c, pc)| {
+                    let mut v = m.expected_reward(c, a);
+                    if h > 0 {
+                        m.transitions(c, a, &mut trans);
+                        for (c2, pt) in &trans {
+                            m.observations(a, c2, &mut obs);
+                            for &(o, po) in &obs {
+                                v += m.discount() * pt * po * ev.value_first(t, o, c2);
+                            }
+                        }
+                    }
+                    pc * v
+                })
+                .sum();
+            (q_hat - q).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
 pub mod toy_oracle;
