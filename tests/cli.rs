@@ -220,6 +220,65 @@ fn bad_inputs_get_one_line_errors() {
         &["validate", "--planner", "pomcp", "--steps", "-1"],
         &["-1", "negative"],
     );
+    // Domains.
+    rejects(
+        &["estimate", "--domain", "mos"],
+        &["'mos'", "toy, rocksample"],
+    );
+    rejects(
+        &["estimate", "--domain", "rocksample", "--size", "2,9"],
+        &["--size (rocks) = 9", "1..=3"],
+    );
+    rejects(
+        &["estimate", "--domain", "rocksample", "--size", "4"],
+        &["'4' is not M,N"],
+    );
+    rejects(
+        &["validate", "--domain", "rocksample", "--partition", "0,1/7"],
+        &["names object 7", "has 4"],
+    );
+    rejects(
+        &["estimate", "--domain", "rocksample", "--objects", "3"],
+        &["--objects", "toy-domain flag"],
+    );
+    rejects(&["estimate", "--size", "4,4"], &["--size", "Rock Sample's"]);
+    rejects(
+        &["validate", "--domain", "rocksample", "--planner", "pomcp"],
+        &["toy domain only"],
+    );
+}
+
+/// `estimate --domain rocksample` runs on the derived Rock Sample models and records the
+/// domain's parameters in place of toy instances.
+#[test]
+fn rock_sample_estimate_records_its_domain() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rs.json");
+    bin()
+        .args([
+            "estimate",
+            "--domain",
+            "rocksample",
+            "--size",
+            "3,2",
+            "--factors",
+            "1,2",
+            "--horizons",
+            "0,1,2",
+            "--sup",
+            "exact",
+            "--quiet",
+            "--json",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["instances"][0]["rock_sample"]["size"], 3);
+    assert_eq!(v["instances"][0]["rock_sample"]["rocks"], 2);
+    assert_eq!(v["results"].as_array().unwrap().len(), 6);
+    assert_eq!(v["complete"], true);
 }
 
 #[test]

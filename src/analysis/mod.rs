@@ -599,8 +599,11 @@ pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
     } else {
         None
     };
-    let same =
-        prev.filter(|r| r.params == params && r.header.seed == def.seed && r.instance == inst);
+    let same = prev.filter(|r| {
+        r.params == params
+            && r.header.seed == def.seed
+            && r.instance == crate::experiment::DomainSpec::Toy(inst.clone())
+    });
     if let Some(r) = same.as_ref().filter(|r| r.complete && !ctx.force) {
         return Ok(r.clone());
     }

@@ -285,7 +285,20 @@ pub struct JointRow {
 /// The joint-class forms of the toy's `M_C` for each partition and `n` (module docs); the
 /// samples and signs of `(partition, n, action)` come from keyed streams of `seed`.
 pub fn joint_rows(
-    inst: &crate::domains::line_sense::Instance,
+    spec: &crate::experiment::DomainSpec,
+    partitions: &[Partition],
+    params: &JointParams,
+    seed: u64,
+    max_nodes: u64,
+) -> Result<Vec<JointRow>> {
+    crate::with_domain!(spec, |d| joint_rows_on(
+        &d, partitions, params, seed, max_nodes
+    ))
+}
+
+/// [`joint_rows`] on any domain.
+pub fn joint_rows_on<D: crate::model::object::ObjectDomain>(
+    domain: &std::sync::Arc<D>,
     partitions: &[Partition],
     params: &JointParams,
     seed: u64,
@@ -300,14 +313,13 @@ pub fn joint_rows(
     } = params;
     let (delta, horizon, sigma_draws) = (*delta, *horizon, *sigma_draws);
     use super::joint::{class_envelope, joint_forms_at};
-    use crate::domains::line_sense::ProductModel;
+    use crate::model::object::{Factorisation, ProductModel, RewardScale};
     use crate::model::Pomdp;
     use rayon::prelude::*;
-    use std::sync::Arc;
-    let inst = Arc::new(inst.clone());
     let mut rows = Vec::new();
     for p in partitions {
-        let product = ProductModel::new(&inst.factored(p)?);
+        let product =
+            ProductModel::new(&Factorisation::new(domain.clone(), p, RewardScale::Split)?);
         let actions = product.num_actions();
         let envelopes = (0..actions)
             .into_par_iter()
@@ -364,8 +376,8 @@ pub struct JointRecord {
     pub header: Header,
     /// Parameters.
     pub params: JointParams,
-    /// The instance.
-    pub instance: crate::domains::line_sense::Instance,
+    /// The instance (for the toy, its tables; for another domain, its parameters).
+    pub instance: crate::experiment::DomainSpec,
     /// The rows.
     pub rows: Vec<JointRow>,
 }

@@ -30,9 +30,11 @@ use super::joint::{
     SameSampleRademacher,
 };
 use super::{paper, paper_finite, per_factor, BoundForm, BoundTerms, PaperInputs, PerFactorInputs};
-use crate::domains::line_sense::{Instance, ProductModel};
+use crate::domains::line_sense::Instance;
 use crate::error::{Error, Result};
+use crate::experiment::DomainSpec;
 use crate::io::{progress_bar, write_json_atomic, write_json_snapshot, Header};
+use crate::model::object::{Factorisation, ObjectDomain, ProductModel, RewardScale};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
 use crate::policy_tree::overlay::Overlay;
@@ -40,6 +42,7 @@ use crate::rademacher::exact::exact_sup;
 use crate::rademacher::training::{keyed_training_set, TrainingSet};
 use crate::rademacher::SignDraws;
 use crate::rng::{stream, Purpose};
+use crate::with_domain;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -377,8 +380,8 @@ pub struct ValidateRecord {
     pub params: ValidateParams,
     /// False while the run is under way or was interrupted.
     pub complete: bool,
-    /// The instance.
-    pub instance: Instance,
+    /// The instance (for the toy, its tables; for another domain, its parameters).
+    pub instance: DomainSpec,
     /// One row per finished `(factorisation, n)`, in canonical order.
     pub rows: Vec<ValidateRow>,
 }
@@ -391,7 +394,8 @@ pub fn quantile(xs: &[f64], p: f64) -> f64 {
     v[rank - 1]
 }
 
-/// The three bound forms of a factored model at horizon `horizon` for given `R_hat_{i,a}`.
+/// The three bound forms of the toy's factored model at horizon `horizon` for given
+/// `R_hat_{i,a}`.
 pub fn bound_forms(
     inst: &Instance,
     partition: &Partition,
@@ -400,14 +404,34 @@ pub fn bound_forms(
     delta: f64,
     count_agent_cell: bool,
 ) -> Result<(BoundForm, BoundForm, BoundForm)> {
-    let model = Arc::new(inst.clone()).factored(partition)?;
-    let factors = model.factors();
-    let actions = factors[0].num_actions();
     let cell = if count_agent_cell {
         inst.locations as f64
     } else {
         1.0
     };
+    bound_forms_on(
+        &Arc::new(inst.clone()),
+        partition,
+        r_hat,
+        horizon,
+        delta,
+        cell,
+    )
+}
+
+/// The three bound forms of any domain's factored model; `cell` multiplies each factor's
+/// object configurations in `K` (the known part's configurations, or 1).
+pub fn bound_forms_on<D: ObjectDomain>(
+    domain: &Arc<D>,
+    partition: &Partition,
+    r_hat: &[Vec<f64>],
+    horizon: usize,
+    delta: f64,
+    cell: f64,
+) -> Result<(BoundForm, BoundForm, BoundForm)> {
+    let model = Factorisation::new(domain.clone(), partition, RewardScale::Split)?;
+    let factors = model.factors();
+    let actions = factors[0].num_actions();
     let k_states: f64 = factors
         .iter()
         .map(|f| f.object_configurations() * cell)
@@ -418,8 +442,8 @@ pub fn bound_forms(
         .fold(0.0, f64::max);
     let p = PaperInputs {
         r_hat_max,
-        r_max: inst.reward_range(),
-        gamma: inst.gamma,
+        r_max: crate::experiment::reward_range(&**domain),
+        gamma: domain.discount(),
         actions,
         k_states,
         delta,
@@ -433,7 +457,7 @@ pub fn bound_forms(
                 hi - lo
             })
             .collect(),
-        gamma: inst.gamma,
+        gamma: domain.discount(),
         actions,
         delta,
         horizon: Some(horizon),
@@ -473,15 +497,34 @@ struct JointTrial {
     r_hat: Vec<SameSampleRademacher>,
 }
 
-/// One `(factorisation, n)`.
+/// One `(factorisation, n)`, on the domain `spec` names.
 pub fn validate_row(
-    inst: &Instance,
+    spec: &DomainSpec,
     partition: &Partition,
     n: usize,
     params: &ValidateParams,
     seed: u64,
 ) -> Result<ValidateRow> {
-    let model = Arc::new(inst.clone()).factored(partition)?;
+    let cell = if params.count_agent_cell {
+        spec.known_configurations()
+    } else {
+        1.0
+    };
+    with_domain!(spec, |d| validate_row_on(
+        &d, cell, partition, n, params, seed
+    ))
+}
+
+/// One `(factorisation, n)` on any domain; `cell` as in [`bound_forms_on`].
+pub fn validate_row_on<D: ObjectDomain>(
+    domain: &Arc<D>,
+    cell: f64,
+    partition: &Partition,
+    n: usize,
+    params: &ValidateParams,
+    seed: u64,
+) -> Result<ValidateRow> {
+    let model = Factorisation::new(domain.clone(), partition, RewardScale::Split)?;
     let factors = model.factors();
     let actions = factors[0].num_actions();
     let h = params.horizon;
@@ -503,14 +546,7 @@ pub fn validate_row(
         })
         .collect::<Result<Vec<f64>>>()?;
     let r_hat: Vec<Vec<f64>> = r_flat.chunks(actions).map(|c| c.to_vec()).collect();
-    let (fp, ff, fr) = bound_forms(
-        inst,
-        partition,
-        &r_hat,
-        h,
-        params.delta,
-        params.count_agent_cell,
-    )?;
+    let (fp, ff, fr) = bound_forms_on(domain, partition, &r_hat, h, params.delta, cell)?;
     let n64 = n as u64;
     let bounds = Variants {
         paper: fp.at(n64)?,
@@ -694,7 +730,26 @@ pub fn run(
     resume: Option<&ValidateRecord>,
     quiet: bool,
 ) -> Result<ValidateRecord> {
-    params.validate(inst.objects)?;
+    run_spec(
+        params,
+        &DomainSpec::Toy(inst.clone()),
+        seed,
+        json,
+        resume,
+        quiet,
+    )
+}
+
+/// [`run`] on the domain `inst` names.
+pub fn run_spec(
+    params: &ValidateParams,
+    inst: &DomainSpec,
+    seed: u64,
+    json: Option<&PathBuf>,
+    resume: Option<&ValidateRecord>,
+    quiet: bool,
+) -> Result<ValidateRecord> {
+    params.validate(inst.num_objects()?)?;
     if let Some(prev) = resume {
         if prev.header.schema_version != SCHEMA_VERSION
             || prev.header.seed != seed

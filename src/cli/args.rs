@@ -142,6 +142,20 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
+    /// Only an instance file (or generated defaults when `None`).
+    pub fn from_instance(instance: Option<PathBuf>) -> Self {
+        Self {
+            instance,
+            objects: None,
+            locations: None,
+            gamma: None,
+            rho: None,
+            noise_sd: None,
+            noise_trunc: None,
+            bonus_scale: None,
+        }
+    }
+
     /// An error if any toy flag is given for another domain (a flag is never silently ignored).
     pub fn reject_for(&self, domain: &str) -> Result<()> {
         let given = [

@@ -73,6 +73,9 @@ pub struct BoundArgs {
     /// With --joint: an instance file written by `rademacher instance`.
     #[arg(long, value_name = "FILE", requires = "joint")]
     pub instance: Option<PathBuf>,
+    /// With --joint: the domain.
+    #[command(flatten)]
+    pub domain: super::args::DomainArgs,
 }
 
 /// Run `rademacher bound`.
@@ -229,7 +232,6 @@ fn print_table(r: &BoundRecord) {
 /// `rademacher bound --joint`.
 fn run_joint(a: &BoundArgs) -> Result<()> {
     use crate::bound::calculator::{joint_rows, JointParams, JointRecord, JOINT_SCHEMA_VERSION};
-    use crate::domains::line_sense::{GenParams, Instance};
     if a.sigma_draws < 2 {
         bail!(
             "--sigma-draws = {} is out of range: allowed at least 2",
@@ -240,19 +242,18 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
     if horizon > 4 {
         bail!("--horizon = {horizon} is out of range: allowed 0..=4 with --joint");
     }
-    let inst = match &a.instance {
-        Some(p) => Instance::load(p)?,
-        None => crate::rademacher::estimate::generate_instances(&GenParams::default(), 1, a.seed)?
-            .remove(0),
-    };
+    let model = super::args::ModelArgs::from_instance(a.instance.clone());
+    let (specs, _, _) = a.domain.resolve(&model, Some(1), 1, a.seed)?;
+    let inst = specs.into_iter().next().expect("one instance");
+    let objects = inst.num_objects()?;
     let partitions: Vec<Partition> = match (&a.partition, &a.factors) {
-        (Some(p), _) => vec![Partition::parse(p, inst.objects)?],
+        (Some(p), _) => vec![Partition::parse(p, objects)?],
         (None, Some(f)) => f
             .iter()
-            .map(|&m| Partition::canonical(inst.objects, m))
+            .map(|&m| Partition::canonical(objects, m))
             .collect::<crate::Result<_>>()?,
-        (None, None) => (1..=inst.objects)
-            .map(|m| Partition::canonical(inst.objects, m))
+        (None, None) => (1..=objects)
+            .map(|m| Partition::canonical(objects, m))
             .collect::<crate::Result<_>>()?,
     };
     let params = JointParams {

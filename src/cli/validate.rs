@@ -1,7 +1,9 @@
 //! `rademacher validate`: Theorem 1's bounds against the exact uniform deviation.
 
-use super::args::{count, number, seed, FactorArgs, ModelArgs};
-use crate::bound::validate::{load_record, run as run_validate, ValidateParams, ValidateRecord};
+use super::args::{count, number, seed, DomainArgs, FactorArgs, ModelArgs};
+use crate::bound::validate::{
+    load_record, run_spec as run_validate, ValidateParams, ValidateRecord,
+};
 use crate::rademacher::estimate::DEFAULT_MAX_NODES;
 use anyhow::Result;
 use clap::Args;
@@ -57,18 +59,21 @@ pub struct ValidateArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Model parameters.
+    /// The domain.
+    #[command(flatten)]
+    pub domain: DomainArgs,
+    /// Model parameters (the toy's).
     #[command(flatten)]
     pub model: ModelArgs,
 }
 
 /// Run `rademacher validate`.
 pub fn run(a: ValidateArgs) -> Result<()> {
-    let objects = a.model.objects()?;
+    let (instances, _, instance_file) = a.domain.resolve(&a.model, Some(1), 1, a.seed)?;
+    let objects = instances[0].num_objects()?;
     let parts = a.factorisations.partitions(objects)?;
-    let (instances, _, instance_file) = a.model.resolve(Some(1), 1, a.seed)?;
     if !a.planner.is_empty() {
-        return run_planner_check(&a, &instances[0]);
+        return run_planner_check(&a, instances[0].toy("the planner check (--planner)")?);
     }
     let params = ValidateParams {
         ns: a.ns,
