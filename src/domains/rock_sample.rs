@@ -31,7 +31,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::object::{ObjState, ObjectDomain, ObjectModel};
-use crate::model::ActionId;
+use crate::model::{ActionId, RewardNoise};
 use crate::rng::{stream, Purpose};
 use rand::{Rng, RngExt};
 use serde::Serialize;
@@ -339,6 +339,13 @@ impl ObjectDomain for RockSample {
             Some(_) => -10.0,
             None => 0.0,
         }
+    }
+    /// Rewards are exact: no noise.
+    fn reward_noise(&self) -> Option<RewardNoise> {
+        Some(RewardNoise {
+            bound: 0.0,
+            variance: 0.0,
+        })
     }
     fn reward_bounds(&self, group: &[usize], factors: usize) -> (f64, f64) {
         let exit = 10.0 / factors as f64;
