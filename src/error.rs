@@ -89,7 +89,38 @@ pub fn check_closed(name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
-        Err(Error::range(name, value, format!("[{lo}, {hi}]")))
+        Err(Error::range(
+            name,
+            num(value),
+            format!("[{}, {}]", num(lo), num(hi)),
+        ))
+    }
+}
+
+/// A number as a person reads it: plain, or in exponent form when very large or small.
+pub fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Largest magnitude of a model's numbers (rewards, noise, scales): sums over many steps and
+/// samples then stay far from overflow.
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
+/// Check that `value` lies in `[0, MAX_MAGNITUDE]`.
+pub fn check_nonneg(name: &str, value: f64) -> Result<()> {
+    check_closed(name, value, 0.0, MAX_MAGNITUDE)
+}
+
+/// Check that a count lies in `lo..=hi`.
+pub fn check_count(name: &str, value: usize, lo: usize, hi: usize) -> Result<()> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(Error::range(name, value, format!("{lo}..={hi}")))
     }
 }
 
@@ -98,6 +129,10 @@ pub fn check_half_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
     if value.is_finite() && value >= lo && value < hi {
         Ok(())
     } else {
-        Err(Error::range(name, value, format!("[{lo}, {hi})")))
+        Err(Error::range(
+            name,
+            num(value),
+            format!("[{}, {})", num(lo), num(hi)),
+        ))
     }
 }

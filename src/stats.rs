@@ -64,3 +64,42 @@ mod tests {
         assert!((lo - 0.025f64.powf(1.0 / 200.0)).abs() < 1e-9 && hi == 1.0);
     }
 }
+
+/// `N(0, sd^2)` truncated to `[-bound, bound]` (no noise when `sd` or `bound` is 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TruncatedNormal {
+    /// Standard deviation before truncation.
+    pub sd: f64,
+    /// Truncation `|x| <= bound`.
+    pub bound: f64,
+}
+
+impl TruncatedNormal {
+    /// `sd^2 (1 - 2 beta phi(beta) / (2 Phi(beta) - 1))` with `beta = bound / sd`.
+    pub fn variance(&self) -> f64 {
+        use statrs::distribution::{Continuous, ContinuousCDF, Normal};
+        let a = self.bound;
+        if a == 0.0 || self.sd == 0.0 {
+            return 0.0;
+        }
+        let std = Normal::standard();
+        let beta = a / self.sd;
+        let mass = 2.0 * std.cdf(beta) - 1.0;
+        self.sd * self.sd * (1.0 - 2.0 * beta * std.pdf(beta) / mass)
+    }
+
+    /// One draw by inverse-CDF sampling: exact, one uniform per call (none without noise).
+    pub fn sample<R: rand::Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        use rand::RngExt;
+        use statrs::distribution::{ContinuousCDF, Normal};
+        let a = self.bound;
+        if a == 0.0 || self.sd == 0.0 {
+            return 0.0;
+        }
+        let std = Normal::standard();
+        let hi = std.cdf(a / self.sd);
+        let lo = 1.0 - hi;
+        let u = lo + (hi - lo) * rng.random::<f64>();
+        (self.sd * std.inverse_cdf(u.clamp(lo, hi))).clamp(-a, a)
+    }
+}

@@ -322,6 +322,14 @@ fn bad_instance_files_get_one_line_errors() {
         ],
         &["--instances = 3"],
     );
+    // An entry whose sums would overflow: named, with the allowed range, and no record.
+    v["start"] = serde_json::json!(0);
+    v["r_s"][0] = serde_json::json!(1e308);
+    std::fs::write(&incons, v.to_string()).unwrap();
+    rejects(
+        &["estimate", "--instance", incons.to_str().unwrap()],
+        &["r_s[0] = 1e308", "[-1e9, 1e9]"],
+    );
 }
 
 #[test]

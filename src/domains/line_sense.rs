@@ -1,31 +1,31 @@
 //! # The Appendix B toy OO-POMDP ("line-sense")
 //!
-//! `n` static objects on a line of `L` cells, an agent whose cell is known, actions `Left`,
-//! `Right` and `Sense(t)` for each object `t`. Spec 01 fixes every detail the paper leaves open;
-//! in short:
+//! `n` static objects on `L` cells, a known agent cell, actions `Left`, `Right`, `Sense(t)`
+//! per object `t`. Spec 01 fixes what the paper leaves open; in short:
 //! - `Sense(t)` observes the bit vector `z_j = [x_j == p]`. The sensed object's bit is exact;
 //!   every other bit is its own indicator with probability `1 - rho`, and a copy of `z_t` with
 //!   probability `rho` (the ".5 conditional dependency").
 //! - The reward of a step into cell `p'` is `r_s[p'] + r_o[p'][count(p')]` plus truncated
 //!   Gaussian noise, where `r_o[l][k]` is a random, non-additive function of the object count.
 //!
-//! [`Instance`] states the domain once, as an [`ObjectDomain`]; the factored model `M_C`, its
-//! product and the joint model are derived ([`crate::model::object`]). Factor `i` holds the
-//! agent cell and its own objects, earns `r_s / |C| + r_o[p'][count_i(p')]` (the shared term
-//! `r_s` split evenly), and, when the sensed object lies outside it, replaces `z_t` by a fair
-//! coin (its maximum-entropy stand-in). A reading is a bit per object of the group, in group
-//! order; placed into the joint reading, bit `k` goes to the group's `k`-th object.
+//! [`Instance`] states the domain once, as an [`ObjectDomain`]; `M_C`, its product and the
+//! joint model are derived ([`crate::model::object`]). Factor `i` holds the agent cell and its
+//! own objects, earns `r_s / |C| + r_o[p'][count_i(p')]`, and, when the sensed object lies
+//! outside it, replaces `z_t` by a fair coin (its maximum-entropy stand-in). A reading has a
+//! bit per object of the group, in group order.
 //!
 //! ## References
 //! - Appendix B of the seed paper; `shared/spec/01-toy-oo-pomdp.md`.
 
-use crate::error::{check_closed, check_half_open, Error, Result};
+use crate::error::{
+    check_closed, check_count, check_half_open, check_nonneg, Error, Result, MAX_MAGNITUDE,
+};
 use crate::model::object::{self, ObjState, ObjectDomain};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, RewardNoise};
+use crate::stats::TruncatedNormal;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
-use statrs::distribution::{Continuous, ContinuousCDF, Normal};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -83,58 +83,27 @@ impl Default for GenParams {
 impl GenParams {
     /// Check every field against its allowed range.
     pub fn validate(&self) -> Result<()> {
-        check_model_fields(
-            self.objects,
-            self.locations,
-            self.gamma,
-            self.rho,
-            self.noise_sd,
-            self.noise_trunc,
+        let g = self;
+        check_fields(
+            g.objects,
+            g.locations,
+            g.gamma,
+            g.rho,
+            g.noise_sd,
+            g.noise_trunc,
         )?;
         check_nonneg("bonus_scale", self.bonus_scale)
     }
 }
 
 /// The ranges shared by generation parameters and instances.
-fn check_model_fields(
-    objects: usize,
-    locations: usize,
-    gamma: f64,
-    rho: f64,
-    noise_sd: f64,
-    noise_trunc: f64,
-) -> Result<()> {
-    check_counts(objects, locations)?;
+fn check_fields(n: usize, l: usize, gamma: f64, rho: f64, sd: f64, trunc: f64) -> Result<()> {
+    check_count("objects", n, 1, MAX_OBJECTS)?;
+    check_count("locations", l, 1, MAX_LOCATIONS)?;
     check_half_open("gamma", gamma, 0.0, 1.0)?;
     check_closed("rho", rho, 0.0, 1.0)?;
-    check_nonneg("noise_sd", noise_sd)?;
-    check_nonneg("noise_trunc", noise_trunc)
-}
-
-fn check_counts(objects: usize, locations: usize) -> Result<()> {
-    if objects == 0 || objects > MAX_OBJECTS {
-        return Err(Error::range(
-            "objects",
-            objects,
-            format!("1..={MAX_OBJECTS}"),
-        ));
-    }
-    if locations == 0 || locations > MAX_LOCATIONS {
-        return Err(Error::range(
-            "locations",
-            locations,
-            format!("1..={MAX_LOCATIONS}"),
-        ));
-    }
-    Ok(())
-}
-
-fn check_nonneg(name: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(Error::range(name, v, "a finite number >= 0"))
-    }
+    check_nonneg("noise_sd", sd)?;
+    check_nonneg("noise_trunc", trunc)
 }
 
 /// One generated instance: the reward tables and the start cell. Exported to and loaded from
@@ -193,79 +162,45 @@ impl Instance {
 
     /// Check ranges and the consistency of the tables with `objects` and `locations`.
     pub fn validate(&self) -> Result<()> {
-        check_model_fields(
-            self.objects,
-            self.locations,
-            self.gamma,
-            self.rho,
-            self.noise_sd,
-            self.noise_trunc,
+        let i = self;
+        check_fields(
+            i.objects,
+            i.locations,
+            i.gamma,
+            i.rho,
+            i.noise_sd,
+            i.noise_trunc,
         )?;
-        if self.r_s.len() != self.locations {
-            return Err(Error::invalid(
-                "instance",
-                format!(
-                    "r_s has {} numbers, but locations = {} (one per cell)",
-                    self.r_s.len(),
-                    self.locations
-                ),
-            ));
+        let sized = |what: String, got: usize, want: usize, per: &str| {
+            if got == want {
+                Ok(())
+            } else {
+                let why = format!("{what} has {got} entries, but {per} needs {want}");
+                Err(Error::invalid("instance", why))
+            }
+        };
+        let cells = format!("locations = {}", self.locations);
+        sized("r_s".into(), self.r_s.len(), self.locations, &cells)?;
+        sized("r_o".into(), self.r_o.len(), self.locations, &cells)?;
+        let counts = format!("objects = {} (counts 0..={})", self.objects, self.objects);
+        for (l, row) in self.r_o.iter().enumerate() {
+            sized(format!("r_o[{l}]"), row.len(), self.objects + 1, &counts)?;
         }
-        if self.r_o.len() != self.locations {
-            return Err(Error::invalid(
-                "instance",
-                format!(
-                    "r_o has {} arrays, but locations = {} (one per cell)",
-                    self.r_o.len(),
-                    self.locations
-                ),
-            ));
+        let m = MAX_MAGNITUDE;
+        for (l, v) in self.r_s.iter().enumerate() {
+            check_closed(&format!("r_s[{l}]"), *v, -m, m)?;
         }
         for (l, row) in self.r_o.iter().enumerate() {
-            if row.len() != self.objects + 1 {
-                return Err(Error::invalid(
-                    "instance",
-                    format!(
-                        "r_o[{l}] has {} numbers, but objects = {} (counts 0..={})",
-                        row.len(),
-                        self.objects,
-                        self.objects
-                    ),
-                ));
+            for (k, v) in row.iter().enumerate() {
+                check_closed(&format!("r_o[{l}][{k}]"), *v, -m, m)?;
             }
         }
-        if let Some(v) = self
-            .r_s
-            .iter()
-            .chain(self.r_o.iter().flatten())
-            .find(|v| !v.is_finite())
-        {
-            return Err(Error::invalid(
-                "instance",
-                format!("reward table holds {v}; every entry must be finite"),
-            ));
-        }
-        if self.start >= self.locations {
-            return Err(Error::range(
-                "start",
-                self.start,
-                format!("0..={} (a cell)", self.locations - 1),
-            ));
-        }
-        Ok(())
+        check_count("start", self.start, 0, self.locations - 1)
     }
 
     /// Read and validate an instance file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        let inst: Self = serde_json::from_str(&text).map_err(|source| Error::Json {
-            path: path.display().to_string(),
-            what: "a line-sense instance".into(),
-            source,
-        })?;
+        let inst: Self = crate::io::read_json(path, "a line-sense instance")?;
         inst.validate().map_err(|e| {
             Error::invalid(format!("instance file {}", path.display()), e.to_string())
         })?;
@@ -281,25 +216,17 @@ impl Instance {
         }
     }
 
-    /// The variance of one draw of the reward noise: `N(0, sd^2)` truncated to `[-a, a]` has
-    /// variance `sd^2 (1 - 2 beta phi(beta) / (2 Phi(beta) - 1))` with `beta = a / sd`.
-    pub fn noise_variance(&self) -> f64 {
-        let a = self.noise_bound();
-        if a == 0.0 {
-            return 0.0;
+    /// The reward noise: `N(0, noise_sd^2)` truncated to `[-noise_trunc, noise_trunc]`.
+    fn noise_law(&self) -> TruncatedNormal {
+        TruncatedNormal {
+            sd: self.noise_sd,
+            bound: self.noise_bound(),
         }
-        let std = Normal::standard();
-        let beta = a / self.noise_sd;
-        let mass = 2.0 * std.cdf(beta) - 1.0;
-        self.noise_sd * self.noise_sd * (1.0 - 2.0 * beta * std.pdf(beta) / mass)
     }
 
-    /// The noise of `draws` independent draws added together.
-    fn noise(&self, draws: usize) -> RewardNoise {
-        RewardNoise {
-            bound: draws as f64 * self.noise_bound(),
-            variance: draws as f64 * self.noise_variance(),
-        }
+    /// The variance of one draw of the reward noise.
+    pub fn noise_variance(&self) -> f64 {
+        self.noise_law().variance()
     }
 
     /// Range of the realised joint reward, `max - min` over every cell and object count plus
@@ -323,19 +250,6 @@ impl Instance {
         scale: RewardScale,
     ) -> Result<FactoredLineSense> {
         object::Factorisation::new(self.clone(), partition, scale)
-    }
-
-    fn draw_noise<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        let a = self.noise_bound();
-        if a == 0.0 {
-            return 0.0;
-        }
-        // Inverse-CDF sampling of N(0, sd^2) truncated to [-a, a]: exact, and one draw per call.
-        let std = Normal::standard();
-        let hi = std.cdf(a / self.noise_sd);
-        let lo = 1.0 - hi;
-        let u = lo + (hi - lo) * rng.random::<f64>();
-        (self.noise_sd * std.inverse_cdf(u.clamp(lo, hi))).clamp(-a, a)
     }
 }
 
@@ -448,10 +362,13 @@ impl ObjectDomain for Instance {
         table_bounds(self, factors, group.len())
     }
     fn reward_noise(&self) -> Option<RewardNoise> {
-        Some(self.noise(1))
+        Some(RewardNoise {
+            bound: self.noise_bound(),
+            variance: self.noise_variance(),
+        })
     }
     fn sample_noise<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        self.draw_noise(rng)
+        self.noise_law().sample(rng)
     }
 
     fn observations(
@@ -548,10 +465,7 @@ impl ObjectDomain for Instance {
         }
     }
     fn place(&self, group: &[usize], z: u16) -> u16 {
-        group
-            .iter()
-            .enumerate()
-            .fold(0, |acc, (k, &o)| acc | (((z >> k) & 1) << o))
+        object::scatter_bits(group, z.into()) as u16
     }
     fn merge(&self, a: u16, b: u16) -> u16 {
         a | b

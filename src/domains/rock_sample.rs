@@ -30,7 +30,7 @@
 //! - Silver, Veness (2010), *Monte-Carlo planning in large POMDPs* (the rock layouts).
 
 use crate::error::{Error, Result};
-use crate::model::object::{ObjState, ObjectDomain, ObjectModel};
+use crate::model::object::{scatter_bits, ObjState, ObjectDomain, ObjectModel};
 use crate::model::{ActionId, RewardNoise};
 use crate::rng::{stream, Purpose};
 use rand::{Rng, RngExt};
@@ -425,10 +425,7 @@ impl ObjectDomain for RockSample {
         if z & JOINT_READING == 0 {
             return z;
         }
-        group
-            .iter()
-            .enumerate()
-            .fold(JOINT_READING, |acc, (k, &j)| acc | ((z >> k) & 1) << j)
+        JOINT_READING | scatter_bits(group, z & !JOINT_READING)
     }
     fn merge(&self, a: u64, b: u64) -> u64 {
         a | b

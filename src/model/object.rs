@@ -103,6 +103,15 @@ impl<K: Serialize> Serialize for ObjState<K> {
     }
 }
 
+/// A bit-vector reading of a group (bit `k` for the group's `k`-th object) moved to the
+/// objects' own bits, for [`ObjectDomain::place`].
+pub fn scatter_bits(group: &[usize], z: u64) -> u64 {
+    group
+        .iter()
+        .enumerate()
+        .fold(0, |acc, (k, &o)| acc | (((z >> k) & 1) << o))
+}
+
 /// How the factors of `M_C` share the reward.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
