@@ -3,10 +3,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rademacher::domains::line_sense::{GenParams, Instance};
+use rademacher::experiment::estimate::{estimate_unit_on, EstimateParams, SupMode};
 use rademacher::model::partition::Partition;
 use rademacher::model::Factored;
 use rademacher::policy_tree::{TreeDistribution, TreeSampler};
-use rademacher::rademacher::estimate::{estimate_unit_on, EstimateParams, SupMode};
 use rademacher::rademacher::exact::exact_sup;
 use rademacher::rademacher::sampled::{column_max, f_matrix};
 use rademacher::rademacher::{draw_training_set, SigmaMode, SignDraws};

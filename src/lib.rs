@@ -23,7 +23,6 @@
 
 #![warn(missing_docs)]
 
-pub mod analysis;
 pub mod bound;
 pub mod cli;
 pub mod domains;

@@ -242,10 +242,6 @@ fn bad_inputs_get_one_line_errors() {
         &["--objects", "toy-domain flag"],
     );
     rejects(&["estimate", "--size", "4,4"], &["--size", "Rock Sample's"]);
-    rejects(
-        &["validate", "--domain", "rocksample", "--planner", "pomcp"],
-        &["toy domain only"],
-    );
 }
 
 /// `estimate --domain rocksample` runs on the derived Rock Sample models and records the
@@ -279,6 +275,49 @@ fn rock_sample_estimate_records_its_domain() {
     assert_eq!(v["instances"][0]["rock_sample"]["rocks"], 2);
     assert_eq!(v["results"].as_array().unwrap().len(), 6);
     assert_eq!(v["complete"], true);
+}
+
+#[test]
+fn planner_check_runs_on_rock_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pe.json");
+    bin()
+        .args([
+            "validate",
+            "--domain",
+            "rocksample",
+            "--size",
+            "3,2",
+            "--planner",
+            "pomcp",
+            "--planner",
+            "oo-pomcp",
+            "--n",
+            "50",
+            "--trials",
+            "10",
+            "--horizon",
+            "2",
+            "--steps",
+            "0,2",
+            "--json",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["instance"]["rock_sample"]["rocks"], 2);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    // A belief after two real steps carries its history, observations as Rock Sample writes them.
+    let later = v["beliefs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["steps"] == 2)
+        .unwrap();
+    assert_eq!(later["history"].as_array().unwrap().len(), 2);
 }
 
 #[test]

@@ -1,11 +1,11 @@
 //! The estimate driver: the H = 0 null, the shape of Figure 2a at reduced scale, resuming.
 
 use rademacher::domains::line_sense::GenParams;
-use rademacher::model::partition::Partition;
-use rademacher::policy_tree::TreeDistribution;
-use rademacher::rademacher::estimate::{
+use rademacher::experiment::estimate::{
     generate_instances, run, EstimateParams, RunOptions, SupMode,
 };
+use rademacher::model::partition::Partition;
+use rademacher::policy_tree::TreeDistribution;
 use rademacher::rademacher::SigmaMode;
 
 fn params(instances: usize, horizons: Vec<usize>, ms: &[usize], sup: SupMode) -> EstimateParams {
@@ -225,7 +225,7 @@ fn resume_reproduces_the_uninterrupted_run() {
 #[test]
 fn equal_reward_scale_is_the_split_estimate_times_b_over_b_i() {
     use rademacher::domains::line_sense::RewardScale;
-    use rademacher::rademacher::estimate::normalised_max;
+    use rademacher::experiment::estimate::normalised_max;
     for sup in [
         SAMPLED,
         SupMode::Exact {

@@ -1,16 +1,16 @@
 //! Every figure renders from a small fixture JSON to a valid PNG and SVG of the expected size,
 //! with its text drawn.
 
-use rademacher::analysis::{heatmap_data, redraw, Context, HeatmapDef, HeatmapRecord};
 use rademacher::bound::calculator::{from_estimate, BoundParams, BoundRecord};
 use rademacher::bound::validate::{run as run_validate, ValidateParams};
 use rademacher::domains::line_sense::GenParams;
+use rademacher::experiment::estimate::{
+    generate_instances, run, EstimateParams, RunOptions, SupMode,
+};
+use rademacher::experiment::figures::{heatmap_data, redraw, Context, HeatmapDef, HeatmapRecord};
 use rademacher::io::{write_json_atomic, Header};
 use rademacher::model::partition::Partition;
 use rademacher::policy_tree::TreeDistribution;
-use rademacher::rademacher::estimate::{
-    generate_instances, run, EstimateParams, RunOptions, SupMode,
-};
 use rademacher::rademacher::SigmaMode;
 use std::path::{Path, PathBuf};
 
@@ -175,7 +175,7 @@ fn bound_and_validate_render() {
         },
         "e.json",
     );
-    let est = rademacher::rademacher::estimate::load_record(&e).unwrap();
+    let est = rademacher::experiment::estimate::load_record(&e).unwrap();
     let params = BoundParams {
         ns: vec![10, 100, 1000, 10_000, 100_000],
         delta: 0.05,
@@ -222,7 +222,15 @@ fn bound_and_validate_render() {
         instance_file: None,
     };
     let vpath = dir.path().join("validate.json");
-    run_validate(&vp, &inst, 1, Some(&vpath), None, true).unwrap();
+    run_validate(
+        &vp,
+        &rademacher::experiment::DomainSpec::Toy(inst.clone()),
+        1,
+        Some(&vpath),
+        None,
+        true,
+    )
+    .unwrap();
     let (png, svg) = redraw("validate", &[vpath], &ctx(dir.path())).unwrap();
     check(
         &png,
@@ -272,7 +280,12 @@ fn planner_error_renders_a_panel_per_step_count() {
         steps: vec![0, 2],
         max_joint_n: 10,
     };
-    let rec = run(&p, &inst, 1).unwrap();
+    let rec = run(
+        &p,
+        &rademacher::experiment::DomainSpec::Toy(inst.clone()),
+        1,
+    )
+    .unwrap();
     let path = dir.path().join("pe.json");
     write_json_atomic(&path, &rec).unwrap();
     let (png, svg) = redraw("planner-error", &[path], &ctx(dir.path())).unwrap();

@@ -337,7 +337,7 @@ mod toy {
     #[test]
     fn planner_error_shrinks_with_n() {
         let p = check_params(vec![30, 3000], 24, 0);
-        let rec = run(&p, &inst(4, 10), 1).unwrap();
+        let rec = run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 1).unwrap();
         for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
             let stat = |n: usize| {
                 let r = rec
@@ -465,12 +465,12 @@ mod toy {
     #[test]
     fn planner_error_away_from_the_prior() {
         let p = check_params(vec![10, 3000], 80, 3);
-        let rec = run(&p, &inst(4, 10), 2).unwrap();
+        let rec = run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 2).unwrap();
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
             .unwrap()
-            .install(|| run(&p, &inst(4, 10), 2).unwrap());
+            .install(|| run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 2).unwrap());
         assert_eq!(
             serde_json::to_string(&one).unwrap(),
             serde_json::to_string(&rec).unwrap(),

@@ -1,14 +1,14 @@
 //! The claims of analysis/REPORT.md, checked at reduced scale. Each test names its claim.
 
-use rademacher::analysis::heatmap_data;
 use rademacher::bound::calculator::{from_estimate, BoundParams};
 use rademacher::bound::validate::{run as run_validate, ValidateParams};
 use rademacher::domains::line_sense::GenParams;
-use rademacher::model::partition::Partition;
-use rademacher::policy_tree::TreeDistribution;
-use rademacher::rademacher::estimate::{
+use rademacher::experiment::estimate::{
     generate_instances, run, EstimateParams, EstimateRecord, RunOptions, SupMode,
 };
+use rademacher::experiment::figures::heatmap_data;
+use rademacher::model::partition::Partition;
+use rademacher::policy_tree::TreeDistribution;
 use rademacher::rademacher::SigmaMode;
 use std::sync::OnceLock;
 
@@ -232,7 +232,15 @@ fn t3_t4_validation() {
         max_nodes: 10_000_000,
         instance_file: None,
     };
-    let rec = run_validate(&p, &inst, SEED, None, None, true).unwrap();
+    let rec = run_validate(
+        &p,
+        &rademacher::experiment::DomainSpec::Toy(inst.clone()),
+        SEED,
+        None,
+        None,
+        true,
+    )
+    .unwrap();
     use rademacher::bound::joint::JointForm;
     use rademacher::bound::validate::Variant;
     for r in &rec.rows {

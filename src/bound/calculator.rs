@@ -12,9 +12,9 @@
 
 use super::{paper, paper_finite, per_factor, BoundForm, BoundTerms, PaperInputs, PerFactorInputs};
 use crate::error::{Error, Result};
+use crate::experiment::estimate::EstimateRecord;
 use crate::io::Header;
 use crate::model::partition::Partition;
-use crate::rademacher::estimate::EstimateRecord;
 use serde::{Deserialize, Serialize};
 
 /// Schema version of bound records.

@@ -1,7 +1,7 @@
 //! # Theorem 1 for M_C's own policy class
 //!
 //! Theorem 1's left side is `max_a sup_pi |Q_pi(b, a) - Q_hat_pi(b, a)|`, where `pi` ranges over
-//! the policy trees of `M_C` itself: the product model ([`crate::domains::line_sense::ProductModel`]),
+//! the policy trees of `M_C` itself: the product model ([`crate::model::object::ProductModel`]),
 //! one action for all factors, chosen from all their readings. The per-factor argument of the
 //! paper bounds a smaller class (each factor's own trees) and is not a proof for this one; the
 //! validation measures the gap. The forms here apply a uniform-deviation bound **directly** to

@@ -1,6 +1,6 @@
 //! # Bounds against a planner's real error, at the prior and after real steps
 //!
-//! On the toy domain's joint model, POMCP (particles) and OO-POMCP (the factored belief) search
+//! On any object-factored domain's joint model (the toy's in `figure planner-error`), POMCP (particles) and OO-POMCP (the factored belief) search
 //! with `n` simulations and depth `H + 1` (the root action and `H` more) from a belief `b_t`
 //! reached after `t` real steps, and each root estimate `Q_hat(b_t, a)` is compared with the
 //! exact optimum `Q*(b_t, a)` at the same depth, `E_b[Rbar(s, a)] + gamma sup_pi sum b(c) T O
@@ -26,12 +26,13 @@
 //!   adaptive choices), so comparing them is a check of scale, not a test of a theorem.
 
 use super::joint::{class_envelope, joint_forms_at, JointForm};
-use super::validate::{bound_forms, quantile, Variants};
+use super::validate::{bound_forms_on, quantile, Variants};
 use super::BoundTerms;
-use crate::domains::line_sense::{CellState, Instance, ObjectToy};
 use crate::error::{Error, Result};
+use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::at_belief::{bayes_update, AtBelief};
+use crate::model::object::{ObjState, ObjectDomain, ObjectModel};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Generative, ObjectFactored, Pomdp};
 use crate::planner::agent::{Agent, AgentBelief};
@@ -149,8 +150,8 @@ pub struct BeliefPoint {
     pub steps: usize,
     /// The trajectory (0 at the prior).
     pub trajectory: usize,
-    /// The real actions and observations.
-    pub history: Vec<(ActionId, u16)>,
+    /// The real actions and observations (each observation as the domain serialises it).
+    pub history: Vec<(ActionId, serde_json::Value)>,
     /// States with positive probability.
     pub support: usize,
     /// `Q*(b, a)` per action.
@@ -218,7 +219,7 @@ pub struct PlannerErrorRecord {
     /// Parameters.
     pub params: PlannerErrorParams,
     /// The instance.
-    pub instance: Instance,
+    pub instance: DomainSpec,
     /// The beliefs, by steps then trajectory.
     pub beliefs: Vec<BeliefPoint>,
     /// One row per number of steps, planner and `n`.
@@ -236,7 +237,10 @@ impl PlannerErrorRecord {
 }
 
 /// A trajectory's real actions and observations, and the exact belief they lead to.
-type Trajectory = (Vec<(ActionId, u16)>, Vec<(CellState, f64)>);
+type Trajectory<D> = (
+    Vec<(ActionId, <D as ObjectDomain>::Obs)>,
+    Vec<(ObjState<<D as ObjectDomain>::Known>, f64)>,
+);
 
 /// What one trial measured.
 struct TrialOutcome {
@@ -248,7 +252,10 @@ struct TrialOutcome {
 }
 
 /// Per-object marginals of a belief over the toy's states.
-fn exact_marginals(toy: &ObjectToy, belief: &[(CellState, f64)]) -> Vec<Vec<f64>> {
+fn exact_marginals<D: ObjectDomain>(
+    toy: &ObjectModel<D>,
+    belief: &[(ObjState<D::Known>, f64)],
+) -> Vec<Vec<f64>> {
     let mut out: Vec<Vec<f64>> = (0..toy.num_objects())
         .map(|j| vec![0.0; toy.object_domain(j)])
         .collect();
@@ -261,7 +268,11 @@ fn exact_marginals(toy: &ObjectToy, belief: &[(CellState, f64)]) -> Vec<Vec<f64>
 }
 
 /// Mean over objects of the total variation between the agent's marginals and `exact`.
-fn marginal_tv(toy: &ObjectToy, agent: &AgentBelief<CellState>, exact: &[Vec<f64>]) -> f64 {
+fn marginal_tv<D: ObjectDomain>(
+    toy: &ObjectModel<D>,
+    agent: &AgentBelief<ObjState<D::Known>>,
+    exact: &[Vec<f64>],
+) -> f64 {
     let tv = |j: usize, q: &dyn Fn(usize) -> f64| -> f64 {
         0.5 * exact[j]
             .iter()
@@ -297,7 +308,12 @@ fn mean_terms<'a>(xs: impl Iterator<Item = &'a BoundTerms>) -> BoundTerms {
 }
 
 /// The beliefs after `t` steps: the prior for `t = 0`, else one per trajectory.
-fn trajectories(toy: &ObjectToy, t: usize, count: usize, seed: u64) -> Result<Vec<Trajectory>> {
+fn trajectories<D: ObjectDomain>(
+    toy: &ObjectModel<D>,
+    t: usize,
+    count: usize,
+    seed: u64,
+) -> Result<Vec<Trajectory<D>>> {
     let m = toy.model();
     let mut prior = Vec::new();
     m.initial_distribution(&mut prior);
@@ -324,12 +340,12 @@ fn trajectories(toy: &ObjectToy, t: usize, count: usize, seed: u64) -> Result<Ve
 }
 
 /// `Q*`, and the bounds at every `n`, at one belief.
-fn belief_point(
-    inst: &Instance,
-    toy: &ObjectToy,
+fn belief_point<D: ObjectDomain>(
+    domain: &Arc<D>,
+    toy: &ObjectModel<D>,
     params: &PlannerErrorParams,
     (steps, trajectory): (usize, usize),
-    (history, belief): Trajectory,
+    (history, belief): Trajectory<D>,
     seed: u64,
 ) -> Result<BeliefPoint> {
     let h = params.horizon;
@@ -339,7 +355,7 @@ fn belief_point(
         .into_par_iter()
         .map(|a| class_envelope(&at, a, h, u64::MAX))
         .collect::<Result<Vec<_>>>()?;
-    let joint_partition = Partition::canonical(inst.objects, 1)?;
+    let joint_partition = Partition::canonical(domain.num_objects(), 1)?;
     let (mut paper, mut joint) = (Vec::new(), Vec::new());
     for &n in &params.ns {
         let k = n.min(params.max_joint_n);
@@ -355,7 +371,8 @@ fn belief_point(
             u64::MAX,
         )?;
         let r_hat: Vec<f64> = per_action.iter().map(|(_, r)| r.raw).collect();
-        let (fp, ff, fr) = bound_forms(inst, &joint_partition, &[r_hat], h, params.delta, false)?;
+        let (fp, ff, fr) =
+            bound_forms_on(domain, &joint_partition, &[r_hat], h, params.delta, 1.0)?;
         paper.push(Variants {
             paper: fp.at(n as u64)?,
             paper_finite: ff.at(n as u64)?,
@@ -366,7 +383,14 @@ fn belief_point(
     Ok(BeliefPoint {
         steps,
         trajectory,
-        history,
+        history: history
+            .iter()
+            .map(|(a, o)| {
+                serde_json::to_value(o)
+                    .map(|v| (*a, v))
+                    .map_err(|e| Error::invalid("an observation", e.to_string()))
+            })
+            .collect::<Result<_>>()?,
         support: at.belief().len(),
         q_star,
         paper,
@@ -375,9 +399,23 @@ fn belief_point(
 }
 
 /// Run the planner-error check.
-pub fn run(params: &PlannerErrorParams, inst: &Instance, seed: u64) -> Result<PlannerErrorRecord> {
+pub fn run(
+    params: &PlannerErrorParams,
+    spec: &DomainSpec,
+    seed: u64,
+) -> Result<PlannerErrorRecord> {
+    crate::with_domain!(spec, |d| run_on(params, d, spec, seed))
+}
+
+/// [`run`] on a built domain; `spec` names it in the record.
+pub fn run_on<D: ObjectDomain>(
+    params: &PlannerErrorParams,
+    domain: Arc<D>,
+    spec: &DomainSpec,
+    seed: u64,
+) -> Result<PlannerErrorRecord> {
     params.validate()?;
-    let toy = ObjectToy::new(Arc::new(inst.clone()));
+    let toy = ObjectModel::new(domain.clone());
     let h = params.horizon;
     let mut beliefs: Vec<BeliefPoint> = Vec::new();
     let mut rows = Vec::new();
@@ -387,17 +425,19 @@ pub fn run(params: &PlannerErrorParams, inst: &Instance, seed: u64) -> Result<Pl
             .iter()
             .map(|(_, b)| exact_marginals(&toy, b))
             .collect();
+        let histories: Vec<Vec<(ActionId, D::Obs)>> =
+            trajs.iter().map(|(hist, _)| hist.clone()).collect();
         let points = trajs
             .into_par_iter()
             .enumerate()
-            .map(|(j, tb)| belief_point(inst, &toy, params, (t, j), tb, seed))
+            .map(|(j, tb)| belief_point(&domain, &toy, params, (t, j), tb, seed))
             .collect::<Result<Vec<_>>>()?;
         for (ni, &n) in params.ns.iter().enumerate() {
             for &kind in &params.planners {
                 let mut sp = SearchParams::new(Budget::Sims(n as u64));
                 sp.max_depth = h + 1;
                 sp.ucb = params.ucb;
-                sp.gamma = inst.gamma;
+                sp.gamma = domain.discount();
                 sp.validate()?;
                 let per_trial: Vec<TrialOutcome> = (0..params.trials)
                     .into_par_iter()
@@ -411,7 +451,7 @@ pub fn run(params: &PlannerErrorParams, inst: &Instance, seed: u64) -> Result<Pl
                         let mut rng = stream(seed, Purpose::Planner, &key);
                         let mut agent = Agent::new(&toy, kind, &sp, &mut rng);
                         let mut deprived = 0;
-                        for &(a, o) in &points[j].history {
+                        for &(a, o) in &histories[j] {
                             agent.plan(&toy, &sp, &mut rng);
                             deprived +=
                                 usize::from(agent.observe(&toy, a, &o, &sp, &mut rng).deprived);
@@ -504,7 +544,7 @@ pub fn run(params: &PlannerErrorParams, inst: &Instance, seed: u64) -> Result<Pl
     Ok(PlannerErrorRecord {
         header: Header::new("planner-error", SCHEMA_VERSION, seed),
         params: params.clone(),
-        instance: inst.clone(),
+        instance: spec.clone(),
         beliefs,
         rows,
     })

@@ -30,7 +30,6 @@ use super::joint::{
     SameSampleRademacher,
 };
 use super::{paper, paper_finite, per_factor, BoundForm, BoundTerms, PaperInputs, PerFactorInputs};
-use crate::domains::line_sense::Instance;
 use crate::error::{Error, Result};
 use crate::experiment::DomainSpec;
 use crate::io::{progress_bar, write_json_atomic, write_json_snapshot, Header};
@@ -394,31 +393,6 @@ pub fn quantile(xs: &[f64], p: f64) -> f64 {
     v[rank - 1]
 }
 
-/// The three bound forms of the toy's factored model at horizon `horizon` for given
-/// `R_hat_{i,a}`.
-pub fn bound_forms(
-    inst: &Instance,
-    partition: &Partition,
-    r_hat: &[Vec<f64>],
-    horizon: usize,
-    delta: f64,
-    count_agent_cell: bool,
-) -> Result<(BoundForm, BoundForm, BoundForm)> {
-    let cell = if count_agent_cell {
-        inst.locations as f64
-    } else {
-        1.0
-    };
-    bound_forms_on(
-        &Arc::new(inst.clone()),
-        partition,
-        r_hat,
-        horizon,
-        delta,
-        cell,
-    )
-}
-
 /// The three bound forms of any domain's factored model; `cell` multiplies each factor's
 /// object configurations in `K` (the known part's configurations, or 1).
 pub fn bound_forms_on<D: ObjectDomain>(
@@ -718,30 +692,12 @@ fn joint_summary(
     })
 }
 
-/// Run every `(factorisation, n)`, writing the record after each one.
+/// Run every `(factorisation, n)` on the domain `inst` names, writing the record after each
+/// one.
 ///
 /// Rows already in `resume` (a record of the same parameters, seed and instance) are kept, not
 /// recomputed.
 pub fn run(
-    params: &ValidateParams,
-    inst: &Instance,
-    seed: u64,
-    json: Option<&PathBuf>,
-    resume: Option<&ValidateRecord>,
-    quiet: bool,
-) -> Result<ValidateRecord> {
-    run_spec(
-        params,
-        &DomainSpec::Toy(inst.clone()),
-        seed,
-        json,
-        resume,
-        quiet,
-    )
-}
-
-/// [`run`] on the domain `inst` names.
-pub fn run_spec(
     params: &ValidateParams,
     inst: &DomainSpec,
     seed: u64,

@@ -3,9 +3,9 @@
 
 use crate::domains::line_sense::{GenParams, Instance};
 use crate::error::{Error, Result};
+use crate::experiment::estimate::generate_instances;
 use crate::experiment::{DomainSpec, RockSampleParams};
 use crate::model::partition::Partition;
-use crate::rademacher::estimate::generate_instances;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 

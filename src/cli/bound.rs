@@ -4,9 +4,9 @@ use super::args::{count, number};
 use crate::bound::calculator::{
     from_estimate, from_numbers, BoundParams, BoundRecord, Numbers, VariantAt, SCHEMA_VERSION,
 };
+use crate::experiment::estimate::load_record;
 use crate::io::{write_json_atomic, Header};
 use crate::model::partition::Partition;
-use crate::rademacher::estimate::load_record;
 use anyhow::{bail, Result};
 use clap::Args;
 use std::path::PathBuf;
@@ -268,7 +268,7 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
         &partitions,
         &params,
         a.seed,
-        crate::rademacher::estimate::DEFAULT_MAX_NODES,
+        crate::experiment::estimate::DEFAULT_MAX_NODES,
     )?;
     let record = JointRecord {
         header: Header::new("bound-joint", JOINT_SCHEMA_VERSION, a.seed),

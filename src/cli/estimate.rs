@@ -1,13 +1,13 @@
 //! `rademacher estimate`: the empirical Rademacher complexity table and JSON.
 
 use super::args::{count, seed, DomainArgs, FactorArgs, ModelArgs};
-use crate::io::write_json_atomic;
-use crate::model::object::RewardScale;
-use crate::policy_tree::TreeDistribution;
-use crate::rademacher::estimate::{
+use crate::experiment::estimate::{
     export_samples, load_record, run_specs as run_estimate, EstimateParams, EstimateRecord,
     RunOptions, SupMode, DEFAULT_MAX_NODES,
 };
+use crate::io::write_json_atomic;
+use crate::model::object::RewardScale;
+use crate::policy_tree::TreeDistribution;
 use crate::rademacher::SigmaMode;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};

@@ -1,6 +1,6 @@
 //! `rademacher figure`: run a figure's experiment from its definition and draw it.
 
-use crate::analysis::{make, redraw, Context, FIGURES};
+use crate::experiment::figures::{make, redraw, Context, FIGURES};
 use anyhow::{bail, Result};
 use clap::Args;
 use std::path::PathBuf;

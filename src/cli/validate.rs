@@ -1,10 +1,8 @@
 //! `rademacher validate`: Theorem 1's bounds against the exact uniform deviation.
 
 use super::args::{count, number, seed, DomainArgs, FactorArgs, ModelArgs};
-use crate::bound::validate::{
-    load_record, run_spec as run_validate, ValidateParams, ValidateRecord,
-};
-use crate::rademacher::estimate::DEFAULT_MAX_NODES;
+use crate::bound::validate::{load_record, run as run_validate, ValidateParams, ValidateRecord};
+use crate::experiment::estimate::DEFAULT_MAX_NODES;
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -73,7 +71,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     let objects = instances[0].num_objects()?;
     let parts = a.factorisations.partitions(objects)?;
     if !a.planner.is_empty() {
-        return run_planner_check(&a, instances[0].toy("the planner check (--planner)")?);
+        return run_planner_check(&a, &instances[0]);
     }
     let params = ValidateParams {
         ns: a.ns,
@@ -144,14 +142,17 @@ fn print_table(r: &ValidateRecord) {
     }
 }
 
-fn run_planner_check(a: &ValidateArgs, inst: &crate::domains::line_sense::Instance) -> Result<()> {
+fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> Result<()> {
     use crate::bound::planner_error::{run, PlannerErrorParams, DEFAULT_MAX_JOINT_N};
     let params = PlannerErrorParams {
         planners: a.planner.iter().map(|p| p.kind()).collect(),
         ns: a.ns.clone(),
         trials: a.trials,
         horizon: a.horizon,
-        ucb: a.ucb.unwrap_or(inst.reward_range()),
+        ucb: match a.ucb {
+            Some(c) => c,
+            None => crate::with_domain!(inst, |d| crate::experiment::reward_range(&*d)),
+        },
         delta: a.delta,
         sigma_draws: a.sigma_draws,
         steps: a.steps.clone(),

@@ -7,6 +7,9 @@
 //!
 //! A toy spec serialises as the instance itself, so records of the toy keep their layout.
 
+pub mod estimate;
+pub mod figures;
+
 use crate::domains::line_sense::Instance;
 use crate::domains::rock_sample::RockSample;
 use crate::error::{Error, Result};

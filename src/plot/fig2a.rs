@@ -3,8 +3,8 @@
 
 use super::{draw_err, font, series_color, Figure};
 use crate::error::Result;
+use crate::experiment::estimate::{normalised_summary, EstimateRecord};
 use crate::model::partition::Partition;
-use crate::rademacher::estimate::{normalised_summary, EstimateRecord};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

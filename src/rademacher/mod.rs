@@ -15,7 +15,6 @@
 //! - Bartlett, Mendelson (2002), *Rademacher and Gaussian complexities*.
 //! - Massart (2000), *Some applications of concentration inequalities to statistics*.
 
-pub mod estimate;
 pub mod exact;
 pub mod massart;
 pub mod sampled;

@@ -20,6 +20,10 @@ use crate::bound::planner_error::{self, PlannerErrorParams, PlannerErrorRecord};
 use crate::bound::validate::{self, ValidateParams, ValidateRecord};
 use crate::domains::line_sense::{GenParams, RewardScale};
 use crate::error::{Error, Result};
+use crate::experiment::estimate::{
+    self, generate_instances, EstimateParams, EstimateRecord, RunOptions, SupMode,
+};
+use crate::experiment::DomainSpec;
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::model::partition::Partition;
 use crate::planner::PlannerKind;
@@ -27,9 +31,6 @@ use crate::plot::{
     render, BoundFigure, Fig2a, Heatmap, HeatmapData, PlannerErrorFigure, ValidateFigure,
 };
 use crate::policy_tree::TreeDistribution;
-use crate::rademacher::estimate::{
-    self, generate_instances, EstimateParams, EstimateRecord, RunOptions, SupMode,
-};
 use crate::rademacher::SigmaMode;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -280,7 +281,7 @@ pub fn planner_error_record(ctx: &Context) -> Result<PlannerErrorRecord> {
         steps: def.steps.clone(),
         max_joint_n: def.max_joint_n,
     };
-    let inst = generate_instances(&def.generation, 1, def.seed)?.remove(0);
+    let inst = DomainSpec::Toy(generate_instances(&def.generation, 1, def.seed)?.remove(0));
     let path = ctx.results().join("planner-error.json");
     if !ctx.force && path.exists() {
         if let Ok(r) = read_json::<PlannerErrorRecord>(&path, "a planner-error record") {
@@ -592,18 +593,15 @@ pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
         max_nodes: def.max_nodes,
         instance_file: None,
     };
-    let inst = generate_instances(&def.generation, 1, def.seed)?.remove(0);
+    let inst = DomainSpec::Toy(generate_instances(&def.generation, 1, def.seed)?.remove(0));
     let path = ctx.results().join("validate.json");
     let prev = if path.exists() {
         validate::load_record(&path).ok()
     } else {
         None
     };
-    let same = prev.filter(|r| {
-        r.params == params
-            && r.header.seed == def.seed
-            && r.instance == crate::experiment::DomainSpec::Toy(inst.clone())
-    });
+    let same =
+        prev.filter(|r| r.params == params && r.header.seed == def.seed && r.instance == inst);
     if let Some(r) = same.as_ref().filter(|r| r.complete && !ctx.force) {
         return Ok(r.clone());
     }

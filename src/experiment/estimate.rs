@@ -9,11 +9,6 @@
 //! purpose (training set, signs, trees), so units run in parallel with results independent of
 //! the thread count, and a resumed run gives the same JSON as an uninterrupted one.
 
-use super::exact::{count_nodes, exact_sup};
-use super::massart::{class_bound, finite_bound};
-use super::sampled::{column_max, f_matrix};
-use super::signs::{SigmaMode, SignDraws, MAX_EXACT_K};
-use super::training::{keyed_training_set, TrainingSet};
 use crate::domains::line_sense::{GenParams, Instance};
 use crate::error::{Error, Result};
 use crate::experiment::DomainSpec;
@@ -22,6 +17,11 @@ use crate::model::object::{Factorisation, ObjectDomain, RewardScale};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
 use crate::policy_tree::{count_trees, TreeDistribution, TreeSampler};
+use crate::rademacher::exact::{count_nodes, exact_sup};
+use crate::rademacher::massart::{class_bound, finite_bound};
+use crate::rademacher::sampled::{column_max, f_matrix};
+use crate::rademacher::signs::{SigmaMode, SignDraws, MAX_EXACT_K};
+use crate::rademacher::training::{keyed_training_set, TrainingSet};
 use crate::rng::{mix64, stream, stream_key, Purpose};
 use crate::with_domain;
 use rayon::prelude::*;
