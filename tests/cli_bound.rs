@@ -227,7 +227,7 @@ fn validate_runs_and_rejects_bad_inputs() {
     }
     rejects(&["validate", "--n", "0"], &["--n = 0"]);
     rejects(&["validate", "--delta", "1.5"], &["--delta = 1.5"]);
-    rejects(&["validate", "--trials", "0"], &["--trials = 0"]);
+    rejects(&["validate", "--trials", "0"], &["trials = 0"]);
     rejects(&["validate", "--factors", "9"], &["--factors = 9"]);
 }
 
@@ -330,7 +330,7 @@ fn plan_runs_and_rejects_bad_inputs() {
             "--trials",
             "0",
         ],
-        &["--trials = 0"],
+        &["trials = 0"],
     );
     rejects(
         &[&base[..], &["--gamma", "1.2"]].concat(),

@@ -197,6 +197,7 @@ fn resume_reproduces_the_uninterrupted_run() {
         &RunOptions {
             json: Some(path.clone()),
             resume: Some(partial),
+            shard: None,
             quiet: true,
         },
     )

@@ -54,6 +54,7 @@ fn ctx(dir: &Path) -> Context {
         quick: false,
         force: false,
         quiet: true,
+        shard: None,
     }
 }
 
@@ -226,9 +227,11 @@ fn bound_and_validate_render() {
         &vp,
         &rademacher::experiment::DomainSpec::Toy(inst.clone()),
         1,
-        Some(&vpath),
-        None,
-        true,
+        &rademacher::experiment::runner::RunOptions {
+            json: Some(&vpath),
+            quiet: true,
+            ..Default::default()
+        },
     )
     .unwrap();
     let (png, svg) = redraw("validate", &[vpath], &ctx(dir.path())).unwrap();

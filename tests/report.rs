@@ -236,9 +236,10 @@ fn t3_t4_validation() {
         &p,
         &rademacher::experiment::DomainSpec::Toy(inst.clone()),
         SEED,
-        None,
-        None,
-        true,
+        &rademacher::experiment::runner::RunOptions {
+            quiet: true,
+            ..Default::default()
+        },
     )
     .unwrap();
     use rademacher::bound::joint::JointForm;

@@ -31,8 +31,9 @@ use super::joint::{
 };
 use super::{paper, paper_finite, per_factor, BoundForm, BoundTerms, PaperInputs, PerFactorInputs};
 use crate::error::{Error, Result};
+use crate::experiment::runner::{self, check_header, Experiment, Progress, RunOptions, Shard};
 use crate::experiment::DomainSpec;
-use crate::io::{progress_bar, write_json_atomic, write_json_snapshot, Header};
+use crate::io::Header;
 use crate::model::object::{Factorisation, ObjectDomain, ProductModel, RewardScale};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
@@ -44,11 +45,10 @@ use crate::rng::{stream, Purpose};
 use crate::with_domain;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
 use std::sync::Arc;
 
 /// Schema version of validation records.
-pub const SCHEMA_VERSION: u32 = 3;
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// Coordinate tag of the streams that estimate a bound's `R_hat` (trials use their index).
 const R_HAT_TAG: u64 = u64::MAX;
@@ -379,6 +379,13 @@ pub struct ValidateRecord {
     pub params: ValidateParams,
     /// False while the run is under way or was interrupted.
     pub complete: bool,
+    /// Units `(factorisation, n)` finished.
+    pub units_done: usize,
+    /// Units in the run (or in the shard).
+    pub units_total: usize,
+    /// The shard this record holds (absent for a whole run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
     /// The instance (for the toy, its tables; for another domain, its parameters).
     pub instance: DomainSpec,
     /// One row per finished `(factorisation, n)`, in canonical order.
@@ -701,63 +708,104 @@ pub fn run(
     params: &ValidateParams,
     inst: &DomainSpec,
     seed: u64,
-    json: Option<&PathBuf>,
-    resume: Option<&ValidateRecord>,
-    quiet: bool,
+    opts: &RunOptions<'_, ValidateRecord>,
 ) -> Result<ValidateRecord> {
-    params.validate(inst.num_objects()?)?;
-    if let Some(prev) = resume {
-        if prev.header.schema_version != SCHEMA_VERSION
-            || prev.header.seed != seed
-            || &prev.params != params
-            || &prev.instance != inst
-        {
+    runner::run(&ValidateRun::new(params, inst, seed)?, opts)
+}
+
+/// A validation as an [`Experiment`]: units are `(factorisation, n)`, run one after another
+/// (each is parallel over its trials).
+#[derive(Debug)]
+pub struct ValidateRun {
+    params: ValidateParams,
+    instance: DomainSpec,
+    seed: u64,
+    units: Vec<(usize, usize)>,
+}
+
+impl ValidateRun {
+    /// The run, with its parameters checked against the instance.
+    pub fn new(params: &ValidateParams, instance: &DomainSpec, seed: u64) -> Result<Self> {
+        params.validate(instance.num_objects()?)?;
+        let units = (0..params.partitions.len())
+            .flat_map(|p| params.ns.iter().map(move |&n| (p, n)))
+            .collect();
+        Ok(Self {
+            params: params.clone(),
+            instance: instance.clone(),
+            seed,
+            units,
+        })
+    }
+
+    /// The run a record was written by.
+    pub fn of_record(rec: &ValidateRecord) -> Result<Self> {
+        Self::new(&rec.params, &rec.instance, rec.header.seed)
+    }
+}
+
+impl Experiment for ValidateRun {
+    type Unit = ValidateRow;
+    type Record = ValidateRecord;
+    const KIND: &'static str = "validate";
+    const SCHEMA: u32 = SCHEMA_VERSION;
+
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+    fn units(&self) -> usize {
+        self.units.len()
+    }
+    fn run_unit(&self, u: usize) -> Result<ValidateRow> {
+        let (p, n) = self.units[u];
+        validate_row(
+            &self.instance,
+            &self.params.partitions[p],
+            n,
+            &self.params,
+            self.seed,
+        )
+    }
+    fn position(&self, r: &ValidateRow) -> Option<usize> {
+        self.units
+            .iter()
+            .position(|&(p, n)| self.params.partitions[p] == r.partition && n == r.n)
+    }
+    fn sequential(&self) -> bool {
+        true
+    }
+    fn record(
+        &self,
+        header: Header,
+        progress: Progress,
+        shard: Option<Shard>,
+        rows: Vec<ValidateRow>,
+    ) -> ValidateRecord {
+        ValidateRecord {
+            header,
+            params: self.params.clone(),
+            complete: progress.complete,
+            units_done: progress.units_done,
+            units_total: progress.units_total,
+            shard,
+            instance: self.instance.clone(),
+            rows,
+        }
+    }
+    fn open(
+        &self,
+        rec: &ValidateRecord,
+        what: &str,
+    ) -> Result<(Option<Shard>, bool, Vec<ValidateRow>)> {
+        check_header(self, &rec.header, what)?;
+        if rec.params != self.params || rec.instance != self.instance {
             return Err(Error::invalid(
-                "--resume",
-                "the file was written with another seed, parameters or instance; rerun with the same flags",
+                what,
+                "was written with other parameters or another instance; rerun with the same flags",
             ));
         }
+        Ok((rec.shard, rec.complete, rec.rows.clone()))
     }
-    let units: Vec<(usize, usize)> = (0..params.partitions.len())
-        .flat_map(|p| params.ns.iter().map(move |&n| (p, n)))
-        .collect();
-    let bar = progress_bar(units.len() as u64, quiet, "validate");
-    let record_of = |rows: &[Option<ValidateRow>], complete: bool| ValidateRecord {
-        header: Header::new("validate", SCHEMA_VERSION, seed),
-        params: params.clone(),
-        complete,
-        instance: inst.clone(),
-        rows: rows.iter().flatten().cloned().collect(),
-    };
-    let mut rows: Vec<Option<ValidateRow>> = units
-        .iter()
-        .map(|&(p, n)| {
-            resume.and_then(|r| {
-                r.rows
-                    .iter()
-                    .find(|x| x.partition == params.partitions[p] && x.n == n)
-                    .cloned()
-            })
-        })
-        .collect();
-    bar.set_position(rows.iter().flatten().count() as u64);
-    // Units one after another (each parallel inside over trials), so snapshots fill in order.
-    for (u, &(p, n)) in units.iter().enumerate() {
-        if rows[u].is_some() {
-            continue;
-        }
-        rows[u] = Some(validate_row(inst, &params.partitions[p], n, params, seed)?);
-        if let Some(path) = json {
-            write_json_snapshot(path, &record_of(&rows, false))?;
-        }
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
-    let record = record_of(&rows, true);
-    if let Some(path) = json {
-        write_json_atomic(path, &record)?;
-    }
-    Ok(record)
 }
 
 /// Read a validation record, checking its kind and schema version.

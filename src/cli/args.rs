@@ -26,6 +26,11 @@ pub fn seed(s: &str) -> std::result::Result<u64, String> {
     })
 }
 
+/// Parse `--shard I/N`.
+pub fn shard(s: &str) -> std::result::Result<crate::experiment::runner::Shard, String> {
+    s.parse().map_err(|e: Error| e.to_string())
+}
+
 /// Parse a finite number.
 pub fn number(s: &str) -> std::result::Result<f64, String> {
     match s.trim().parse::<f64>() {

@@ -95,6 +95,9 @@ pub struct EstimateArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Run only shard I of N (units u with u mod N = I); join the shards with `rademacher merge`.
+    #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
+    pub shard: Option<crate::experiment::runner::Shard>,
     /// The domain.
     #[command(flatten)]
     pub domain: DomainArgs,
@@ -153,6 +156,7 @@ pub fn run(a: EstimateArgs) -> Result<()> {
     let opts = RunOptions {
         json: json_path.clone(),
         resume,
+        shard: a.shard,
         quiet: a.quiet,
     };
     let record = run_estimate(&params, &instances, a.seed, &opts)?;

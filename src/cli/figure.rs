@@ -1,6 +1,6 @@
 //! `rademacher figure`: run a figure's experiment from its definition and draw it.
 
-use crate::experiment::figures::{make, redraw, Context, FIGURES};
+use crate::experiment::figures::{make, redraw, run_shard, Context, FIGURES, SHARDED};
 use anyhow::{bail, Result};
 use clap::Args;
 use std::path::PathBuf;
@@ -28,6 +28,11 @@ pub struct FigureArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Run only shard I of N of the figure's sweeps (fig2a, fig2a-equal, validate; `all` means
+    /// those three), into `NAME.shard-I-of-N.json`, and draw nothing; join the shards with
+    /// `rademacher merge`, then run `figure` unsharded to draw.
+    #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
+    pub shard: Option<crate::experiment::runner::Shard>,
 }
 
 /// Run `rademacher figure`.
@@ -49,7 +54,24 @@ pub fn run(a: FigureArgs) -> Result<()> {
         quick: a.quick,
         force: a.force,
         quiet: a.quiet,
+        shard: a.shard,
     };
+    if a.shard.is_some() {
+        if !a.from.is_empty() {
+            bail!("--shard runs a sweep; --from only redraws: give one of them");
+        }
+        let names: Vec<&str> = if a.name == "all" {
+            SHARDED.to_vec()
+        } else {
+            names
+        };
+        for name in names {
+            for f in run_shard(name, &ctx)? {
+                eprintln!("{name}: wrote {}", f.display());
+            }
+        }
+        return Ok(());
+    }
     for name in names {
         let t = std::time::Instant::now();
         let (png, svg) = if a.from.is_empty() {

@@ -8,6 +8,7 @@ mod bound;
 mod estimate;
 mod figure;
 mod instance;
+mod merge;
 pub(crate) mod plan;
 mod validate;
 
@@ -37,6 +38,8 @@ pub enum Command {
     Bound(bound::BoundArgs),
     /// Check Theorem 1's bounds against the exact uniform deviation over many trials.
     Validate(validate::ValidateArgs),
+    /// Join the shard records (--shard I/N) of one run into the record the unsharded run writes.
+    Merge(merge::MergeArgs),
 }
 
 /// Parse `std::env::args`, run, and return the process exit code.
@@ -93,5 +96,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bound(a) => bound::run(a),
         Command::Figure(a) => figure::run(a),
         Command::Plan(a) => plan::run(a),
+        Command::Merge(a) => merge::run(a),
     }
 }

@@ -3,31 +3,14 @@
 use super::args::{count, number, seed};
 use crate::domains::rock_sample::RockSample;
 use crate::domains::tiger::Tiger;
-use crate::io::{write_json_atomic, Header};
-use crate::model::{Explicit, ObjectFactored};
-use crate::planner::episode::{run_trials, TrialResult};
+use crate::experiment::plan::{load_record, run as run_plan, PlanDomain, PlanParams};
+use crate::experiment::runner::RunOptions;
+use crate::model::Explicit;
 use crate::planner::{Budget, PlannerKind, SearchParams};
-use crate::stats::mean_se;
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
-use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Duration;
-
-/// Schema version of plan records.
-pub const SCHEMA_VERSION: u32 = 1;
-
-/// The domains.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DomainArg {
-    /// Tiger.
-    Tiger,
-    /// Rock Sample RS(m, n).
-    Rocksample,
-    /// Joint Rock Sample: one check reads every rock.
-    JointRocksample,
-}
 
 /// The planners.
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -62,7 +45,7 @@ pub enum RolloutArg {
 pub struct PlanArgs {
     /// The domain.
     #[arg(long, value_enum)]
-    pub domain: DomainArg,
+    pub domain: PlanDomain,
     /// Rock Sample's grid side and rock count, `m,n` [default: 11,11].
     #[arg(long, value_name = "M,N")]
     pub size: Option<String>,
@@ -99,40 +82,18 @@ pub struct PlanArgs {
     /// Master seed (also the random Rock Sample layout's).
     #[arg(long, default_value_t = 1, value_parser = seed)]
     pub seed: u64,
-    /// Write the JSON record to FILE (`-` for stdout).
+    /// Write the JSON record to FILE (`-` for stdout), rewritten after every finished trial.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-}
-
-#[derive(Debug, Serialize)]
-struct PlanParams {
-    domain: DomainArg,
-    size: Option<(usize, usize)>,
-    planner: PlannerKind,
-    search: SearchParams,
-    steps: usize,
-    trials: usize,
-}
-
-#[derive(Debug, Serialize)]
-struct PlanSummary {
-    discounted_return_mean: f64,
-    discounted_return_std_err: f64,
-    undiscounted_return_mean: f64,
-    steps_mean: f64,
-    seconds_per_step_mean: f64,
-    sims_per_second_mean: f64,
-    deprivations_total: usize,
-    fallbacks_total: usize,
-}
-
-#[derive(Debug, Serialize)]
-struct PlanRecord {
-    #[serde(flatten)]
-    header: Header,
-    params: PlanParams,
-    summary: PlanSummary,
-    trials: Vec<TrialResult>,
+    /// Continue the interrupted run recorded in FILE (written back there unless --json is given).
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
+    /// Run only shard I of N (trials t with t mod N = I); join the shards with `rademacher merge`.
+    #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
+    pub shard: Option<crate::experiment::runner::Shard>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 fn parse_size(text: &str) -> Result<(usize, usize)> {
@@ -153,45 +114,23 @@ pub fn run(a: PlanArgs) -> Result<()> {
         (s, None) => Budget::Sims(s.unwrap_or(1000) as u64),
     };
     let kind = a.planner.kind();
-    match a.domain {
-        DomainArg::Tiger => {
+    let (size, reward_range, (default_steps, default_depth)) = match a.domain {
+        PlanDomain::Tiger => {
             if a.size.is_some() {
                 bail!("--size applies to rocksample and joint-rocksample, not tiger");
             }
-            let m = Tiger {
-                gamma: a.gamma,
-                ..Tiger::default()
-            };
-            go(&m, &a, kind, budget, None, (100, 3))
+            let (lo, hi) = Tiger::default().reward_bounds();
+            (None, hi - lo, (100, 3))
         }
-        DomainArg::Rocksample | DomainArg::JointRocksample => {
-            let (size, rocks) = parse_size(a.size.as_deref().unwrap_or("11,11"))?;
-            let mut m =
-                RockSample::new(size, rocks, a.domain == DomainArg::JointRocksample, a.seed)?;
-            m.set_gamma(a.gamma)?;
-            go(
-                &m.joint_model(),
-                &a,
-                kind,
-                budget,
-                Some((size, rocks)),
-                (200, 30),
-            )
+        PlanDomain::Rocksample | PlanDomain::JointRocksample => {
+            let (m, n) = parse_size(a.size.as_deref().unwrap_or("11,11"))?;
+            let rs = RockSample::new(m, n, a.domain == PlanDomain::JointRocksample, a.seed)?;
+            let (lo, hi) = rs.joint_model().reward_bounds();
+            (Some((m, n)), hi - lo, (200, 30))
         }
-    }
-}
-
-fn go<M: ObjectFactored + Explicit>(
-    m: &M,
-    a: &PlanArgs,
-    kind: PlannerKind,
-    budget: Budget,
-    size: Option<(usize, usize)>,
-    (default_steps, default_depth): (usize, usize),
-) -> Result<()> {
-    let (lo, hi) = m.reward_bounds();
+    };
     let mut search = SearchParams::new(budget);
-    search.ucb = a.ucb.unwrap_or(hi - lo);
+    search.ucb = a.ucb.unwrap_or(reward_range);
     // Tiger's uniform rollouts open a door two times in three (-100 half the time), so deep
     // rollouts drown the tree's estimates; a short horizon is the usual remedy.
     search.max_depth = a.max_depth.unwrap_or(default_depth);
@@ -201,63 +140,62 @@ fn go<M: ObjectFactored + Explicit>(
         RolloutArg::Uniform => crate::planner::Rollout::Uniform,
         RolloutArg::Preferred => crate::planner::Rollout::Preferred,
     };
-    search.validate()?;
     let steps = a.steps.unwrap_or(default_steps);
     if steps == 0 {
         bail!("--steps = 0 is out of range: allowed at least 1");
     }
-    let trials = run_trials(m, kind, &search, steps, a.trials, a.seed)?;
-    let (ret, se) = mean_se(trials.iter().map(|t| t.discounted_return));
-    let n = trials.len() as f64;
-    let summary = PlanSummary {
-        discounted_return_mean: ret,
-        discounted_return_std_err: se,
-        undiscounted_return_mean: trials.iter().map(|t| t.undiscounted_return).sum::<f64>() / n,
-        steps_mean: trials.iter().map(|t| t.steps as f64).sum::<f64>() / n,
-        seconds_per_step_mean: trials.iter().map(|t| t.seconds_per_step).sum::<f64>() / n,
-        sims_per_second_mean: trials.iter().map(|t| t.sims_per_second).sum::<f64>() / n,
-        deprivations_total: trials.iter().map(|t| t.deprivations).sum(),
-        fallbacks_total: trials.iter().map(|t| t.fallbacks).sum(),
+    let params = PlanParams {
+        domain: a.domain,
+        size,
+        planner: kind,
+        search,
+        steps,
+        trials: a.trials,
     };
-    let record = PlanRecord {
-        header: Header::new("plan", SCHEMA_VERSION, a.seed),
-        params: PlanParams {
-            domain: a.domain,
-            size,
-            planner: kind,
-            search,
-            steps,
-            trials: a.trials,
+    let to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
+    let path = a
+        .json
+        .clone()
+        .filter(|_| !to_stdout)
+        .or_else(|| a.resume.clone());
+    let resume = a.resume.as_deref().map(load_record).transpose()?;
+    let record = run_plan(
+        &params,
+        a.seed,
+        &RunOptions {
+            json: path.as_deref(),
+            resume: resume.as_ref(),
+            shard: a.shard,
+            quiet: a.quiet || to_stdout,
         },
-        summary,
-        trials,
+    )?;
+    if to_stdout {
+        println!("{}", serde_json::to_string_pretty(&record)?);
+        return Ok(());
+    }
+    let Some(s) = &record.summary else {
+        bail!("no trial ran");
     };
-    let s = &record.summary;
-    match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => println!("{}", serde_json::to_string_pretty(&record)?),
-        other => {
-            println!(
-                "{:?} on {:?}{}: discounted return {:.3} ± {:.3} over {} trials",
-                kind,
-                a.domain,
-                size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),
-                s.discounted_return_mean,
-                s.discounted_return_std_err,
-                a.trials
-            );
-            println!(
-                "steps {:.1}, planning {:.2} ms/step, {:.0} sims/s, deprivation events {} (fallbacks {})",
-                s.steps_mean,
-                1e3 * s.seconds_per_step_mean,
-                s.sims_per_second_mean,
-                s.deprivations_total,
-                s.fallbacks_total
-            );
-            if let Some(p) = other {
-                write_json_atomic(p, &record)?;
-                eprintln!("wrote {}", p.display());
-            }
-        }
+    println!(
+        "{:?} on {:?}{}{}: discounted return {:.3} ± {:.3} over {} trials",
+        kind,
+        a.domain,
+        size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),
+        a.shard.map_or(String::new(), |s| format!(", shard {s}")),
+        s.discounted_return_mean,
+        s.discounted_return_std_err,
+        record.units_done
+    );
+    println!(
+        "steps {:.1}, planning {:.2} ms/step, {:.0} sims/s, deprivation events {} (fallbacks {})",
+        s.steps_mean,
+        1e3 * s.seconds_per_step_mean,
+        s.sims_per_second_mean,
+        s.deprivations_total,
+        s.fallbacks_total
+    );
+    if let Some(p) = path {
+        eprintln!("wrote {}", p.display());
     }
     Ok(())
 }

@@ -3,6 +3,7 @@
 use super::args::{count, number, seed, DomainArgs, FactorArgs, ModelArgs};
 use crate::bound::validate::{load_record, run as run_validate, ValidateParams, ValidateRecord};
 use crate::experiment::estimate::DEFAULT_MAX_NODES;
+use crate::experiment::runner::RunOptions;
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -57,6 +58,9 @@ pub struct ValidateArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Run only shard I of N (units u with u mod N = I); join the shards with `rademacher merge`.
+    #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
+    pub shard: Option<crate::experiment::runner::Shard>,
     /// The domain.
     #[command(flatten)]
     pub domain: DomainArgs,
@@ -96,9 +100,12 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         &params,
         &instances[0],
         a.seed,
-        path.as_ref(),
-        resume.as_ref(),
-        a.quiet,
+        &RunOptions {
+            json: path.as_deref(),
+            resume: resume.as_ref(),
+            shard: a.shard,
+            quiet: a.quiet,
+        },
     )?;
     if to_stdout {
         println!("{}", serde_json::to_string_pretty(&record)?);

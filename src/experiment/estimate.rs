@@ -11,8 +11,9 @@
 
 use crate::domains::line_sense::{GenParams, Instance};
 use crate::error::{Error, Result};
+use crate::experiment::runner::{self, check_header, Experiment, Progress, Shard};
 use crate::experiment::DomainSpec;
-use crate::io::{progress_bar, write_json_atomic, write_json_snapshot, Header};
+use crate::io::Header;
 use crate::model::object::{Factorisation, ObjectDomain, RewardScale};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
@@ -27,7 +28,7 @@ use crate::with_domain;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 /// Schema version of estimate records.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -236,6 +237,9 @@ pub struct EstimateRecord {
     pub units_done: usize,
     /// Units in the run.
     pub units_total: usize,
+    /// The shard this record holds (absent for a whole run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
     /// The instances, so every number can be recomputed (for the toy, each instance's tables;
     /// for another domain, its parameters).
     pub instances: Vec<DomainSpec>,
@@ -525,8 +529,10 @@ fn precheck_exact_on<D: ObjectDomain>(
 pub struct RunOptions {
     /// Write the record here after every finished unit.
     pub json: Option<PathBuf>,
-    /// A record from an interrupted run with the same parameters.
+    /// A record from an interrupted run with the same parameters (and shard).
     pub resume: Option<EstimateRecord>,
+    /// Only this shard's units.
+    pub shard: Option<Shard>,
     /// Hide the progress bar.
     pub quiet: bool,
 }
@@ -542,115 +548,131 @@ pub fn run(
     run_specs(params, &specs, seed, opts)
 }
 
-/// Run every unit on the domains `instances` name (those not already in `opts.resume`),
-/// writing after each one.
+/// An estimate run as an [`Experiment`]: units are `(instance, factorisation, horizon)`.
+#[derive(Debug)]
+pub struct EstimateRun {
+    params: EstimateParams,
+    instances: Vec<DomainSpec>,
+    seed: u64,
+    units: Vec<(usize, usize, usize)>,
+}
+
+impl EstimateRun {
+    /// The run, with its parameters checked against the instances.
+    pub fn new(params: &EstimateParams, instances: &[DomainSpec], seed: u64) -> Result<Self> {
+        let objects = instances
+            .first()
+            .ok_or_else(|| Error::invalid("instances", "no instance given"))?
+            .num_objects()?;
+        params.validate(objects)?;
+        if instances.len() != params.instances {
+            return Err(Error::invalid(
+                "instances",
+                format!("{} given, params say {}", instances.len(), params.instances),
+            ));
+        }
+        let units = (0..instances.len())
+            .flat_map(|i| {
+                (0..params.partitions.len())
+                    .flat_map(move |p| params.horizons.iter().map(move |&h| (i, p, h)))
+            })
+            .collect();
+        Ok(Self {
+            params: params.clone(),
+            instances: instances.to_vec(),
+            seed,
+            units,
+        })
+    }
+
+    /// The run a record was written by.
+    pub fn of_record(rec: &EstimateRecord) -> Result<Self> {
+        Self::new(&rec.params, &rec.instances, rec.header.seed)
+    }
+}
+
+impl Experiment for EstimateRun {
+    type Unit = UnitResult;
+    type Record = EstimateRecord;
+    const KIND: &'static str = "estimate";
+    const SCHEMA: u32 = SCHEMA_VERSION;
+
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+    fn units(&self) -> usize {
+        self.units.len()
+    }
+    fn run_unit(&self, u: usize) -> Result<UnitResult> {
+        let (i, p, h) = self.units[u];
+        estimate_unit(
+            &self.instances[i],
+            i,
+            &self.params.partitions[p],
+            h,
+            &self.params,
+            self.seed,
+        )
+    }
+    fn position(&self, r: &UnitResult) -> Option<usize> {
+        self.units.iter().position(|&(i, p, h)| {
+            i == r.instance && self.params.partitions[p] == r.partition && h == r.horizon
+        })
+    }
+    fn record(
+        &self,
+        header: Header,
+        progress: Progress,
+        shard: Option<Shard>,
+        results: Vec<UnitResult>,
+    ) -> EstimateRecord {
+        EstimateRecord {
+            header,
+            params: self.params.clone(),
+            complete: progress.complete,
+            units_done: progress.units_done,
+            units_total: progress.units_total,
+            shard,
+            instances: self.instances.clone(),
+            summary: summarize(&self.params, &results),
+            results,
+        }
+    }
+    fn open(
+        &self,
+        rec: &EstimateRecord,
+        what: &str,
+    ) -> Result<(Option<Shard>, bool, Vec<UnitResult>)> {
+        check_header(self, &rec.header, what)?;
+        if rec.params != self.params || rec.instances != self.instances {
+            return Err(Error::invalid(
+                what,
+                "was written with different parameters or instances; rerun with the same flags",
+            ));
+        }
+        Ok((rec.shard, rec.complete, rec.results.clone()))
+    }
+}
+
+/// Run every unit (of `opts.shard`) on the domains `instances` name, those not already in
+/// `opts.resume`, writing after each one.
 pub fn run_specs(
     params: &EstimateParams,
     instances: &[DomainSpec],
     seed: u64,
     opts: &RunOptions,
 ) -> Result<EstimateRecord> {
-    let objects = instances
-        .first()
-        .ok_or_else(|| Error::invalid("instances", "no instance given"))?
-        .num_objects()?;
-    params.validate(objects)?;
-    if instances.len() != params.instances {
-        return Err(Error::invalid(
-            "instances",
-            format!("{} given, params say {}", instances.len(), params.instances),
-        ));
-    }
+    let exp = EstimateRun::new(params, instances, seed)?;
     precheck_exact(params, &instances[0], seed)?;
-    let units: Vec<(usize, usize, usize)> = (0..instances.len())
-        .flat_map(|i| {
-            (0..params.partitions.len())
-                .flat_map(move |p| params.horizons.iter().map(move |&h| (i, p, h)))
-        })
-        .collect();
-    let mut slots: Vec<Option<UnitResult>> = vec![None; units.len()];
-    if let Some(prev) = &opts.resume {
-        check_resumable(prev, params, instances, seed)?;
-        for r in &prev.results {
-            if let Some(pos) = units.iter().position(|&(i, p, h)| {
-                i == r.instance && params.partitions[p] == r.partition && h == r.horizon
-            }) {
-                slots[pos] = Some(r.clone());
-            }
-        }
-    }
-    let todo: Vec<usize> = (0..units.len()).filter(|&u| slots[u].is_none()).collect();
-    let bar = progress_bar(units.len() as u64, opts.quiet, "estimate");
-    bar.set_position((units.len() - todo.len()) as u64);
-    let record_of = |slots: &[Option<UnitResult>], complete: bool| -> EstimateRecord {
-        let results: Vec<UnitResult> = slots.iter().flatten().cloned().collect();
-        EstimateRecord {
-            header: Header::new("estimate", SCHEMA_VERSION, seed),
-            params: params.clone(),
-            complete,
-            units_done: results.len(),
-            units_total: units.len(),
-            instances: instances.to_vec(),
-            summary: summarize(params, &results),
-            results,
-        }
-    };
-    let shared = Mutex::new(slots);
-    todo.par_iter().try_for_each(|&u| -> Result<()> {
-        let (i, p, h) = units[u];
-        let res = estimate_unit(&instances[i], i, &params.partitions[p], h, params, seed)?;
-        let mut slots = shared
-            .lock()
-            .map_err(|_| Error::invalid("run", "a worker panicked"))?;
-        slots[u] = Some(res);
-        if let Some(path) = &opts.json {
-            write_json_snapshot(path, &record_of(&slots, false))?;
-        }
-        bar.inc(1);
-        Ok(())
-    })?;
-    bar.finish_and_clear();
-    let slots = shared
-        .into_inner()
-        .map_err(|_| Error::invalid("run", "a worker panicked"))?;
-    let record = record_of(&slots, true);
-    if let Some(path) = &opts.json {
-        write_json_atomic(path, &record)?;
-    }
-    Ok(record)
-}
-
-fn check_resumable(
-    prev: &EstimateRecord,
-    params: &EstimateParams,
-    instances: &[DomainSpec],
-    seed: u64,
-) -> Result<()> {
-    if prev.header.kind != "estimate" || prev.header.schema_version != SCHEMA_VERSION {
-        return Err(Error::invalid(
-            "--resume",
-            format!(
-                "the file holds a '{}' record of schema {}, expected 'estimate' of schema {SCHEMA_VERSION}",
-                prev.header.kind, prev.header.schema_version
-            ),
-        ));
-    }
-    if prev.header.seed != seed {
-        return Err(Error::invalid(
-            "--resume",
-            format!(
-                "the file was written with --seed {}, this run has --seed {seed}",
-                prev.header.seed
-            ),
-        ));
-    }
-    if &prev.params != params || prev.instances != instances {
-        return Err(Error::invalid(
-            "--resume",
-            "the file was written with different parameters or instances; rerun with the same flags",
-        ));
-    }
-    Ok(())
+    runner::run(
+        &exp,
+        &runner::RunOptions {
+            json: opts.json.as_deref(),
+            resume: opts.resume.as_ref(),
+            shard: opts.shard,
+            quiet: opts.quiet,
+        },
+    )
 }
 
 /// Read an estimate record, checking its kind and schema version.

@@ -9,6 +9,8 @@
 
 pub mod estimate;
 pub mod figures;
+pub mod plan;
+pub mod runner;
 
 use crate::domains::line_sense::Instance;
 use crate::domains::rock_sample::RockSample;

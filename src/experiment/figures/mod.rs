@@ -23,6 +23,7 @@ use crate::error::{Error, Result};
 use crate::experiment::estimate::{
     self, generate_instances, EstimateParams, EstimateRecord, RunOptions, SupMode,
 };
+use crate::experiment::runner::{self, Shard};
 use crate::experiment::DomainSpec;
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::model::partition::Partition;
@@ -59,6 +60,8 @@ pub struct Context {
     pub force: bool,
     /// No progress bars.
     pub quiet: bool,
+    /// Run only this shard of each sweep (into `NAME.shard-I-of-N.json`), and draw nothing.
+    pub shard: Option<Shard>,
 }
 
 impl Context {
@@ -79,6 +82,14 @@ impl Context {
         } else {
             self.figures.join(name)
         }
+    }
+
+    /// The result file `NAME.json` of a sweep, or `NAME.shard-I-of-N.json` under `--shard`.
+    pub fn sweep_result(&self, name: &str) -> PathBuf {
+        self.results().join(match self.shard {
+            Some(s) => format!("{name}.shard-{}-of-{}.json", s.index, s.count),
+            None => format!("{name}.json"),
+        })
     }
 
     fn definition<T: DeserializeOwned>(&self, name: &str) -> Result<T> {
@@ -369,6 +380,7 @@ fn estimate_at(
     let opts = RunOptions {
         json: Some(path.to_path_buf()),
         resume: same.filter(|_| !ctx.force).cloned(),
+        shard: ctx.shard,
         quiet: ctx.quiet,
     };
     estimate::run(params, &instances, seed, &opts)
@@ -389,11 +401,10 @@ pub fn fig2a_records(ctx: &Context) -> Result<(EstimateRecord, EstimateRecord)> 
 pub fn fig2a_like_records(name: &str, ctx: &Context) -> Result<(EstimateRecord, EstimateRecord)> {
     let def: Fig2aDef = ctx.definition(name)?;
     check_name(name, &def.figure)?;
-    let dir = ctx.results();
     let sampled = estimate_at(
         &fig2a_params(&def, SAMPLED, ctx.quick)?,
         def.seed,
-        &dir.join(format!("{name}-sampled.json")),
+        &ctx.sweep_result(&format!("{name}-sampled")),
         ctx,
     )?;
     let exact = estimate_at(
@@ -405,7 +416,7 @@ pub fn fig2a_like_records(name: &str, ctx: &Context) -> Result<(EstimateRecord, 
             ctx.quick,
         )?,
         def.seed,
-        &dir.join(format!("{name}-exact.json")),
+        &ctx.sweep_result(&format!("{name}-exact")),
         ctx,
     )?;
     Ok((sampled, exact))
@@ -594,7 +605,7 @@ pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
         instance_file: None,
     };
     let inst = DomainSpec::Toy(generate_instances(&def.generation, 1, def.seed)?.remove(0));
-    let path = ctx.results().join("validate.json");
+    let path = ctx.sweep_result("validate");
     let prev = if path.exists() {
         validate::load_record(&path).ok()
     } else {
@@ -610,10 +621,42 @@ pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
         &params,
         &inst,
         def.seed,
-        Some(&path),
-        resume.as_ref(),
-        ctx.quiet,
+        &runner::RunOptions {
+            json: Some(&path),
+            resume: resume.as_ref(),
+            shard: ctx.shard,
+            quiet: ctx.quiet,
+        },
     )
+}
+
+/// The figures whose sweeps shard (the others are drawn from these results, or run in
+/// seconds).
+pub const SHARDED: [&str; 3] = ["fig2a", "fig2a-equal", "validate"];
+
+/// Run one shard (`ctx.shard`) of a figure's sweeps, drawing nothing; returns the result files
+/// written, for `rademacher merge`.
+pub fn run_shard(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
+    match name {
+        "fig2a" | "fig2a-equal" => {
+            fig2a_like_records(name, ctx)?;
+            Ok(vec![
+                ctx.sweep_result(&format!("{name}-sampled")),
+                ctx.sweep_result(&format!("{name}-exact")),
+            ])
+        }
+        "validate" => {
+            validate_record(ctx)?;
+            Ok(vec![ctx.sweep_result("validate")])
+        }
+        other => Err(Error::invalid(
+            "--shard",
+            format!(
+                "figure {other} has no sweep to shard: allowed {} (merge their shards, then run the rest unsharded)",
+                SHARDED.join(", ")
+            ),
+        )),
+    }
 }
 
 /// Make one figure (its experiment, result and drawing); returns the files drawn.

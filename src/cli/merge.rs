@@ -1,0 +1,80 @@
+//! `rademacher merge`: join the shard records of one run into the unsharded run's record.
+
+use crate::bound::validate::{self, ValidateRun};
+use crate::error::Error;
+use crate::experiment::estimate::{self, EstimateRun};
+use crate::experiment::plan::{self, PlanRun};
+use crate::experiment::runner::{merge, Experiment};
+use crate::io::{read_header, write_json_atomic};
+use anyhow::{bail, Result};
+use clap::Args;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `rademacher merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard records, every shard 0..N of one run (estimate, validate or plan), in any order.
+    #[arg(required = true, value_name = "FILE")]
+    pub files: Vec<PathBuf>,
+    /// Write the merged record to FILE (`-` for stdout).
+    #[arg(long, value_name = "FILE")]
+    pub json: PathBuf,
+}
+
+fn load_all<R>(
+    files: &[PathBuf],
+    load: impl Fn(&Path) -> crate::error::Result<R>,
+) -> Result<Vec<(String, R)>> {
+    files
+        .iter()
+        .map(|p| Ok((p.display().to_string(), load(p)?)))
+        .collect()
+}
+
+fn join<E: Experiment>(
+    files: &[PathBuf],
+    load: impl Fn(&Path) -> crate::error::Result<E::Record>,
+    of_record: impl Fn(&E::Record) -> crate::error::Result<E>,
+) -> Result<E::Record>
+where
+    E::Record: Serialize,
+{
+    let recs = load_all(files, load)?;
+    let exp = of_record(&recs[0].1)?;
+    Ok(merge(&exp, &recs)?)
+}
+
+fn write<T: Serialize>(path: &Path, rec: &T) -> Result<()> {
+    if path.as_os_str() == "-" {
+        println!("{}", serde_json::to_string_pretty(rec)?);
+    } else {
+        write_json_atomic(path, rec)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// Run `rademacher merge`.
+pub fn run(a: MergeArgs) -> Result<()> {
+    let first = &a.files[0];
+    let kind = read_header(first)?.kind;
+    match kind.as_str() {
+        "estimate" => write(
+            &a.json,
+            &join(&a.files, estimate::load_record, EstimateRun::of_record)?,
+        ),
+        "validate" => write(
+            &a.json,
+            &join(&a.files, validate::load_record, ValidateRun::of_record)?,
+        ),
+        "plan" => write(
+            &a.json,
+            &join(&a.files, plan::load_record, PlanRun::of_record)?,
+        ),
+        other => bail!(Error::invalid(
+            format!("file {}", first.display()),
+            format!("holds a '{other}' record: allowed estimate, validate or plan shards")
+        )),
+    }
+}

@@ -1,0 +1,250 @@
+//! # The plan driver behind `rademacher plan`
+//!
+//! A *unit* is one trial: an episode of POMCP or OO-POMCP on Tiger, Rock Sample or Joint Rock
+//! Sample, its environment and planner drawing from streams keyed by `(seed, trial)`
+//! ([`crate::planner::episode`]). The record keeps every trial and a summary computed from
+//! them in trial order, so a sharded run merges into the unsharded record. The wall-clock
+//! fields (`planning_seconds`, `seconds_per_step`, `sims_per_second`, and their means) are
+//! measurements: they differ between any two runs, sharded or not; every other field is
+//! bit-identical for a seed.
+
+use crate::domains::rock_sample::RockSample;
+use crate::domains::tiger::Tiger;
+use crate::error::{Error, Result};
+use crate::experiment::runner::{self, check_header, Experiment, Progress, RunOptions, Shard};
+use crate::io::Header;
+use crate::model::ObjectFactored;
+use crate::planner::episode::{run_trial, TrialResult};
+use crate::planner::{PlannerKind, SearchParams};
+use crate::stats::mean_se;
+use serde::{Deserialize, Serialize};
+
+/// Schema version of plan records.
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// The domains `plan` runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlanDomain {
+    /// Tiger.
+    Tiger,
+    /// Rock Sample RS(m, n).
+    Rocksample,
+    /// Joint Rock Sample: one check reads every rock.
+    JointRocksample,
+}
+
+/// Everything that defines a plan run (besides the seed, which also lays out Rock Sample).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanParams {
+    /// The domain.
+    pub domain: PlanDomain,
+    /// Rock Sample's grid side and rocks.
+    pub size: Option<(usize, usize)>,
+    /// The planner.
+    pub planner: PlannerKind,
+    /// The search.
+    pub search: SearchParams,
+    /// Most real steps per episode.
+    pub steps: usize,
+    /// Episodes.
+    pub trials: usize,
+}
+
+/// Means over the trials.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanSummary {
+    /// Mean discounted return.
+    pub discounted_return_mean: f64,
+    /// Its standard error.
+    pub discounted_return_std_err: f64,
+    /// Mean undiscounted return.
+    pub undiscounted_return_mean: f64,
+    /// Mean episode length.
+    pub steps_mean: f64,
+    /// Mean planning time per step (a measurement).
+    pub seconds_per_step_mean: f64,
+    /// Mean simulations per second (a measurement).
+    pub sims_per_second_mean: f64,
+    /// Deprivation events over all trials.
+    pub deprivations_total: usize,
+    /// POMCP's fallbacks over all trials.
+    pub fallbacks_total: usize,
+}
+
+/// A plan record, as written to JSON.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRecord {
+    /// Version, kind, crate version, RNG, seed.
+    #[serde(flatten)]
+    pub header: Header,
+    /// The parameters.
+    pub params: PlanParams,
+    /// False while the run is under way or was interrupted.
+    pub complete: bool,
+    /// Trials finished.
+    pub units_done: usize,
+    /// Trials in the run (or in the shard).
+    pub units_total: usize,
+    /// The shard this record holds (absent for a whole run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
+    /// Means over the finished trials (absent before the first).
+    pub summary: Option<PlanSummary>,
+    /// Every finished trial, in trial order.
+    pub trials: Vec<TrialResult>,
+}
+
+/// The summary of `trials` (`None` for none).
+pub fn summarize(trials: &[TrialResult]) -> Option<PlanSummary> {
+    if trials.is_empty() {
+        return None;
+    }
+    let (ret, se) = mean_se(trials.iter().map(|t| t.discounted_return));
+    let n = trials.len() as f64;
+    let mean = |f: &dyn Fn(&TrialResult) -> f64| trials.iter().map(f).sum::<f64>() / n;
+    Some(PlanSummary {
+        discounted_return_mean: ret,
+        discounted_return_std_err: se,
+        undiscounted_return_mean: mean(&|t| t.undiscounted_return),
+        steps_mean: mean(&|t| t.steps as f64),
+        seconds_per_step_mean: mean(&|t| t.seconds_per_step),
+        sims_per_second_mean: mean(&|t| t.sims_per_second),
+        deprivations_total: trials.iter().map(|t| t.deprivations).sum(),
+        fallbacks_total: trials.iter().map(|t| t.fallbacks).sum(),
+    })
+}
+
+/// The model a plan run is on.
+#[derive(Debug)]
+enum Built {
+    Tiger(Tiger),
+    RockSample(Box<crate::model::object::ObjectModel<RockSample>>),
+}
+
+/// A plan run as an [`Experiment`]: one unit per trial.
+#[derive(Debug)]
+pub struct PlanRun {
+    params: PlanParams,
+    seed: u64,
+    model: Built,
+}
+
+impl PlanRun {
+    /// The run, with its parameters checked and its domain built.
+    pub fn new(params: &PlanParams, seed: u64) -> Result<Self> {
+        params.search.validate()?;
+        if params.steps == 0 {
+            return Err(Error::range("steps", 0, "at least 1"));
+        }
+        if params.trials == 0 {
+            return Err(Error::range("trials", 0, "at least 1"));
+        }
+        let gamma = params.search.gamma;
+        let model = match (params.domain, params.size) {
+            (PlanDomain::Tiger, None) => Built::Tiger(Tiger {
+                gamma,
+                ..Tiger::default()
+            }),
+            (PlanDomain::Tiger, Some(_)) => {
+                return Err(Error::invalid(
+                    "size",
+                    "applies to rocksample and joint-rocksample, not tiger",
+                ))
+            }
+            (d, size) => {
+                let (m, n) = size.ok_or_else(|| Error::invalid("size", "Rock Sample needs M,N"))?;
+                let mut rs = RockSample::new(m, n, d == PlanDomain::JointRocksample, seed)?;
+                rs.set_gamma(gamma)?;
+                Built::RockSample(Box::new(rs.joint_model()))
+            }
+        };
+        Ok(Self {
+            params: params.clone(),
+            seed,
+            model,
+        })
+    }
+
+    /// The run a record was written by.
+    pub fn of_record(rec: &PlanRecord) -> Result<Self> {
+        Self::new(&rec.params, rec.header.seed)
+    }
+
+    fn trial<M: ObjectFactored>(&self, m: &M, t: usize) -> TrialResult {
+        let p = &self.params;
+        run_trial(m, p.planner, &p.search, p.steps, self.seed, t)
+    }
+}
+
+impl Experiment for PlanRun {
+    type Unit = TrialResult;
+    type Record = PlanRecord;
+    const KIND: &'static str = "plan";
+    const SCHEMA: u32 = SCHEMA_VERSION;
+
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+    fn units(&self) -> usize {
+        self.params.trials
+    }
+    fn run_unit(&self, u: usize) -> Result<TrialResult> {
+        Ok(match &self.model {
+            Built::Tiger(m) => self.trial(m, u),
+            Built::RockSample(m) => self.trial(&**m, u),
+        })
+    }
+    fn position(&self, t: &TrialResult) -> Option<usize> {
+        (t.trial < self.params.trials).then_some(t.trial)
+    }
+    fn record(
+        &self,
+        header: Header,
+        progress: Progress,
+        shard: Option<Shard>,
+        trials: Vec<TrialResult>,
+    ) -> PlanRecord {
+        PlanRecord {
+            header,
+            params: self.params.clone(),
+            complete: progress.complete,
+            units_done: progress.units_done,
+            units_total: progress.units_total,
+            shard,
+            summary: summarize(&trials),
+            trials,
+        }
+    }
+    fn open(
+        &self,
+        rec: &PlanRecord,
+        what: &str,
+    ) -> Result<(Option<Shard>, bool, Vec<TrialResult>)> {
+        check_header(self, &rec.header, what)?;
+        if rec.params != self.params {
+            return Err(Error::invalid(
+                what,
+                "was written with other parameters; rerun with the same flags",
+            ));
+        }
+        Ok((rec.shard, rec.complete, rec.trials.clone()))
+    }
+}
+
+/// Run every trial (of `opts.shard`), writing the record after each one.
+pub fn run(
+    params: &PlanParams,
+    seed: u64,
+    opts: &RunOptions<'_, PlanRecord>,
+) -> Result<PlanRecord> {
+    runner::run(&PlanRun::new(params, seed)?, opts)
+}
+
+/// Read a plan record, checking its kind and schema version.
+pub fn load_record(path: &std::path::Path) -> Result<PlanRecord> {
+    let header = crate::io::read_header(path)?;
+    header.expect(path, "plan", SCHEMA_VERSION)?;
+    crate::io::read_json(path, "a plan record")
+}

@@ -1,0 +1,349 @@
+//! # The experiment runner: units, snapshots, resume, shards and merge
+//!
+//! Every long computation (estimate, validate, plan, and the figures' sweeps through them) is
+//! an [`Experiment`]: a list of units in a canonical order, each computed from the master seed
+//! and its own coordinates alone. [`run`] owns everything around the units, once:
+//!
+//! - the record header (kind, schema, crate version, RNG, seed) and `complete`,
+//!   `units_done` and `units_total`;
+//! - a snapshot after every finished unit, written atomically, so an interrupt loses at most
+//!   the units in flight;
+//! - `--resume`: units already in an earlier record of the same experiment are kept;
+//! - the progress bar;
+//! - **shards**: `--shard I/N` runs units `u` with `u mod N = I` (round robin, so the costly
+//!   units of a sweep spread over the shards). Because a unit's random numbers come from
+//!   streams keyed by its coordinates, a shard's results are the ones the unsharded run would
+//!   have computed for the same units.
+//!
+//! [`merge`] joins the records of shards `0..N` of one run into the record the unsharded run
+//! writes, bit for bit: the results in canonical order, the summary recomputed from them.
+//! It refuses shards of different runs (another seed, parameters or instances), a shard given
+//! twice, a missing or unfinished shard, and records of another kind.
+
+use crate::error::{Error, Result};
+use crate::io::{progress_bar, write_json_atomic, write_json_snapshot, Header};
+use rayon::prelude::*;
+use serde::{de::DeserializeOwned, Deserialize, Serialize};
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+use std::sync::Mutex;
+
+/// A deterministic slice of a run's units: those `u` with `u mod count = index`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shard {
+    /// `I`, in `0..count`.
+    pub index: usize,
+    /// `N`, at least 1.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Shard `index` of `count`, checked.
+    pub fn new(index: usize, count: usize) -> Result<Self> {
+        if count == 0 {
+            return Err(Error::range(
+                "shard count N",
+                0,
+                "at least 1 (as in --shard I/N)",
+            ));
+        }
+        if index >= count {
+            return Err(Error::range(
+                "shard index I",
+                index,
+                format!("0 <= I < N = {count} (as in --shard I/N)"),
+            ));
+        }
+        Ok(Self { index, count })
+    }
+
+    /// Whether unit `u` belongs to this shard.
+    pub fn holds(&self, u: usize) -> bool {
+        u % self.count == self.index
+    }
+}
+
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+impl FromStr for Shard {
+    type Err = Error;
+    fn from_str(text: &str) -> Result<Self> {
+        let bad = || {
+            Error::invalid(
+                "--shard",
+                format!("'{text}' is not I/N: allowed two whole numbers with 0 <= I < N, like 0/4"),
+            )
+        };
+        let (i, n) = text.split_once('/').ok_or_else(bad)?;
+        let i: usize = i.trim().parse().map_err(|_| bad())?;
+        let n: usize = n.trim().parse().map_err(|_| bad())?;
+        Self::new(i, n)
+    }
+}
+
+/// How far a record got.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    /// Every unit of the run (or of the shard) is done.
+    pub complete: bool,
+    /// Units finished.
+    pub units_done: usize,
+    /// Units in the run (or in the shard).
+    pub units_total: usize,
+}
+
+/// A long computation as a list of units.
+pub trait Experiment: Sync {
+    /// One finished unit, as the record stores it.
+    type Unit: Clone + Send + Sync;
+    /// The record written to JSON.
+    type Record: Serialize + DeserializeOwned + Sync;
+    /// The record's `kind`.
+    const KIND: &'static str;
+    /// The record's schema version.
+    const SCHEMA: u32;
+
+    /// The master seed.
+    fn seed(&self) -> u64;
+    /// Units in the whole run.
+    fn units(&self) -> usize;
+    /// Compute unit `u` (0-based, canonical order), from the seed and its coordinates only.
+    fn run_unit(&self, u: usize) -> Result<Self::Unit>;
+    /// The canonical position of a stored unit, or `None` if it is not one of this run's.
+    fn position(&self, unit: &Self::Unit) -> Option<usize>;
+    /// Run units one at a time (each is parallel inside), rather than in parallel.
+    fn sequential(&self) -> bool {
+        false
+    }
+    /// The record of these units (in canonical order).
+    fn record(
+        &self,
+        header: Header,
+        progress: Progress,
+        shard: Option<Shard>,
+        units: Vec<Self::Unit>,
+    ) -> Self::Record;
+    /// Check that `rec` is a record of this very run (kind, schema, seed, parameters and
+    /// instances), and give its shard and units; `what` names it in errors.
+    fn open(
+        &self,
+        rec: &Self::Record,
+        what: &str,
+    ) -> Result<(Option<Shard>, bool, Vec<Self::Unit>)>;
+}
+
+/// Where and how a run reports.
+#[derive(Debug)]
+pub struct RunOptions<'a, R> {
+    /// Write the record here after every finished unit.
+    pub json: Option<&'a Path>,
+    /// A record of an interrupted run of the same experiment (and shard).
+    pub resume: Option<&'a R>,
+    /// Only this shard's units.
+    pub shard: Option<Shard>,
+    /// Hide the progress bar.
+    pub quiet: bool,
+}
+
+impl<R> Default for RunOptions<'_, R> {
+    fn default() -> Self {
+        Self {
+            json: None,
+            resume: None,
+            shard: None,
+            quiet: false,
+        }
+    }
+}
+
+/// Check a header against the kind, schema and seed an experiment expects.
+pub fn check_header<E: Experiment>(exp: &E, header: &Header, what: &str) -> Result<()> {
+    if header.kind != E::KIND || header.schema_version != E::SCHEMA {
+        return Err(Error::invalid(
+            what,
+            format!(
+                "holds a '{}' record of schema {}, expected '{}' of schema {}",
+                header.kind,
+                header.schema_version,
+                E::KIND,
+                E::SCHEMA
+            ),
+        ));
+    }
+    if header.seed != exp.seed() {
+        return Err(Error::invalid(
+            what,
+            format!(
+                "was written with seed {}, this run has seed {}",
+                header.seed,
+                exp.seed()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Run the experiment's units (of `opts.shard`, if given), skipping those in `opts.resume`,
+/// and write a snapshot after each one and the final record at the end.
+pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E::Record> {
+    let mine: Vec<usize> = (0..exp.units())
+        .filter(|&u| opts.shard.is_none_or(|s| s.holds(u)))
+        .collect();
+    let mut slots: Vec<Option<E::Unit>> = vec![None; exp.units()];
+    if let Some(prev) = opts.resume {
+        let (shard, _, units) = exp.open(prev, "--resume")?;
+        if shard != opts.shard {
+            let name =
+                |s: Option<Shard>| s.map_or("the whole run".to_string(), |s| format!("shard {s}"));
+            return Err(Error::invalid(
+                "--resume",
+                format!(
+                    "the file holds {}, this run is {}",
+                    name(shard),
+                    name(opts.shard)
+                ),
+            ));
+        }
+        for unit in units {
+            if let Some(u) = exp.position(&unit) {
+                slots[u] = Some(unit);
+            }
+        }
+    }
+    let todo: Vec<usize> = mine
+        .iter()
+        .copied()
+        .filter(|&u| slots[u].is_none())
+        .collect();
+    let bar = progress_bar(mine.len() as u64, opts.quiet, E::KIND);
+    bar.set_position((mine.len() - todo.len()) as u64);
+    let record_of = |slots: &[Option<E::Unit>]| -> E::Record {
+        let units: Vec<E::Unit> = slots.iter().flatten().cloned().collect();
+        let progress = Progress {
+            complete: units.len() == mine.len(),
+            units_done: units.len(),
+            units_total: mine.len(),
+        };
+        exp.record(
+            Header::new(E::KIND, E::SCHEMA, exp.seed()),
+            progress,
+            opts.shard,
+            units,
+        )
+    };
+    let shared = Mutex::new(slots);
+    let finish = |u: usize, unit: E::Unit| -> Result<()> {
+        let mut slots = shared
+            .lock()
+            .map_err(|_| Error::invalid("run", "a worker panicked"))?;
+        slots[u] = Some(unit);
+        if let Some(path) = opts.json {
+            write_json_snapshot(path, &record_of(&slots))?;
+        }
+        bar.inc(1);
+        Ok(())
+    };
+    if exp.sequential() {
+        for &u in &todo {
+            finish(u, exp.run_unit(u)?)?;
+        }
+    } else {
+        todo.par_iter()
+            .try_for_each(|&u| finish(u, exp.run_unit(u)?))?;
+    }
+    bar.finish_and_clear();
+    let slots = shared
+        .into_inner()
+        .map_err(|_| Error::invalid("run", "a worker panicked"))?;
+    let record = record_of(&slots);
+    if let Some(path) = opts.json {
+        write_json_atomic(path, &record)?;
+    }
+    Ok(record)
+}
+
+/// Join the records of shards `0..N` of one run (`names` label them in errors) into the record
+/// of the unsharded run.
+pub fn merge<E: Experiment>(exp: &E, shards: &[(String, E::Record)]) -> Result<E::Record> {
+    let mut count = None;
+    let mut seen: Vec<Option<String>> = Vec::new();
+    let mut slots: Vec<Option<E::Unit>> = vec![None; exp.units()];
+    for (name, rec) in shards {
+        let (shard, complete, units) = exp.open(rec, name)?;
+        let shard = shard.ok_or_else(|| {
+            Error::invalid(
+                name.as_str(),
+                "is not a shard's record (it has no 'shard' field)",
+            )
+        })?;
+        match count {
+            None => {
+                count = Some(shard.count);
+                seen = vec![None; shard.count];
+            }
+            Some(n) if n != shard.count => {
+                return Err(Error::invalid(
+                    name.as_str(),
+                    format!("is shard {shard}, the other files are shards of {n}"),
+                ))
+            }
+            _ => {}
+        }
+        if let Some(first) = &seen[shard.index] {
+            return Err(Error::invalid(
+                name.as_str(),
+                format!("is shard {shard} again (also in {first})"),
+            ));
+        }
+        if !complete {
+            return Err(Error::invalid(
+                name.as_str(),
+                format!("shard {shard} is unfinished; resume it with --resume before merging"),
+            ));
+        }
+        seen[shard.index] = Some(name.clone());
+        for unit in units {
+            let u = exp.position(&unit).ok_or_else(|| {
+                Error::invalid(name.as_str(), "holds a unit that is not one of this run's")
+            })?;
+            if !shard.holds(u) {
+                return Err(Error::invalid(
+                    name.as_str(),
+                    format!("holds unit {u}, which is not shard {shard}'s"),
+                ));
+            }
+            slots[u] = Some(unit);
+        }
+    }
+    let n = count.ok_or_else(|| Error::invalid("merge", "no shard records given"))?;
+    if let Some(missing) = seen.iter().position(Option::is_none) {
+        return Err(Error::invalid(
+            "merge",
+            format!("shard {missing}/{n} is missing; give every shard 0..{n} of the run"),
+        ));
+    }
+    if let Some(u) = slots.iter().position(Option::is_none) {
+        return Err(Error::invalid(
+            "merge",
+            format!("unit {u} is in no shard; the shard records are incomplete"),
+        ));
+    }
+    let units: Vec<E::Unit> = slots.into_iter().flatten().collect();
+    let total = units.len();
+    Ok(exp.record(
+        Header::new(E::KIND, E::SCHEMA, exp.seed()),
+        Progress {
+            complete: true,
+            units_done: total,
+            units_total: total,
+        },
+        None,
+        units,
+    ))
+}

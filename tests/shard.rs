@@ -1,0 +1,213 @@
+//! Sharded runs merge into the unsharded run's record, bit for bit, and `merge` refuses shards
+//! that do not make up one run.
+
+mod common;
+
+use assert_cmd::Command;
+use common::rejects;
+use std::path::{Path, PathBuf};
+
+fn bin() -> Command {
+    Command::cargo_bin("rademacher").unwrap()
+}
+
+fn run(args: &[&str], json: &Path) {
+    bin()
+        .args(args)
+        .arg("--quiet")
+        .arg("--json")
+        .arg(json)
+        .assert()
+        .success();
+}
+
+/// Runs `args` whole and as `shards` shards, merges the shards (in reverse order), and returns
+/// the unsharded and the merged files' texts.
+fn whole_and_merged(args: &[&str], shards: usize, dir: &Path) -> (String, String) {
+    let whole = dir.join("whole.json");
+    run(args, &whole);
+    let parts: Vec<PathBuf> = (0..shards)
+        .map(|i| {
+            let p = dir.join(format!("part{i}.json"));
+            let shard = format!("{i}/{shards}");
+            let mut a = args.to_vec();
+            a.extend(["--shard", &shard]);
+            run(&a, &p);
+            p
+        })
+        .collect();
+    let merged = dir.join("merged.json");
+    bin()
+        .arg("merge")
+        .args(parts.iter().rev())
+        .arg("--json")
+        .arg(&merged)
+        .assert()
+        .success();
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap();
+    (read(&whole), read(&merged))
+}
+
+const ESTIMATE: &[&str] = &[
+    "estimate",
+    "--factors",
+    "1,2,4",
+    "--horizons",
+    "0,1,2",
+    "--instances",
+    "3",
+    "--samples",
+    "8",
+];
+
+#[test]
+fn estimate_shards_merge_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (whole, merged) = whole_and_merged(ESTIMATE, 4, dir.path());
+    assert_eq!(whole, merged);
+    // Rock Sample, exact supremum, too.
+    let dir = tempfile::tempdir().unwrap();
+    let rs = [
+        "estimate",
+        "--domain",
+        "rocksample",
+        "--size",
+        "3,2",
+        "--factors",
+        "1,2",
+        "--horizons",
+        "0,1,2",
+        "--sup",
+        "exact",
+    ];
+    let (whole, merged) = whole_and_merged(&rs, 2, dir.path());
+    assert_eq!(whole, merged);
+}
+
+#[test]
+fn validate_shards_merge_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "validate",
+        "--n",
+        "20,50",
+        "--trials",
+        "8",
+        "--factors",
+        "1,2",
+        "--horizon",
+        "1",
+    ];
+    let (whole, merged) = whole_and_merged(&args, 3, dir.path());
+    assert_eq!(whole, merged);
+}
+
+/// The wall-clock fields are measurements and differ between any two runs; all else must match.
+fn without_timings(text: &str) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+    for t in v["trials"].as_array_mut().unwrap() {
+        let t = t.as_object_mut().unwrap();
+        for k in ["planning_seconds", "seconds_per_step", "sims_per_second"] {
+            assert!(t.remove(k).is_some(), "{k} missing");
+        }
+    }
+    let s = v["summary"].as_object_mut().unwrap();
+    for k in ["seconds_per_step_mean", "sims_per_second_mean"] {
+        assert!(s.remove(k).is_some(), "{k} missing");
+    }
+    v
+}
+
+#[test]
+fn plan_shards_merge_bit_for_bit_but_for_timings() {
+    for planner in ["pomcp", "oo-pomcp"] {
+        let dir = tempfile::tempdir().unwrap();
+        let args = [
+            "plan",
+            "--domain",
+            "rocksample",
+            "--size",
+            "5,3",
+            "--planner",
+            planner,
+            "--sims",
+            "100",
+            "--trials",
+            "5",
+        ];
+        let (whole, merged) = whole_and_merged(&args, 2, dir.path());
+        assert_eq!(without_timings(&whole), without_timings(&merged));
+        let v: serde_json::Value = serde_json::from_str(&merged).unwrap();
+        assert_eq!(v["units_done"], 5);
+        assert_eq!(v["complete"], true);
+        assert!(v.get("shard").is_none());
+    }
+}
+
+#[test]
+fn merge_refuses_what_is_not_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let shard = |i: usize, n: usize, seed: &str, name: &str| -> String {
+        let p = d.join(name);
+        let s = format!("{i}/{n}");
+        let mut a = ESTIMATE.to_vec();
+        a.extend(["--shard", &s, "--seed", seed]);
+        run(&a, &p);
+        p.display().to_string()
+    };
+    let a0 = shard(0, 2, "1", "a0.json");
+    let a1 = shard(1, 2, "1", "a1.json");
+    let b1 = shard(1, 2, "2", "b1.json");
+    let c1 = shard(1, 3, "1", "c1.json");
+    let whole = d.join("whole.json");
+    run(ESTIMATE, &whole);
+    let out = d.join("out.json");
+    let out_s = out.display().to_string();
+    let merge = |files: &[&str], needles: &[&str]| {
+        let mut a = vec!["merge"];
+        a.extend(files);
+        a.extend(["--json", &out_s]);
+        rejects(&a, needles, None);
+        assert!(!out.exists(), "a refused merge left {out:?}");
+    };
+    merge(&[&a0], &["shard 1/2 is missing"]);
+    merge(&[&a0, &b1], &["b1.json", "seed 2"]);
+    merge(&[&a0, &a1, &a1], &["again"]);
+    merge(&[&a0, &c1], &["c1.json", "shards of 2"]);
+    merge(&[&a0, whole.to_str().unwrap()], &["not a shard"]);
+    // An unfinished shard: the snapshot of a run cut short.
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&a1).unwrap()).unwrap();
+    v["complete"] = false.into();
+    v["results"].as_array_mut().unwrap().pop();
+    let cut = d.join("cut.json");
+    std::fs::write(&cut, serde_json::to_string(&v).unwrap()).unwrap();
+    merge(&[&a0, cut.to_str().unwrap()], &["unfinished"]);
+    // A file that is not a record at all.
+    let junk = d.join("junk.json");
+    std::fs::write(&junk, "{\"kind\": 3}").unwrap();
+    merge(&[junk.to_str().unwrap()], &["junk.json"]);
+}
+
+#[test]
+fn shard_out_of_range_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.json");
+    for (s, needle) in [
+        ("4/4", "0 <= I < N = 4"),
+        ("0/0", "at least 1"),
+        ("1-4", "is not I/N"),
+        ("-1/4", "is not I/N"),
+    ] {
+        for cmd in ["estimate", "validate", "plan", "figure"] {
+            let mut a = vec![cmd, "--shard", s];
+            match cmd {
+                "plan" => a.extend(["--domain", "tiger", "--planner", "pomcp"]),
+                "figure" => a.push("fig2a"),
+                _ => {}
+            }
+            rejects(&a, &["--shard", needle], Some(&out));
+        }
+    }
+}
