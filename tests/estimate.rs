@@ -217,7 +217,7 @@ fn resume_reproduces_the_uninterrupted_run() {
         },
     )
     .unwrap_err();
-    assert!(err.to_string().contains("--seed 3"), "{err}");
+    assert!(err.to_string().contains("seed 3"), "{err}");
 }
 
 /// The equal-range option multiplies factor `i`'s whole reward by `B / B_i`, and `f_pi` is

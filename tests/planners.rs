@@ -504,3 +504,60 @@ mod toy {
         }
     }
 }
+
+/// A model with only `Pomdp + Generative`: Rock Sample seen through a wrapper that hides its
+/// object structure (no `ObjectFactored`, no `Explicit`).
+struct OnlyGenerative<M>(M);
+
+impl<M: rademacher::model::Pomdp> rademacher::model::Pomdp for OnlyGenerative<M> {
+    type State = M::State;
+    type Obs = M::Obs;
+    fn num_actions(&self) -> usize {
+        self.0.num_actions()
+    }
+    fn discount(&self) -> f64 {
+        self.0.discount()
+    }
+}
+
+impl<M: Generative> Generative for OnlyGenerative<M> {
+    fn initial_state<R: rand::Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
+        self.0.initial_state(rng)
+    }
+    fn step<R: rand::Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        a: rademacher::model::ActionId,
+        rng: &mut R,
+    ) -> rademacher::model::Step<Self::State, Self::Obs> {
+        self.0.step(s, a, rng)
+    }
+    fn is_terminal(&self, s: &Self::State) -> bool {
+        self.0.is_terminal(s)
+    }
+    fn legal_actions(&self, s: &Self::State, out: &mut Vec<rademacher::model::ActionId>) {
+        self.0.legal_actions(s, out)
+    }
+    fn perturb<R: rand::Rng + ?Sized>(&self, s: &Self::State, rng: &mut R) -> Option<Self::State> {
+        self.0.perturb(s, rng)
+    }
+}
+
+/// POMCP needs only a generative model and a belief: on a model that is not object-factored
+/// it plays exactly the episodes it plays on the object-factored original.
+#[test]
+fn pomcp_runs_on_a_model_that_is_not_object_factored() {
+    use rademacher::planner::episode::{run_pomcp_trial, run_trial};
+    let m = rs(5, 3, false, 0);
+    let hidden = OnlyGenerative(m.clone());
+    let p = params(200, 20, 20.0);
+    for t in 0..4 {
+        let a = run_trial(&m, PlannerKind::Pomcp, &p, 40, 9, t);
+        let b = run_pomcp_trial(&hidden, &p, 40, 9, t);
+        assert!(b.steps > 0);
+        assert_eq!(
+            (a.discounted_return, a.steps, a.sims, a.deprivations),
+            (b.discounted_return, b.steps, b.sims, b.deprivations)
+        );
+    }
+}

@@ -35,11 +35,12 @@ use crate::model::at_belief::{bayes_update, AtBelief};
 use crate::model::object::{ObjState, ObjectDomain, ObjectModel};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Generative, ObjectFactored, Pomdp};
-use crate::planner::agent::{Agent, AgentBelief};
+use crate::planner::agent::Agent;
+use crate::planner::belief::Belief;
 use crate::planner::search::Tree;
-use crate::planner::{Budget, PlannerKind, SearchParams};
+use crate::planner::{Budget, PlannerKind, SearchParams, WithBelief};
 use crate::policy_tree::{Induction, RootEntry};
-use crate::rng::{stream, Purpose};
+use crate::rng::{stream, Purpose, Rng64};
 use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -267,32 +268,66 @@ fn exact_marginals<D: ObjectDomain>(
     out
 }
 
-/// Mean over objects of the total variation between the agent's marginals and `exact`.
-fn marginal_tv<D: ObjectDomain>(
-    toy: &ObjectModel<D>,
-    agent: &AgentBelief<ObjState<D::Known>>,
-    exact: &[Vec<f64>],
-) -> f64 {
-    let tv = |j: usize, q: &dyn Fn(usize) -> f64| -> f64 {
-        0.5 * exact[j]
-            .iter()
-            .enumerate()
-            .map(|(v, p)| (p - q(v)).abs())
-            .sum::<f64>()
-    };
-    let per: Vec<f64> = (0..exact.len())
-        .map(|j| match agent {
-            AgentBelief::Factored(f) => tv(j, &|v| f.marginals[j][v]),
-            AgentBelief::Particles(p) => {
-                let mut c = vec![0.0; exact[j].len()];
-                for s in &p.states {
-                    c[toy.object_value(s, j)] += 1.0 / p.states.len() as f64;
-                }
-                tv(j, &|v| c[v])
-            }
-        })
+/// Mean over objects of the total variation between marginals `q` and `exact`.
+fn marginal_tv(q: &[Vec<f64>], exact: &[Vec<f64>]) -> f64 {
+    let per: Vec<f64> = exact
+        .iter()
+        .zip(q)
+        .map(|(e, q)| 0.5 * e.iter().zip(q).map(|(p, q)| (p - q).abs()).sum::<f64>())
         .collect();
     per.iter().sum::<f64>() / per.len() as f64
+}
+
+/// One checked trial: track along the trajectory's history, then search from the tracked
+/// belief with a fresh tree and compare the root values with `Q*`.
+struct CheckedTrial<'a, D: ObjectDomain> {
+    toy: &'a ObjectModel<D>,
+    sp: &'a SearchParams,
+    history: &'a [(ActionId, D::Obs)],
+    q_star: &'a [f64],
+    exact: &'a [Vec<f64>],
+    rng: Rng64,
+}
+
+impl<D: ObjectDomain> WithBelief<ObjectModel<D>> for CheckedTrial<'_, D> {
+    type Output = TrialOutcome;
+    fn run<B: Belief<ObjectModel<D>>>(
+        mut self,
+        prior: impl FnOnce(&mut Rng64) -> B,
+    ) -> TrialOutcome {
+        let (toy, sp, rng) = (self.toy, self.sp, &mut self.rng);
+        let mut agent = Agent::new(prior(rng));
+        let mut deprived = 0;
+        for &(a, o) in self.history {
+            agent.plan(toy, sp, rng);
+            deprived += usize::from(agent.observe(toy, a, &o, sp, rng).deprived);
+        }
+        // The kept subtree's statistics are returns over a shorter depth (its nodes were
+        // deeper in the earlier searches), so the checked search starts a fresh tree from the
+        // tracked belief.
+        agent.tree = Tree::new();
+        let res = agent.plan(toy, sp, rng);
+        let qs = self.q_star;
+        let err = res
+            .root
+            .iter()
+            .filter(|(_, visits, _)| *visits > 0)
+            .map(|&(a, _, q)| (q - qs[a]).abs())
+            .fold(0.0, f64::max);
+        let best = qs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let chosen_q = res
+            .root
+            .iter()
+            .find(|(a, _, _)| *a == res.action)
+            .map_or(0.0, |x| x.2);
+        TrialOutcome {
+            error: err,
+            chosen_error: (chosen_q - qs[res.action]).abs(),
+            regret: best - qs[res.action],
+            tv: marginal_tv(&agent.belief.object_marginals(toy), self.exact),
+            deprived,
+        }
+    }
 }
 
 fn mean_terms<'a>(xs: impl Iterator<Item = &'a BoundTerms>) -> BoundTerms {
@@ -448,39 +483,15 @@ pub fn run_on<D: ObjectDomain>(
                         } else {
                             vec![n as u64, i as u64, kind as u64, t as u64]
                         };
-                        let mut rng = stream(seed, Purpose::Planner, &key);
-                        let mut agent = Agent::new(&toy, kind, &sp, &mut rng);
-                        let mut deprived = 0;
-                        for &(a, o) in &histories[j] {
-                            agent.plan(&toy, &sp, &mut rng);
-                            deprived +=
-                                usize::from(agent.observe(&toy, a, &o, &sp, &mut rng).deprived);
-                        }
-                        // The kept subtree's statistics are returns over a shorter depth
-                        // (its nodes were deeper in the earlier searches), so the checked
-                        // search starts a fresh tree from the tracked belief.
-                        agent.tree = Tree::new();
-                        let res = agent.plan(&toy, &sp, &mut rng);
-                        let qs = &points[j].q_star;
-                        let err = res
-                            .root
-                            .iter()
-                            .filter(|(_, visits, _)| *visits > 0)
-                            .map(|&(a, _, q)| (q - qs[a]).abs())
-                            .fold(0.0, f64::max);
-                        let best = qs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                        let chosen_q = res
-                            .root
-                            .iter()
-                            .find(|(a, _, _)| *a == res.action)
-                            .map_or(0.0, |x| x.2);
-                        TrialOutcome {
-                            error: err,
-                            chosen_error: (chosen_q - qs[res.action]).abs(),
-                            regret: best - qs[res.action],
-                            tv: marginal_tv(&toy, &agent.belief, &marginals[j]),
-                            deprived,
-                        }
+                        let trial = CheckedTrial {
+                            toy: &toy,
+                            sp: &sp,
+                            history: &histories[j],
+                            q_star: &points[j].q_star,
+                            exact: &marginals[j],
+                            rng: stream(seed, Purpose::Planner, &key),
+                        };
+                        kind.with_prior(&toy, &sp, trial)
                     })
                     .collect();
                 let errors: Vec<f64> = per_trial.iter().map(|x| x.error).collect();

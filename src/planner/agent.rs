@@ -1,48 +1,28 @@
 //! # An agent: one planner's belief and search tree, stepped by real actions and observations
 //!
-//! [`Agent`] holds what a planner carries between real steps: POMCP's particles or OO-POMCP's
-//! factored belief, and the reused search tree. Episodes ([`super::episode`]) and the
-//! planner-error check ([`crate::bound::planner_error`]) drive it the same way: `plan`, then
-//! `observe` the real `(a, o)`.
+//! [`Agent`] holds what a planner carries between real steps: its [`Belief`] (POMCP's particles
+//! or OO-POMCP's factored belief) and the reused search tree. Episodes ([`super::episode`]) and
+//! the planner-error check ([`crate::bound::planner_error`]) drive it the same way: `plan`,
+//! then `observe` the real `(a, o)`. It needs only a [`Generative`] model and a belief.
 
-use super::belief::{Factored, Particles, TrackInfo};
+use super::belief::{Belief, TrackInfo};
 use super::search::{search, SearchResult, Tree};
-use super::{PlannerKind, SearchParams};
-use crate::model::{ActionId, ObjectFactored};
+use super::SearchParams;
+use crate::model::{ActionId, Generative};
 use rand::Rng;
-
-/// The planner's belief.
-#[derive(Debug, Clone)]
-pub enum AgentBelief<S> {
-    /// POMCP's particles.
-    Particles(Particles<S>),
-    /// OO-POMCP's product of per-object distributions.
-    Factored(Factored<S>),
-}
 
 /// One planner between real steps.
 #[derive(Debug, Clone)]
-pub struct Agent<S, O> {
+pub struct Agent<B, S, O> {
     /// The belief it searches from.
-    pub belief: AgentBelief<S>,
+    pub belief: B,
     /// The search tree, rerooted after every real step.
     pub tree: Tree<S, O>,
 }
 
-impl<S: Clone, O: Copy + Eq + std::hash::Hash> Agent<S, O> {
-    /// A planner at the model's prior: `params.particles` particles for POMCP, the exact
-    /// per-object priors for OO-POMCP.
-    pub fn new<M, R>(m: &M, kind: PlannerKind, params: &SearchParams, rng: &mut R) -> Self
-    where
-        M: ObjectFactored<State = S, Obs = O>,
-        R: Rng + ?Sized,
-    {
-        let belief = match kind {
-            PlannerKind::Pomcp => {
-                AgentBelief::Particles(Particles::initial(m, params.particles, rng))
-            }
-            PlannerKind::OoPomcp => AgentBelief::Factored(Factored::initial(m, rng)),
-        };
+impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
+    /// A planner at `belief`, with an empty tree.
+    pub fn new(belief: B) -> Self {
         Self {
             belief,
             tree: Tree::new(),
@@ -52,17 +32,20 @@ impl<S: Clone, O: Copy + Eq + std::hash::Hash> Agent<S, O> {
     /// Search from the current belief with the tree kept from earlier steps.
     pub fn plan<M, R>(&mut self, m: &M, params: &SearchParams, rng: &mut R) -> SearchResult
     where
-        M: ObjectFactored<State = S, Obs = O>,
+        M: Generative<State = S, Obs = O>,
+        B: Belief<M>,
         R: Rng + ?Sized,
     {
-        match &self.belief {
-            AgentBelief::Particles(p) => {
-                search(m, &mut self.tree, params, true, |r| p.sample(r), rng)
-            }
-            AgentBelief::Factored(f) => {
-                search(m, &mut self.tree, params, false, |r| f.sample(m, r), rng)
-            }
-        }
+        let belief = &self.belief;
+        let keep = belief.keeps_particles();
+        search(
+            m,
+            &mut self.tree,
+            params,
+            keep,
+            |r| belief.sample(m, r),
+            rng,
+        )
     }
 
     /// Take in the real action and observation: update the belief (POMCP from the tree child's
@@ -76,16 +59,12 @@ impl<S: Clone, O: Copy + Eq + std::hash::Hash> Agent<S, O> {
         rng: &mut R,
     ) -> TrackInfo
     where
-        M: ObjectFactored<State = S, Obs = O>,
+        M: Generative<State = S, Obs = O>,
+        B: Belief<M>,
         R: Rng + ?Sized,
     {
-        let info = match &mut self.belief {
-            AgentBelief::Particles(p) => {
-                let child = self.tree.child(a, o).map(|n| n.particles.as_slice());
-                p.track(m, a, o, child, params, rng)
-            }
-            AgentBelief::Factored(f) => f.track(m, a, o),
-        };
+        let child = self.tree.child(a, o).map(|n| n.particles.as_slice());
+        let info = self.belief.update(m, a, o, child, params, rng);
         self.tree.reroot(a, o);
         info
     }

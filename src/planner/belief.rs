@@ -1,4 +1,9 @@
 //! # Beliefs: particles (POMCP) and factored exact distributions (OO-POMCP)
+//!
+//! The search and the episode loop see a belief only through [`Belief`]: draw a root state for
+//! a simulation, and update after a real `(a, o)`. [`Particles`] needs nothing but a generative
+//! model, so POMCP runs on any [`Generative`] domain; [`Factored`] needs the object structure
+//! ([`ObjectFactored`]).
 
 use super::SearchParams;
 use crate::model::{ActionId, Generative, ObjectFactored};
@@ -11,6 +16,94 @@ pub struct TrackInfo {
     pub deprived: bool,
     /// The fallback (prediction without the observation) had to be used.
     pub fallback: bool,
+}
+
+/// What a planner carries between real steps, as the search and the episode loop see it.
+pub trait Belief<M: Generative>: Clone {
+    /// Draw the root state of one simulation.
+    fn sample<R: Rng + ?Sized>(&self, m: &M, rng: &mut R) -> M::State;
+    /// Whether the search tree must keep the states its simulations pass through (POMCP's
+    /// filtering takes the tree child's particles).
+    fn keeps_particles(&self) -> bool;
+    /// Take in the real action `a` and observation `o`; `child` holds the tree child's
+    /// particles when [`Belief::keeps_particles`].
+    fn update<R: Rng + ?Sized>(
+        &mut self,
+        m: &M,
+        a: ActionId,
+        o: &M::Obs,
+        child: Option<&[M::State]>,
+        params: &SearchParams,
+        rng: &mut R,
+    ) -> TrackInfo;
+    /// `marginals[j][v]`: the probability the belief gives object `j` having value `v`.
+    fn object_marginals(&self, m: &M) -> Vec<Vec<f64>>
+    where
+        M: ObjectFactored;
+}
+
+impl<M: Generative> Belief<M> for Particles<M::State>
+where
+    M::State: Clone,
+{
+    fn sample<R: Rng + ?Sized>(&self, _m: &M, rng: &mut R) -> M::State {
+        Particles::sample(self, rng)
+    }
+    fn keeps_particles(&self) -> bool {
+        true
+    }
+    fn update<R: Rng + ?Sized>(
+        &mut self,
+        m: &M,
+        a: ActionId,
+        o: &M::Obs,
+        child: Option<&[M::State]>,
+        params: &SearchParams,
+        rng: &mut R,
+    ) -> TrackInfo {
+        self.track(m, a, o, child, params, rng)
+    }
+    fn object_marginals(&self, m: &M) -> Vec<Vec<f64>>
+    where
+        M: ObjectFactored,
+    {
+        let w = 1.0 / self.states.len() as f64;
+        let mut out: Vec<Vec<f64>> = (0..m.num_objects())
+            .map(|j| vec![0.0; m.object_domain(j)])
+            .collect();
+        for s in &self.states {
+            for (j, row) in out.iter_mut().enumerate() {
+                row[m.object_value(s, j)] += w;
+            }
+        }
+        out
+    }
+}
+
+impl<M: ObjectFactored> Belief<M> for Factored<M::State>
+where
+    M::State: Clone,
+{
+    fn sample<R: Rng + ?Sized>(&self, m: &M, rng: &mut R) -> M::State {
+        Factored::sample(self, m, rng)
+    }
+    fn keeps_particles(&self) -> bool {
+        false
+    }
+    fn update<R: Rng + ?Sized>(
+        &mut self,
+        m: &M,
+        a: ActionId,
+        o: &M::Obs,
+        _child: Option<&[M::State]>,
+        _params: &SearchParams,
+        _rng: &mut R,
+    ) -> TrackInfo {
+        self.track(m, a, o)
+    }
+    fn object_marginals(&self, _m: &M) -> Vec<Vec<f64>> {
+        self.marginals.clone()
+    }
 }
 
 /// POMCP's belief: a bag of states.

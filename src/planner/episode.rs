@@ -5,10 +5,11 @@
 //! trials run in parallel, so results do not depend on the thread count (timings do).
 
 use super::agent::Agent;
-use super::{PlannerKind, SearchParams};
+use super::belief::{Belief, Particles};
+use super::{PlannerKind, SearchParams, WithBelief};
 use crate::error::Result;
-use crate::model::ObjectFactored;
-use crate::rng::{stream, Purpose};
+use crate::model::{Generative, ObjectFactored};
+use crate::rng::{stream, Purpose, Rng64};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -38,7 +39,7 @@ pub struct TrialResult {
     pub fallbacks: usize,
 }
 
-/// Play one episode of at most `max_steps` steps.
+/// Play one episode of at most `max_steps` steps with the planner `kind`.
 pub fn run_trial<M: ObjectFactored>(
     m: &M,
     kind: PlannerKind,
@@ -47,44 +48,97 @@ pub fn run_trial<M: ObjectFactored>(
     seed: u64,
     trial: usize,
 ) -> TrialResult {
-    let mut env = stream(seed, Purpose::Planner, &[trial as u64, 0]);
-    let mut rng = stream(seed, Purpose::Planner, &[trial as u64, 1]);
-    let mut s = m.initial_state(&mut env);
-    let mut agent = Agent::new(m, kind, params, &mut rng);
-    let (mut ret, mut undiscounted, mut disc) = (0.0, 0.0, 1.0);
-    let (mut steps, mut sims, mut deprivations, mut fallbacks) = (0, 0, 0, 0);
-    let mut planning = 0.0;
-    let gamma = m.discount();
-    while steps < max_steps && !m.is_terminal(&s) {
-        let t0 = Instant::now();
-        let res = agent.plan(m, params, &mut rng);
-        planning += t0.elapsed().as_secs_f64();
-        sims += res.sims;
-        let step = m.step(&s, res.action, &mut env);
-        ret += disc * step.reward;
-        undiscounted += step.reward;
-        disc *= gamma;
-        let info = agent.observe(m, res.action, &step.obs, params, &mut rng);
-        deprivations += usize::from(info.deprived);
-        fallbacks += usize::from(info.fallback);
-        s = step.next;
-        steps += 1;
+    kind.with_prior(m, params, Episode::new(m, params, max_steps, seed, trial))
+}
+
+/// Play one POMCP episode on any generative model (no object structure needed).
+pub fn run_pomcp_trial<M: Generative>(
+    m: &M,
+    params: &SearchParams,
+    max_steps: usize,
+    seed: u64,
+    trial: usize,
+) -> TrialResult {
+    let mut episode = Episode::new(m, params, max_steps, seed, trial);
+    let belief = Particles::initial(m, params.particles, &mut episode.rng);
+    episode.play(belief)
+}
+
+/// An episode's model, streams and true start state.
+struct Episode<'a, M: Generative> {
+    m: &'a M,
+    params: &'a SearchParams,
+    max_steps: usize,
+    trial: usize,
+    env: Rng64,
+    rng: Rng64,
+    s: M::State,
+}
+
+impl<'a, M: Generative> Episode<'a, M> {
+    fn new(m: &'a M, params: &'a SearchParams, max_steps: usize, seed: u64, trial: usize) -> Self {
+        let mut env = stream(seed, Purpose::Planner, &[trial as u64, 0]);
+        let rng = stream(seed, Purpose::Planner, &[trial as u64, 1]);
+        let s = m.initial_state(&mut env);
+        Self {
+            m,
+            params,
+            max_steps,
+            trial,
+            env,
+            rng,
+            s,
+        }
     }
-    TrialResult {
-        trial,
-        discounted_return: ret,
-        undiscounted_return: undiscounted,
-        steps,
-        sims,
-        planning_seconds: planning,
-        seconds_per_step: planning / steps.max(1) as f64,
-        sims_per_second: if planning > 0.0 {
-            sims as f64 / planning
-        } else {
-            0.0
-        },
-        deprivations,
-        fallbacks,
+
+    /// Plan, act in the true environment, track, reuse the subtree, until the end.
+    fn play<B: Belief<M>>(mut self, belief: B) -> TrialResult {
+        let (m, params) = (self.m, self.params);
+        let mut agent = Agent::new(belief);
+        let (mut ret, mut undiscounted, mut disc) = (0.0, 0.0, 1.0);
+        let (mut steps, mut sims, mut deprivations, mut fallbacks) = (0, 0, 0, 0);
+        let mut planning = 0.0;
+        let gamma = m.discount();
+        let mut s = self.s.clone();
+        while steps < self.max_steps && !m.is_terminal(&s) {
+            let t0 = Instant::now();
+            let res = agent.plan(m, params, &mut self.rng);
+            planning += t0.elapsed().as_secs_f64();
+            sims += res.sims;
+            let step = m.step(&s, res.action, &mut self.env);
+            ret += disc * step.reward;
+            undiscounted += step.reward;
+            disc *= gamma;
+            let info = agent.observe(m, res.action, &step.obs, params, &mut self.rng);
+            deprivations += usize::from(info.deprived);
+            fallbacks += usize::from(info.fallback);
+            s = step.next;
+            steps += 1;
+        }
+        TrialResult {
+            trial: self.trial,
+            discounted_return: ret,
+            undiscounted_return: undiscounted,
+            steps,
+            sims,
+            planning_seconds: planning,
+            seconds_per_step: planning / steps.max(1) as f64,
+            sims_per_second: if planning > 0.0 {
+                sims as f64 / planning
+            } else {
+                0.0
+            },
+            deprivations,
+            fallbacks,
+        }
+    }
+}
+
+impl<M: Generative> WithBelief<M> for Episode<'_, M> {
+    type Output = TrialResult;
+    fn run<B: Belief<M>>(mut self, prior: impl FnOnce(&mut Rng64) -> B) -> TrialResult {
+        let belief = prior(&mut self.rng);
+        self.play(belief)
     }
 }
 

@@ -25,6 +25,9 @@ pub mod episode;
 pub mod search;
 
 use crate::error::{check_half_open, Error, Result};
+use crate::model::{Generative, ObjectFactored};
+use crate::rng::Rng64;
+use belief::{Belief, Factored, Particles};
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
@@ -58,6 +61,31 @@ pub enum PlannerKind {
     Pomcp,
     /// A factored exact belief, tracked apart from the search.
     OoPomcp,
+}
+
+/// Code to run with a planner's prior belief, whichever its type: [`PlannerKind::with_prior`]
+/// is the one place that maps a planner to its belief.
+pub trait WithBelief<M: Generative> {
+    /// What the code returns.
+    type Output;
+    /// Run, drawing the prior belief with `prior` from a stream of the caller's choice.
+    fn run<B: Belief<M>>(self, prior: impl FnOnce(&mut Rng64) -> B) -> Self::Output;
+}
+
+impl PlannerKind {
+    /// Run `f` with this planner's belief at the model's prior: `params.particles` particles
+    /// for POMCP, the exact per-object priors for OO-POMCP.
+    pub fn with_prior<M: ObjectFactored, F: WithBelief<M>>(
+        self,
+        m: &M,
+        params: &SearchParams,
+        f: F,
+    ) -> F::Output {
+        match self {
+            PlannerKind::Pomcp => f.run(|r| Particles::initial(m, params.particles, r)),
+            PlannerKind::OoPomcp => f.run(|r| Factored::initial(m, r)),
+        }
+    }
 }
 
 /// Search parameters, validated once and shared by both planners.
