@@ -79,7 +79,9 @@ fn units(c: &mut Criterion) {
             generation: Some(GenParams::default()),
             instance_file: None,
             reward_scale: Default::default(),
-        };
+        }
+        .check_for(4)
+        .expect("valid estimate parameters");
         g.bench_function(format!("{name} |C|=1 H=4 (6 training sets)"), |b| {
             b.iter(|| {
                 black_box(estimate_unit_on(&inst, 0, &params.partitions[0], 4, &params, 1).unwrap())

@@ -6,6 +6,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use rademacher::domains::rock_sample::RockSample;
 use rademacher::domains::tiger::Tiger;
 use rademacher::model::{ActionId, Generative, ObjectFactored, Pomdp, Step};
+use rademacher::params::{Checked, ParamGuard};
 use rademacher::planner::belief::{Factored, Particles};
 use rademacher::planner::search::{search, Tree};
 use rademacher::planner::{Budget, SearchParams};
@@ -49,12 +50,11 @@ impl<M: Generative> Generative for Counting<'_, M> {
     }
 }
 
-fn params() -> SearchParams {
+fn params() -> Checked<SearchParams> {
     let mut p = SearchParams::new(Budget::Sims(1000));
     p.max_depth = 30;
     p.ucb = 5.0;
-    p.gamma = 0.95;
-    p
+    p.check().expect("valid search parameters")
 }
 
 /// `steps` bare model steps along random walks from initial states.

@@ -136,3 +136,16 @@ pub fn check_half_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
         ))
     }
 }
+
+/// Check that `value` lies in `(lo, hi)`.
+pub fn check_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
+    if value.is_finite() && value > lo && value < hi {
+        Ok(())
+    } else {
+        Err(Error::range(
+            name,
+            num(value),
+            format!("({}, {})", num(lo), num(hi)),
+        ))
+    }
+}

@@ -31,6 +31,7 @@ pub mod experiment;
 pub mod io;
 pub mod kernels;
 pub mod model;
+pub mod params;
 pub mod planner;
 pub mod plot;
 pub mod policy_tree;

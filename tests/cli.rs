@@ -170,9 +170,9 @@ fn rejects(args: &[&str], needles: &[&str]) {
 
 #[test]
 fn bad_inputs_get_one_line_errors() {
-    rejects(&["estimate", "--factors", "0"], &["--factors = 0", "1..=4"]);
-    rejects(&["estimate", "--factors", "5"], &["--factors = 5", "1..=4"]);
-    rejects(&["estimate", "--factors", "1,7"], &["--factors = 7"]);
+    rejects(&["estimate", "--factors", "0"], &["factors = 0", "1..=4"]);
+    rejects(&["estimate", "--factors", "5"], &["factors = 5", "1..=4"]);
+    rejects(&["estimate", "--factors", "1,7"], &["factors = 7"]);
     rejects(
         &["estimate", "--partition", "0,1/2"],
         &["0,1/2", "missing [3]"],
@@ -187,7 +187,7 @@ fn bad_inputs_get_one_line_errors() {
     );
     rejects(&["estimate", "--samples", "-3"], &["-3", "negative"]);
     rejects(&["estimate", "--instances", "-1"], &["-1", "negative"]);
-    rejects(&["estimate", "--samples", "0"], &["--samples = 0"]);
+    rejects(&["estimate", "--samples", "0"], &["samples = 0"]);
     rejects(
         &["estimate", "--sigma", "exact", "--samples", "17"],
         &["17", "1..=16"],
@@ -204,7 +204,7 @@ fn bad_inputs_get_one_line_errors() {
             "--instances",
             "1",
         ],
-        &["more than 100", "--sup sampled"],
+        &["more than 100", "sampled supremum"],
     );
     rejects(&["estimate", "--gamma", "1.5"], &["gamma = 1.5", "[0, 1)"]);
     rejects(&["estimate", "--rho", "2"], &["rho = 2"]);
@@ -214,7 +214,7 @@ fn bad_inputs_get_one_line_errors() {
     );
     rejects(
         &["validate", "--planner", "pomcp", "--steps", "30"],
-        &["--steps = 30", "0..=20"],
+        &["steps = 30", "0..=20"],
     );
     rejects(
         &["validate", "--planner", "pomcp", "--steps", "-1"],
@@ -227,7 +227,7 @@ fn bad_inputs_get_one_line_errors() {
     );
     rejects(
         &["estimate", "--domain", "rocksample", "--size", "2,9"],
-        &["--size (rocks) = 9", "1..=3"],
+        &["rocks = 9", "1..=3"],
     );
     rejects(
         &["estimate", "--domain", "rocksample", "--size", "4"],

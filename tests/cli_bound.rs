@@ -107,12 +107,12 @@ fn bound_from_an_estimate_record() {
 
 #[test]
 fn bound_bad_inputs() {
-    rejects(&[NUMBERS, &["--n", "0"]].concat(), &["--n = 0"]);
+    rejects(&[NUMBERS, &["--n", "0"]].concat(), &["n = 0"]);
     rejects(
         &[NUMBERS, &["--delta", "1.5"]].concat(),
-        &["--delta = 1.5", "(0, 1)"],
+        &["delta = 1.5", "(0, 1)"],
     );
-    rejects(&[NUMBERS, &["--delta", "0"]].concat(), &["--delta = 0"]);
+    rejects(&[NUMBERS, &["--delta", "0"]].concat(), &["delta = 0"]);
     rejects(
         &[
             "bound",
@@ -127,7 +127,7 @@ fn bound_bad_inputs() {
             "--k-states",
             "10",
         ],
-        &["--gamma = 1", "[0, 1)"],
+        &["gamma = 1", "[0, 1)"],
     );
     rejects(
         &[
@@ -143,7 +143,7 @@ fn bound_bad_inputs() {
             "--k-states",
             "10",
         ],
-        &["--r-hat = -0.5"],
+        &["r_hat = -0.5"],
     );
     rejects(
         &[
@@ -159,7 +159,7 @@ fn bound_bad_inputs() {
             "--k-states",
             "10",
         ],
-        &["--r-max = -2"],
+        &["r_max = -2"],
     );
     rejects(
         &["bound", "--r-hat", "0.5"],
@@ -225,10 +225,10 @@ fn validate_runs_and_rejects_bad_inputs() {
         }
         assert!(r["deviation_p95"].as_f64() <= r["deviation_max"].as_f64());
     }
-    rejects(&["validate", "--n", "0"], &["--n = 0"]);
-    rejects(&["validate", "--delta", "1.5"], &["--delta = 1.5"]);
+    rejects(&["validate", "--n", "0"], &["n = 0"]);
+    rejects(&["validate", "--delta", "1.5"], &["delta = 1.5"]);
     rejects(&["validate", "--trials", "0"], &["trials = 0"]);
-    rejects(&["validate", "--factors", "9"], &["--factors = 9"]);
+    rejects(&["validate", "--factors", "9"], &["factors = 9"]);
 }
 
 #[test]
@@ -318,7 +318,7 @@ fn plan_runs_and_rejects_bad_inputs() {
             "--sims",
             "0",
         ],
-        &["--sims = 0"],
+        &["sims = 0"],
     );
     rejects(
         &[
@@ -334,9 +334,9 @@ fn plan_runs_and_rejects_bad_inputs() {
     );
     rejects(
         &[&base[..], &["--gamma", "1.2"]].concat(),
-        &["--gamma = 1.2", "[0, 1)"],
+        &["gamma = 1.2", "[0, 1)"],
     );
-    rejects(&[&base[..], &["--ucb", "-1"]].concat(), &["--ucb = -1"]);
+    rejects(&[&base[..], &["--ucb", "-1"]].concat(), &["ucb = -1"]);
 }
 
 /// `bound --joint` writes a record whose rows hold every joint form, each at least its
@@ -384,17 +384,17 @@ fn joint_bound_record_and_bad_input() {
     let bad = dir.path().join("bad.json");
     common::rejects(
         &["bound", "--joint", "--sigma-draws", "1"],
-        &["--sigma-draws = 1"],
+        &["draws = 1"],
         Some(&bad),
     );
     common::rejects(
         &["bound", "--joint", "--factors", "9"],
-        &["--factors = 9"],
+        &["factors = 9"],
         Some(&bad),
     );
     common::rejects(
         &["bound", "--joint", "--horizon", "7"],
-        &["--horizon = 7"],
+        &["horizon = 7"],
         Some(&bad),
     );
 }

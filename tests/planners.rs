@@ -6,6 +6,7 @@ use rademacher::domains::tiger::Tiger;
 use rademacher::model::check::{check_model, CheckConfig};
 use rademacher::model::object::{ObjectDomain, ObjectModel};
 use rademacher::model::{Explicit, Generative, ObjectFactored};
+use rademacher::params::ParamGuard;
 use rademacher::planner::belief::Factored;
 use rademacher::planner::episode::run_trials;
 use rademacher::planner::{Budget, PlannerKind, SearchParams};
@@ -138,7 +139,10 @@ fn trials_do_not_depend_on_the_thread_count() {
                 .num_threads(threads)
                 .build()
                 .unwrap()
-                .install(|| run_trials(&m, kind, &params(200, 20, 20.0), 60, 6, 11).unwrap())
+                .install(|| {
+                    run_trials(&m, kind, &params(200, 20, 20.0).check().unwrap(), 60, 6, 11)
+                        .unwrap()
+                })
         };
         let (a, b) = (run(1), run(2));
         for (x, y) in a.iter().zip(&b) {
@@ -160,10 +164,10 @@ fn pomcp_survives_particle_deprivation() {
     p.particles = 50;
     p.reinvigorate_to = 20;
     p.rejection_tries = 200;
-    let pomcp = run_trials(&m, PlannerKind::Pomcp, &p, 40, 4, 3).unwrap();
+    let pomcp = run_trials(&m, PlannerKind::Pomcp, &p.check().unwrap(), 40, 4, 3).unwrap();
     assert!(pomcp.iter().map(|t| t.deprivations).sum::<usize>() > 0);
     assert!(pomcp.iter().all(|t| t.steps > 0));
-    let oo = run_trials(&m, PlannerKind::OoPomcp, &p, 40, 4, 3).unwrap();
+    let oo = run_trials(&m, PlannerKind::OoPomcp, &p.check().unwrap(), 40, 4, 3).unwrap();
     assert_eq!(oo.iter().map(|t| t.deprivations).sum::<usize>(), 0);
 }
 
@@ -177,7 +181,15 @@ fn tiger_planners_against_the_optimum() {
     assert!((v - 19.3714).abs() < 1e-3, "{v}");
     let v100 = t.optimal_value(Some(100), 1000);
     for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
-        let trials = run_trials(&t, kind, &params(1000, 3, 110.0), 100, 60, 5).unwrap();
+        let trials = run_trials(
+            &t,
+            kind,
+            &params(1000, 3, 110.0).check().unwrap(),
+            100,
+            60,
+            5,
+        )
+        .unwrap();
         let (mean, se) = mean_se(trials.iter().map(|x| x.discounted_return));
         assert!(mean > 0.0, "{kind:?}: {mean} ± {se}");
         assert!(
@@ -550,7 +562,7 @@ fn pomcp_runs_on_a_model_that_is_not_object_factored() {
     use rademacher::planner::episode::{run_pomcp_trial, run_trial};
     let m = rs(5, 3, false, 0);
     let hidden = OnlyGenerative(m.clone());
-    let p = params(200, 20, 20.0);
+    let p = params(200, 20, 20.0).check().unwrap();
     for t in 0..4 {
         let a = run_trial(&m, PlannerKind::Pomcp, &p, 40, 9, t);
         let b = run_pomcp_trial(&hidden, &p, 40, 9, t);

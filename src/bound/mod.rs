@@ -107,7 +107,7 @@ impl BoundForm {
     /// complexity term alone is at least `eps`). It satisfies `bound(n) <= eps < bound(n - 1)`.
     pub fn smallest_n(&self, eps: f64) -> Result<Option<u64>> {
         if !(eps.is_finite() && eps > 0.0) {
-            return Err(Error::range("--target-error", eps, "a finite number > 0"));
+            return Err(Error::range("target_error", eps, "a finite number > 0"));
         }
         let gap = eps - self.complexity;
         if gap <= 0.0 {
@@ -141,7 +141,7 @@ impl BoundForm {
 
 fn check_n(n: u64) -> Result<()> {
     if n == 0 {
-        return Err(Error::range("--n", n, "a whole number >= 1 (samples)"));
+        return Err(Error::range("n", n, "a whole number >= 1 (samples)"));
     }
     Ok(())
 }
@@ -150,7 +150,7 @@ fn check_delta(delta: f64) -> Result<()> {
     if delta.is_finite() && delta > 0.0 && delta < 1.0 {
         Ok(())
     } else {
-        Err(Error::range("--delta", delta, "(0, 1)"))
+        Err(Error::range("delta", delta, "(0, 1)"))
     }
 }
 
@@ -164,7 +164,7 @@ fn check_nonneg(name: &str, v: f64) -> Result<()> {
 
 /// `(1 - gamma^(H+1)) / (1 - gamma)` for a horizon, `1 / (1 - gamma)` without one.
 pub fn horizon_factor(gamma: f64, horizon: Option<usize>) -> Result<f64> {
-    check_half_open("--gamma", gamma, 0.0, 1.0)?;
+    check_half_open("gamma", gamma, 0.0, 1.0)?;
     Ok(match horizon {
         Some(h) => (1.0 - gamma.powi(h as i32 + 1)) / (1.0 - gamma),
         None => 1.0 / (1.0 - gamma),
@@ -190,15 +190,15 @@ pub struct PaperInputs {
 
 impl PaperInputs {
     fn validate(&self) -> Result<()> {
-        check_nonneg("--r-hat", self.r_hat_max)?;
-        check_nonneg("--r-max", self.r_max)?;
-        check_half_open("--gamma", self.gamma, 0.0, 1.0)?;
+        check_nonneg("r_hat", self.r_hat_max)?;
+        check_nonneg("r_max", self.r_max)?;
+        check_half_open("gamma", self.gamma, 0.0, 1.0)?;
         check_delta(self.delta)?;
         if self.actions == 0 {
-            return Err(Error::range("--actions", 0, "a whole number >= 1"));
+            return Err(Error::range("actions", 0, "a whole number >= 1"));
         }
         if !(self.k_states.is_finite() && self.k_states >= 1.0) {
-            return Err(Error::range("--k-states", self.k_states, "a number >= 1"));
+            return Err(Error::range("k_states", self.k_states, "a number >= 1"));
         }
         Ok(())
     }
@@ -247,10 +247,10 @@ pub struct PerFactorInputs {
 
 /// `max_a sum_i [2 R_hat_{i,a}] + sum_i 3 B_i sqrt(ln(4 |C| |A| / delta) / (2n))`.
 pub fn per_factor(inp: &PerFactorInputs) -> Result<BoundForm> {
-    check_nonneg("--r-hat", inp.r_hat_sum)?;
+    check_nonneg("r_hat", inp.r_hat_sum)?;
     check_delta(inp.delta)?;
     if inp.actions == 0 {
-        return Err(Error::range("--actions", 0, "a whole number >= 1"));
+        return Err(Error::range("actions", 0, "a whole number >= 1"));
     }
     if inp.factor_ranges.is_empty() {
         return Err(Error::invalid("per-factor bound", "no factor ranges given"));

@@ -35,6 +35,7 @@ use crate::model::at_belief::{bayes_update, AtBelief};
 use crate::model::object::{ObjState, ObjectDomain, ObjectModel};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Generative, ObjectFactored, Pomdp};
+use crate::params::{Checked, ParamGuard};
 use crate::planner::agent::Agent;
 use crate::planner::belief::Belief;
 use crate::planner::search::Tree;
@@ -108,34 +109,29 @@ pub struct PlannerErrorParams {
     pub max_joint_n: usize,
 }
 
-impl PlannerErrorParams {
-    /// Check every parameter against its allowed range.
-    pub fn validate(&self) -> Result<()> {
+impl ParamGuard for PlannerErrorParams {
+    fn check_ref(&self) -> Result<()> {
         if self.planners.is_empty() {
-            return Err(Error::invalid("--planner", "give at least one planner"));
+            return Err(Error::invalid("planners", "give at least one planner"));
         }
         if self.ns.is_empty() || self.ns.contains(&0) {
-            return Err(Error::range("--n", 0, "whole numbers >= 1 (simulations)"));
+            return Err(Error::range("n", 0, "whole numbers >= 1 (simulations)"));
         }
         if self.trials == 0 {
-            return Err(Error::range("--trials", 0, "at least 1"));
+            return Err(Error::range("trials", 0, "at least 1"));
         }
         if self.horizon > 4 {
-            return Err(Error::range("--horizon", self.horizon, "0..=4"));
+            return Err(Error::range("horizon", self.horizon, "0..=4"));
         }
         super::check_delta(self.delta)?;
         if self.sigma_draws < 2 {
-            return Err(Error::range(
-                "--sigma-draws",
-                self.sigma_draws,
-                "at least 2",
-            ));
+            return Err(Error::range("sigma_draws", self.sigma_draws, "at least 2"));
         }
         if self.steps.is_empty() {
-            return Err(Error::invalid("--steps", "give at least one step count"));
+            return Err(Error::invalid("steps", "give at least one step count"));
         }
         if let Some(&t) = self.steps.iter().find(|&&t| t > 20) {
-            return Err(Error::range("--steps", t, "0..=20"));
+            return Err(Error::range("steps", t, "0..=20"));
         }
         if self.max_joint_n == 0 {
             return Err(Error::range("max_joint_n", 0, "at least 1"));
@@ -282,7 +278,7 @@ fn marginal_tv(q: &[Vec<f64>], exact: &[Vec<f64>]) -> f64 {
 /// belief with a fresh tree and compare the root values with `Q*`.
 struct CheckedTrial<'a, D: ObjectDomain> {
     toy: &'a ObjectModel<D>,
-    sp: &'a SearchParams,
+    sp: &'a Checked<SearchParams>,
     history: &'a [(ActionId, D::Obs)],
     q_star: &'a [f64],
     exact: &'a [Vec<f64>],
@@ -439,17 +435,17 @@ pub fn run(
     spec: &DomainSpec,
     seed: u64,
 ) -> Result<PlannerErrorRecord> {
-    crate::with_domain!(spec, |d| run_on(params, d, spec, seed))
+    let params = params.clone().check()?;
+    crate::with_domain!(spec, |d| run_on(&params, d, spec, seed))
 }
 
 /// [`run`] on a built domain; `spec` names it in the record.
 pub fn run_on<D: ObjectDomain>(
-    params: &PlannerErrorParams,
+    params: &Checked<PlannerErrorParams>,
     domain: Arc<D>,
     spec: &DomainSpec,
     seed: u64,
 ) -> Result<PlannerErrorRecord> {
-    params.validate()?;
     let toy = ObjectModel::new(domain.clone());
     let h = params.horizon;
     let mut beliefs: Vec<BeliefPoint> = Vec::new();
@@ -472,8 +468,7 @@ pub fn run_on<D: ObjectDomain>(
                 let mut sp = SearchParams::new(Budget::Sims(n as u64));
                 sp.max_depth = h + 1;
                 sp.ucb = params.ucb;
-                sp.gamma = domain.discount();
-                sp.validate()?;
+                let sp = sp.check()?;
                 let per_trial: Vec<TrialOutcome> = (0..params.trials)
                     .into_par_iter()
                     .map(|i| {
@@ -554,7 +549,7 @@ pub fn run_on<D: ObjectDomain>(
     }
     Ok(PlannerErrorRecord {
         header: Header::new("planner-error", SCHEMA_VERSION, seed),
-        params: params.clone(),
+        params: (**params).clone(),
         instance: spec.clone(),
         beliefs,
         rows,

@@ -37,6 +37,7 @@ use crate::io::Header;
 use crate::model::object::{Factorisation, ObjectDomain, ProductModel, RewardScale};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
+use crate::params::Checked;
 use crate::policy_tree::overlay::Overlay;
 use crate::rademacher::exact::exact_sup;
 use crate::rademacher::training::{keyed_training_set, TrainingSet};
@@ -167,26 +168,31 @@ pub struct ValidateParams {
 }
 
 impl ValidateParams {
-    /// Check every parameter against its allowed range.
-    pub fn validate(&self, objects: usize) -> Result<()> {
+    /// The checked set, for a domain of `objects` objects.
+    pub fn check_for(&self, objects: usize) -> Result<Checked<Self>> {
+        self.check_ranges(objects)?;
+        Ok(Checked::new(self.clone()))
+    }
+
+    fn check_ranges(&self, objects: usize) -> Result<()> {
         if self.ns.is_empty() {
-            return Err(Error::invalid("--n", "give at least one sample size"));
+            return Err(Error::invalid("n", "give at least one sample size"));
         }
         if self.ns.contains(&0) {
-            return Err(Error::range("--n", 0, "whole numbers >= 1 (samples)"));
+            return Err(Error::range("n", 0, "whole numbers >= 1 (samples)"));
         }
         if self.trials == 0 {
-            return Err(Error::range("--trials", 0, "at least 1"));
+            return Err(Error::range("trials", 0, "at least 1"));
         }
         if !(self.delta > 0.0 && self.delta < 1.0) {
-            return Err(Error::range("--delta", self.delta, "(0, 1)"));
+            return Err(Error::range("delta", self.delta, "(0, 1)"));
         }
         if self.sigma_draws < 2 {
             return Err(Error::range("sigma_draws", self.sigma_draws, "at least 2"));
         }
         if self.horizon > 8 {
             return Err(Error::range(
-                "--horizon",
+                "horizon",
                 self.horizon,
                 "0..=8 for validation (the belief's observation tree grows like 16^H)",
             ));
@@ -194,7 +200,7 @@ impl ValidateParams {
         for p in &self.partitions {
             if p.objects() != objects {
                 return Err(Error::invalid(
-                    "--partition",
+                    "partitions",
                     format!(
                         "{p} covers {} objects, but the instance has {objects}",
                         p.objects()
@@ -483,7 +489,7 @@ pub fn validate_row(
     spec: &DomainSpec,
     partition: &Partition,
     n: usize,
-    params: &ValidateParams,
+    params: &Checked<ValidateParams>,
     seed: u64,
 ) -> Result<ValidateRow> {
     let cell = if params.count_agent_cell {
@@ -502,7 +508,7 @@ pub fn validate_row_on<D: ObjectDomain>(
     cell: f64,
     partition: &Partition,
     n: usize,
-    params: &ValidateParams,
+    params: &Checked<ValidateParams>,
     seed: u64,
 ) -> Result<ValidateRow> {
     let model = Factorisation::new(domain.clone(), partition, RewardScale::Split)?;
@@ -717,7 +723,7 @@ pub fn run(
 /// (each is parallel over its trials).
 #[derive(Debug)]
 pub struct ValidateRun {
-    params: ValidateParams,
+    params: Checked<ValidateParams>,
     instance: DomainSpec,
     seed: u64,
     units: Vec<(usize, usize)>,
@@ -726,12 +732,12 @@ pub struct ValidateRun {
 impl ValidateRun {
     /// The run, with its parameters checked against the instance.
     pub fn new(params: &ValidateParams, instance: &DomainSpec, seed: u64) -> Result<Self> {
-        params.validate(instance.num_objects()?)?;
+        let checked = params.check_for(instance.num_objects()?)?;
         let units = (0..params.partitions.len())
             .flat_map(|p| params.ns.iter().map(move |&n| (p, n)))
             .collect();
         Ok(Self {
-            params: params.clone(),
+            params: checked,
             instance: instance.clone(),
             seed,
             units,
@@ -783,7 +789,7 @@ impl Experiment for ValidateRun {
     ) -> ValidateRecord {
         ValidateRecord {
             header,
-            params: self.params.clone(),
+            params: (*self.params).clone(),
             complete: progress.complete,
             units_done: progress.units_done,
             units_total: progress.units_total,
@@ -798,7 +804,7 @@ impl Experiment for ValidateRun {
         what: &str,
     ) -> Result<(Option<Shard>, bool, Vec<ValidateRow>)> {
         check_header(self, &rec.header, what)?;
-        if rec.params != self.params || rec.instance != self.instance {
+        if rec.params != *self.params || rec.instance != self.instance {
             return Err(Error::invalid(
                 what,
                 "was written with other parameters or another instance; rerun with the same flags",

@@ -142,7 +142,7 @@ pub fn run(a: EstimateArgs) -> Result<()> {
         instance_file,
         reward_scale: a.reward_scale,
     };
-    params.validate(objects)?;
+    let checked = params.check_for(objects)?;
     let resume = match &a.resume {
         Some(p) => Some(load_record(p).with_context(|| format!("--resume {}", p.display()))?),
         None => None,
@@ -161,7 +161,7 @@ pub fn run(a: EstimateArgs) -> Result<()> {
     };
     let record = run_estimate(&params, &instances, a.seed, &opts)?;
     if let Some(path) = &a.export_samples {
-        write_json_atomic(path, &export_samples(&params, &instances, a.seed)?)?;
+        write_json_atomic(path, &export_samples(&checked, &instances, a.seed)?)?;
     }
     if to_stdout {
         println!("{}", serde_json::to_string_pretty(&record)?);

@@ -134,7 +134,6 @@ pub fn run(a: PlanArgs) -> Result<()> {
     // Tiger's uniform rollouts open a door two times in three (-100 half the time), so deep
     // rollouts drown the tree's estimates; a short horizon is the usual remedy.
     search.max_depth = a.max_depth.unwrap_or(default_depth);
-    search.gamma = a.gamma;
     search.particles = a.particles;
     search.rollout = match a.rollout {
         RolloutArg::Uniform => crate::planner::Rollout::Uniform,
@@ -147,6 +146,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let params = PlanParams {
         domain: a.domain,
         size,
+        gamma: a.gamma,
         planner: kind,
         search,
         steps,

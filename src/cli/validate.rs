@@ -88,7 +88,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         max_nodes: a.max_nodes,
         instance_file,
     };
-    params.validate(objects)?;
+    params.check_for(objects)?;
     let to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
     let path = a
         .json

@@ -87,11 +87,11 @@ impl RockSample {
     /// RS(m, n): the standard layout for (7, 8) and (11, 11), a seeded random one otherwise.
     pub fn new(size: usize, rocks: usize, joint: bool, layout_seed: u64) -> Result<Self> {
         if !(2..=64).contains(&size) {
-            return Err(Error::range("--size (grid)", size, "2..=64"));
+            return Err(Error::range("size", size, "2..=64"));
         }
         if rocks == 0 || rocks > MAX_ROCKS || rocks > size * size - 1 {
             return Err(Error::range(
-                "--size (rocks)",
+                "rocks",
                 rocks,
                 format!(
                     "1..={} for a {size}x{size} grid (every rock on its own cell, not the start)",
@@ -178,7 +178,7 @@ impl RockSample {
 
     /// Set the discount (0.95 by default).
     pub fn set_gamma(&mut self, gamma: f64) -> Result<()> {
-        crate::error::check_half_open("--gamma", gamma, 0.0, 1.0)?;
+        crate::error::check_half_open("gamma", gamma, 0.0, 1.0)?;
         self.gamma = gamma;
         Ok(())
     }

@@ -17,6 +17,7 @@ use crate::io::Header;
 use crate::model::object::{Factorisation, ObjectDomain, RewardScale};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
+use crate::params::Checked;
 use crate::policy_tree::{count_trees, TreeDistribution, TreeSampler};
 use crate::rademacher::exact::{count_nodes, exact_sup};
 use crate::rademacher::massart::{class_bound, finite_bound};
@@ -79,50 +80,52 @@ pub struct EstimateParams {
 }
 
 impl EstimateParams {
-    /// Check every parameter against its allowed range.
-    pub fn validate(&self, objects: usize) -> Result<()> {
+    /// The checked set, for a domain of `objects` objects.
+    pub fn check_for(&self, objects: usize) -> Result<Checked<Self>> {
+        self.check_ranges(objects)?;
+        Ok(Checked::new(self.clone()))
+    }
+
+    fn check_ranges(&self, objects: usize) -> Result<()> {
         if self.samples == 0 {
-            return Err(Error::range("--samples", 0, "at least 1"));
+            return Err(Error::range("samples", 0, "at least 1"));
         }
         if let SigmaMode::Exact = self.sigma {
             if self.samples > MAX_EXACT_K {
                 return Err(Error::range(
-                    "--samples with --sigma exact",
+                    "samples with sigma exact",
                     self.samples,
-                    format!("1..={MAX_EXACT_K} (2^k sign vectors); use --sigma mc for larger k"),
+                    format!("1..={MAX_EXACT_K} (2^k sign vectors); use Monte Carlo signs (sigma mc) for larger k"),
                 ));
             }
         }
         if let SigmaMode::MonteCarlo { draws } = self.sigma {
             if draws < 2 {
-                return Err(Error::range("--sigma-draws", draws, "at least 2"));
+                return Err(Error::range("sigma_draws", draws, "at least 2"));
             }
         }
         match self.sup {
             SupMode::Sampled { trees: 0, .. } => {
-                return Err(Error::range("--trees", 0, "at least 1"))
+                return Err(Error::range("trees", 0, "at least 1"))
             }
             SupMode::Exact { max_nodes: 0 } => {
-                return Err(Error::range("--max-nodes", 0, "at least 1"))
+                return Err(Error::range("max_nodes", 0, "at least 1"))
             }
             _ => {}
         }
         if self.horizons.is_empty() {
-            return Err(Error::invalid("--horizons", "give at least one horizon"));
+            return Err(Error::invalid("horizons", "give at least one horizon"));
         }
         if let Some(&h) = self.horizons.iter().find(|&&h| h > 32) {
-            return Err(Error::range("--horizon", h, "0..=32"));
+            return Err(Error::range("horizon", h, "0..=32"));
         }
         if self.partitions.is_empty() {
-            return Err(Error::invalid(
-                "--factors",
-                "give at least one factorisation",
-            ));
+            return Err(Error::invalid("factors", "give at least one factorisation"));
         }
         for p in &self.partitions {
             if p.objects() != objects {
                 return Err(Error::invalid(
-                    "--partition",
+                    "partitions",
                     format!(
                         "{p} covers {} objects, but the instance has {objects} (objects 0..={}, each exactly once)",
                         p.objects(),
@@ -132,7 +135,7 @@ impl EstimateParams {
             }
         }
         if self.instances == 0 {
-            return Err(Error::range("--instances", 0, "at least 1"));
+            return Err(Error::range("instances", 0, "at least 1"));
         }
         Ok(())
     }
@@ -279,7 +282,7 @@ pub fn training_set_for<M: Generative>(
 /// Estimate `R_hat` for one factor model and root action (any model implementing the traits).
 pub fn estimate_set<M: Explicit + Generative>(
     m: &M,
-    params: &EstimateParams,
+    params: &Checked<EstimateParams>,
     horizon: usize,
     seed: u64,
     c: &[u64; 5],
@@ -336,7 +339,7 @@ pub fn estimate_unit(
     instance: usize,
     partition: &Partition,
     horizon: usize,
-    params: &EstimateParams,
+    params: &Checked<EstimateParams>,
     seed: u64,
 ) -> Result<UnitResult> {
     with_domain!(spec, |d| estimate_unit_on(
@@ -350,7 +353,7 @@ pub fn estimate_unit_on<D: ObjectDomain>(
     instance: usize,
     partition: &Partition,
     horizon: usize,
-    params: &EstimateParams,
+    params: &Checked<EstimateParams>,
     seed: u64,
 ) -> Result<UnitResult> {
     let model = Factorisation::new(domain.clone(), partition, params.reward_scale)?;
@@ -481,12 +484,16 @@ pub fn normalised_summary(rec: &EstimateRecord) -> Vec<NormalisedRow> {
 
 /// Before an exact run, count the induction's nodes for the first instance at the largest
 /// horizon, so that a run too large for the cap fails at once with its size, not hours later.
-pub fn precheck_exact(params: &EstimateParams, spec: &DomainSpec, seed: u64) -> Result<()> {
+pub fn precheck_exact(
+    params: &Checked<EstimateParams>,
+    spec: &DomainSpec,
+    seed: u64,
+) -> Result<()> {
     with_domain!(spec, |d| precheck_exact_on(params, &d, seed))
 }
 
 fn precheck_exact_on<D: ObjectDomain>(
-    params: &EstimateParams,
+    params: &Checked<EstimateParams>,
     domain: &Arc<D>,
     seed: u64,
 ) -> Result<()> {
@@ -515,7 +522,7 @@ fn precheck_exact_on<D: ObjectDomain>(
                         needed: format!("more than {max_nodes} (a priori up to {a_priori:.2e}, {:.1} GB of node weights if held at once)", bytes / 1e9),
                         unit: "tree nodes for one training set".into(),
                         cap: max_nodes.to_string(),
-                        hint: "use --sup sampled, a smaller horizon, or raise --max-nodes".into(),
+                        hint: "use the sampled supremum, a smaller horizon, or a larger max_nodes".into(),
                     });
                 }
             }
@@ -551,7 +558,7 @@ pub fn run(
 /// An estimate run as an [`Experiment`]: units are `(instance, factorisation, horizon)`.
 #[derive(Debug)]
 pub struct EstimateRun {
-    params: EstimateParams,
+    params: Checked<EstimateParams>,
     instances: Vec<DomainSpec>,
     seed: u64,
     units: Vec<(usize, usize, usize)>,
@@ -564,7 +571,7 @@ impl EstimateRun {
             .first()
             .ok_or_else(|| Error::invalid("instances", "no instance given"))?
             .num_objects()?;
-        params.validate(objects)?;
+        let checked = params.check_for(objects)?;
         if instances.len() != params.instances {
             return Err(Error::invalid(
                 "instances",
@@ -578,7 +585,7 @@ impl EstimateRun {
             })
             .collect();
         Ok(Self {
-            params: params.clone(),
+            params: checked,
             instances: instances.to_vec(),
             seed,
             units,
@@ -628,7 +635,7 @@ impl Experiment for EstimateRun {
     ) -> EstimateRecord {
         EstimateRecord {
             header,
-            params: self.params.clone(),
+            params: (*self.params).clone(),
             complete: progress.complete,
             units_done: progress.units_done,
             units_total: progress.units_total,
@@ -644,7 +651,7 @@ impl Experiment for EstimateRun {
         what: &str,
     ) -> Result<(Option<Shard>, bool, Vec<UnitResult>)> {
         check_header(self, &rec.header, what)?;
-        if rec.params != self.params || rec.instances != self.instances {
+        if rec.params != *self.params || rec.instances != self.instances {
             return Err(Error::invalid(
                 what,
                 "was written with different parameters or instances; rerun with the same flags",
@@ -663,7 +670,7 @@ pub fn run_specs(
     opts: &RunOptions,
 ) -> Result<EstimateRecord> {
     let exp = EstimateRun::new(params, instances, seed)?;
-    precheck_exact(params, &instances[0], seed)?;
+    precheck_exact(&exp.params, &instances[0], seed)?;
     runner::run(
         &exp,
         &runner::RunOptions {
@@ -719,7 +726,7 @@ pub struct ExportUnit {
 
 /// Build the sample export of a run.
 pub fn export_samples(
-    params: &EstimateParams,
+    params: &Checked<EstimateParams>,
     instances: &[DomainSpec],
     seed: u64,
 ) -> Result<SampleExport> {
@@ -729,14 +736,14 @@ pub fn export_samples(
     }
     Ok(SampleExport {
         header: Header::new("samples", SCHEMA_VERSION, seed),
-        params: params.clone(),
+        params: (**params).clone(),
         instances: instances.to_vec(),
         units,
     })
 }
 
 fn export_instance<D: ObjectDomain>(
-    params: &EstimateParams,
+    params: &Checked<EstimateParams>,
     domain: &Arc<D>,
     i: usize,
     seed: u64,
@@ -751,7 +758,7 @@ fn export_instance<D: ObjectDomain>(
                     let ts = training_set_for(f, seed, params.samples, &coords(i, p, h, fi, a));
                     sets.push(serde_json::to_value(&ts).map_err(|e| {
                         Error::invalid(
-                            "--export-samples",
+                            "export_samples",
                             format!("cannot write a training set: {e}"),
                         )
                     })?);

@@ -10,10 +10,11 @@
 
 use crate::domains::rock_sample::RockSample;
 use crate::domains::tiger::Tiger;
-use crate::error::{Error, Result};
+use crate::error::{check_half_open, Error, Result};
 use crate::experiment::runner::{self, check_header, Experiment, Progress, RunOptions, Shard};
 use crate::io::Header;
 use crate::model::ObjectFactored;
+use crate::params::{Checked, ParamGuard};
 use crate::planner::episode::{run_trial, TrialResult};
 use crate::planner::{PlannerKind, SearchParams};
 use crate::stats::mean_se;
@@ -42,6 +43,8 @@ pub struct PlanParams {
     pub domain: PlanDomain,
     /// Rock Sample's grid side and rocks.
     pub size: Option<(usize, usize)>,
+    /// The domain's discount `gamma`, in `[0, 1)` (the search discounts with the model's).
+    pub gamma: f64,
     /// The planner.
     pub planner: PlannerKind,
     /// The search.
@@ -127,6 +130,7 @@ enum Built {
 #[derive(Debug)]
 pub struct PlanRun {
     params: PlanParams,
+    search: Checked<SearchParams>,
     seed: u64,
     model: Built,
 }
@@ -134,14 +138,15 @@ pub struct PlanRun {
 impl PlanRun {
     /// The run, with its parameters checked and its domain built.
     pub fn new(params: &PlanParams, seed: u64) -> Result<Self> {
-        params.search.validate()?;
+        let search = params.search.check()?;
+        check_half_open("gamma", params.gamma, 0.0, 1.0)?;
         if params.steps == 0 {
             return Err(Error::range("steps", 0, "at least 1"));
         }
         if params.trials == 0 {
             return Err(Error::range("trials", 0, "at least 1"));
         }
-        let gamma = params.search.gamma;
+        let gamma = params.gamma;
         let model = match (params.domain, params.size) {
             (PlanDomain::Tiger, None) => Built::Tiger(Tiger {
                 gamma,
@@ -162,6 +167,7 @@ impl PlanRun {
         };
         Ok(Self {
             params: params.clone(),
+            search,
             seed,
             model,
         })
@@ -174,7 +180,7 @@ impl PlanRun {
 
     fn trial<M: ObjectFactored>(&self, m: &M, t: usize) -> TrialResult {
         let p = &self.params;
-        run_trial(m, p.planner, &p.search, p.steps, self.seed, t)
+        run_trial(m, p.planner, &self.search, p.steps, self.seed, t)
     }
 }
 

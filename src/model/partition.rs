@@ -65,7 +65,7 @@ impl Partition {
         }
         if m == 0 || m > n {
             return Err(Error::range(
-                "--factors",
+                "factors",
                 m,
                 format!("1..={n} (the number of objects)"),
             ));

@@ -9,6 +9,7 @@ use super::belief::{Belief, TrackInfo};
 use super::search::{search, SearchResult, Tree};
 use super::SearchParams;
 use crate::model::{ActionId, Generative};
+use crate::params::Checked;
 use rand::Rng;
 
 /// One planner between real steps.
@@ -30,7 +31,7 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
     }
 
     /// Search from the current belief with the tree kept from earlier steps.
-    pub fn plan<M, R>(&mut self, m: &M, params: &SearchParams, rng: &mut R) -> SearchResult
+    pub fn plan<M, R>(&mut self, m: &M, params: &Checked<SearchParams>, rng: &mut R) -> SearchResult
     where
         M: Generative<State = S, Obs = O>,
         B: Belief<M>,
@@ -55,7 +56,7 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
         m: &M,
         a: ActionId,
         o: &O,
-        params: &SearchParams,
+        params: &Checked<SearchParams>,
         rng: &mut R,
     ) -> TrackInfo
     where

@@ -7,6 +7,7 @@
 
 use super::SearchParams;
 use crate::model::{ActionId, Generative, ObjectFactored};
+use crate::params::Checked;
 use rand::{Rng, RngExt};
 
 /// What a tracking step did.
@@ -33,7 +34,7 @@ pub trait Belief<M: Generative>: Clone {
         a: ActionId,
         o: &M::Obs,
         child: Option<&[M::State]>,
-        params: &SearchParams,
+        params: &Checked<SearchParams>,
         rng: &mut R,
     ) -> TrackInfo;
     /// `marginals[j][v]`: the probability the belief gives object `j` having value `v`.
@@ -58,7 +59,7 @@ where
         a: ActionId,
         o: &M::Obs,
         child: Option<&[M::State]>,
-        params: &SearchParams,
+        params: &Checked<SearchParams>,
         rng: &mut R,
     ) -> TrackInfo {
         self.track(m, a, o, child, params, rng)
@@ -96,7 +97,7 @@ where
         a: ActionId,
         o: &M::Obs,
         _child: Option<&[M::State]>,
-        _params: &SearchParams,
+        _params: &Checked<SearchParams>,
         _rng: &mut R,
     ) -> TrackInfo {
         self.track(m, a, o)
@@ -143,7 +144,7 @@ impl<S: Clone> Particles<S> {
         a: ActionId,
         o: &M::Obs,
         child: Option<&[S]>,
-        p: &SearchParams,
+        p: &Checked<SearchParams>,
         rng: &mut R,
     ) -> TrackInfo
     where

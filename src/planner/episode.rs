@@ -9,6 +9,7 @@ use super::belief::{Belief, Particles};
 use super::{PlannerKind, SearchParams, WithBelief};
 use crate::error::Result;
 use crate::model::{Generative, ObjectFactored};
+use crate::params::Checked;
 use crate::rng::{stream, Purpose, Rng64};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -43,7 +44,7 @@ pub struct TrialResult {
 pub fn run_trial<M: ObjectFactored>(
     m: &M,
     kind: PlannerKind,
-    params: &SearchParams,
+    params: &Checked<SearchParams>,
     max_steps: usize,
     seed: u64,
     trial: usize,
@@ -54,7 +55,7 @@ pub fn run_trial<M: ObjectFactored>(
 /// Play one POMCP episode on any generative model (no object structure needed).
 pub fn run_pomcp_trial<M: Generative>(
     m: &M,
-    params: &SearchParams,
+    params: &Checked<SearchParams>,
     max_steps: usize,
     seed: u64,
     trial: usize,
@@ -67,7 +68,7 @@ pub fn run_pomcp_trial<M: Generative>(
 /// An episode's model, streams and true start state.
 struct Episode<'a, M: Generative> {
     m: &'a M,
-    params: &'a SearchParams,
+    params: &'a Checked<SearchParams>,
     max_steps: usize,
     trial: usize,
     env: Rng64,
@@ -76,7 +77,13 @@ struct Episode<'a, M: Generative> {
 }
 
 impl<'a, M: Generative> Episode<'a, M> {
-    fn new(m: &'a M, params: &'a SearchParams, max_steps: usize, seed: u64, trial: usize) -> Self {
+    fn new(
+        m: &'a M,
+        params: &'a Checked<SearchParams>,
+        max_steps: usize,
+        seed: u64,
+        trial: usize,
+    ) -> Self {
         let mut env = stream(seed, Purpose::Planner, &[trial as u64, 0]);
         let rng = stream(seed, Purpose::Planner, &[trial as u64, 1]);
         let s = m.initial_state(&mut env);
@@ -146,14 +153,13 @@ impl<M: Generative> WithBelief<M> for Episode<'_, M> {
 pub fn run_trials<M: ObjectFactored>(
     m: &M,
     kind: PlannerKind,
-    params: &SearchParams,
+    params: &Checked<SearchParams>,
     max_steps: usize,
     trials: usize,
     seed: u64,
 ) -> Result<Vec<TrialResult>> {
-    params.validate()?;
     if trials == 0 {
-        return Err(crate::Error::range("--trials", 0, "at least 1"));
+        return Err(crate::Error::range("trials", 0, "at least 1"));
     }
     Ok((0..trials)
         .into_par_iter()

@@ -24,8 +24,9 @@ pub mod belief;
 pub mod episode;
 pub mod search;
 
-use crate::error::{check_half_open, Error, Result};
+use crate::error::{check_open, num, Error, Result};
 use crate::model::{Generative, ObjectFactored};
+use crate::params::{Checked, ParamGuard};
 use crate::rng::Rng64;
 use belief::{Belief, Factored, Particles};
 use serde::{Deserialize, Serialize};
@@ -78,7 +79,7 @@ impl PlannerKind {
     pub fn with_prior<M: ObjectFactored, F: WithBelief<M>>(
         self,
         m: &M,
-        params: &SearchParams,
+        params: &Checked<SearchParams>,
         f: F,
     ) -> F::Output {
         match self {
@@ -97,8 +98,6 @@ pub struct SearchParams {
     pub ucb: f64,
     /// Largest depth of a simulation (tree plus rollout).
     pub max_depth: usize,
-    /// Discount `gamma` in `[0, 1)`.
-    pub gamma: f64,
     /// A simulation also stops once `gamma^depth < epsilon`.
     pub epsilon: f64,
     /// The rollout policy.
@@ -112,13 +111,13 @@ pub struct SearchParams {
 }
 
 impl SearchParams {
-    /// Defaults around a budget: `c` = 1, depth 30, gamma 0.95, epsilon 1e-3, 1000 particles.
+    /// Defaults around a budget: `c` = 1, depth 30, epsilon 1e-3, 1000 particles. The discount
+    /// is the model's ([`crate::model::Pomdp::discount`]).
     pub fn new(budget: Budget) -> Self {
         Self {
             budget,
             ucb: 1.0,
             max_depth: 30,
-            gamma: 0.95,
             epsilon: 1e-3,
             rollout: Rollout::Uniform,
             particles: 1000,
@@ -127,39 +126,35 @@ impl SearchParams {
         }
     }
 
-    /// The depth at which a simulation stops: `max_depth`, or the first depth where
-    /// `gamma^depth < epsilon` if that comes sooner.
-    pub fn depth_limit(&self) -> usize {
+    /// The depth at which a simulation with discount `gamma` stops: `max_depth`, or the first
+    /// depth where `gamma^depth < epsilon` if that comes sooner.
+    pub fn depth_limit(&self, gamma: f64) -> usize {
         let mut d = 0;
         let mut g = 1.0;
         while d < self.max_depth && g >= self.epsilon {
-            g *= self.gamma;
+            g *= gamma;
             d += 1;
         }
         d
     }
+}
 
-    /// Check every parameter against its allowed range.
-    pub fn validate(&self) -> Result<()> {
+impl ParamGuard for SearchParams {
+    fn check_ref(&self) -> Result<()> {
         match self.budget {
-            Budget::Sims(0) => return Err(Error::range("--sims", 0, "at least 1")),
-            Budget::Time(d) if d.is_zero() => {
-                return Err(Error::range("--time-ms", 0, "at least 1"))
-            }
+            Budget::Sims(0) => return Err(Error::range("sims", 0, "at least 1")),
+            Budget::Time(d) if d.is_zero() => return Err(Error::range("time_ms", 0, "at least 1")),
             _ => {}
         }
         if !(self.ucb.is_finite() && self.ucb >= 0.0) {
-            return Err(Error::range("--ucb", self.ucb, "a finite number >= 0"));
+            return Err(Error::range("ucb", num(self.ucb), "a finite number >= 0"));
         }
         if self.max_depth == 0 {
-            return Err(Error::range("--max-depth", 0, "at least 1"));
+            return Err(Error::range("max_depth", 0, "at least 1"));
         }
-        check_half_open("--gamma", self.gamma, 0.0, 1.0)?;
-        if !(self.epsilon > 0.0 && self.epsilon < 1.0) {
-            return Err(Error::range("epsilon", self.epsilon, "(0, 1)"));
-        }
+        check_open("epsilon", self.epsilon, 0.0, 1.0)?;
         if self.particles == 0 {
-            return Err(Error::range("--particles", 0, "at least 1"));
+            return Err(Error::range("particles", 0, "at least 1"));
         }
         Ok(())
     }

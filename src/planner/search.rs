@@ -6,6 +6,7 @@
 
 use super::{Budget, Rollout, SearchParams};
 use crate::model::{ActionId, Generative};
+use crate::params::Checked;
 use rand::{Rng, RngExt};
 use std::collections::HashMap;
 use std::time::Instant;
@@ -143,7 +144,7 @@ pub struct SearchResult {
 pub fn search<M, R, F>(
     m: &M,
     tree: &mut Tree<M::State, M::Obs>,
-    params: &SearchParams,
+    params: &Checked<SearchParams>,
     keep_particles: bool,
     mut sample_root: F,
     rng: &mut R,
@@ -156,7 +157,7 @@ where
     let started = Instant::now();
     let mut sims = 0u64;
     let mut legal = Vec::new();
-    let limit = params.depth_limit();
+    let limit = params.depth_limit(m.discount());
     loop {
         let done = match params.budget {
             Budget::Sims(n) => sims >= n,
@@ -207,7 +208,7 @@ fn simulate<M, R>(
     s: M::State,
     depth: usize,
     limit: usize,
-    params: &SearchParams,
+    params: &Checked<SearchParams>,
     keep_particles: bool,
     legal: &mut Vec<ActionId>,
     rng: &mut R,
@@ -250,7 +251,7 @@ where
         }
     };
     let r = step.reward
-        + params.gamma
+        + m.discount()
             * simulate(
                 m,
                 tree,
@@ -312,7 +313,7 @@ fn rollout<M, R>(
     mut s: M::State,
     depth: usize,
     limit: usize,
-    params: &SearchParams,
+    params: &Checked<SearchParams>,
     legal: &mut Vec<ActionId>,
     rng: &mut R,
 ) -> f64
@@ -336,7 +337,7 @@ where
         let a = preferred.unwrap_or_else(|| legal[rng.random_range(0..legal.len())]);
         let step = m.step(&s, a, rng);
         total += disc * step.reward;
-        disc *= params.gamma;
+        disc *= m.discount();
         s = step.next;
     }
     total

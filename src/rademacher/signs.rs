@@ -47,7 +47,7 @@ impl SignDraws {
     pub fn monte_carlo<R: Rng + ?Sized>(k: usize, draws: usize, rng: &mut R) -> Result<Self> {
         if draws < 2 {
             return Err(Error::range(
-                "--sigma-draws",
+                "sigma_draws",
                 draws,
                 "at least 2 (a standard error needs two draws)",
             ));
@@ -76,9 +76,9 @@ impl SignDraws {
     pub fn exhaustive(k: usize) -> Result<Self> {
         if k > MAX_EXACT_K {
             return Err(Error::range(
-                "--samples with --sigma exact",
+                "samples with sigma exact",
                 k,
-                format!("1..={MAX_EXACT_K} (2^k sign vectors); use --sigma mc for larger k"),
+                format!("1..={MAX_EXACT_K} (2^k sign vectors); use Monte Carlo signs (sigma mc) for larger k"),
             ));
         }
         let draws = 1usize << k;
