@@ -1,20 +1,22 @@
 //! # rademacher
 //!
 //! How factoring a belief by objects changes the sample complexity of online POMDP planning,
-//! measured on the seed paper's Appendix B domain and on any factored model that implements
-//! [`model::Explicit`] and [`model::Generative`].
+//! measured on the seed paper's Appendix B domain, on Rock Sample, and on any domain stated
+//! once through [`model::object::ObjectDomain`] (see `examples/light_bulbs.rs`).
 //!
 //! - [`model`]: the POMDP traits (generative, explicit, object-factored), partitions of
 //!   objects, and the model checker.
 //! - [`domains`]: the Appendix B toy OO-POMDP, Tiger, Rock Sample and Joint Rock Sample.
 //! - [`policy_tree`]: counting, enumerating, sampling and exactly evaluating policy trees, and
 //!   the signed backward induction over all trees.
-//! - [`rademacher`]: training sets, sign draws, the sampled and exact suprema, Massart's bound,
-//!   and the estimate driver behind `rademacher estimate`.
+//! - [`rademacher`]: training sets, sign draws, the sampled and exact suprema, Massart's bound.
 //! - [`bound`]: Theorem 1 (verbatim and per-factor), its inversion, validation against the
 //!   exact uniform deviation, and the planner-error check.
-//! - [`planner`]: POMCP and OO-POMCP, one tree search with two beliefs.
-//! - [`analysis`] and [`plot`]: the figures' experiments and drawings.
+//! - [`planner`]: POMCP and OO-POMCP, one tree search over a [`planner::belief::Belief`].
+//! - [`experiment`]: the layer that names domains ([`experiment::DomainSpec`]), the estimate
+//!   and plan drivers, the runner (resume, `--shard`, merge) and the figures' sweeps.
+//! - [`params`]: checked parameter sets.
+//! - [`plot`]: the figures, drawn from result JSON.
 //! - [`io`], [`kernels`], [`rng`]: versioned JSON, vector kernels, seeded portable streams.
 //!
 //! ## References

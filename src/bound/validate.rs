@@ -503,6 +503,33 @@ pub fn validate_row(
 }
 
 /// One `(factorisation, n)` on any domain; `cell` as in [`bound_forms_on`].
+///
+/// ```
+/// use rademacher::bound::validate::{validate_row_on, ValidateParams};
+/// use rademacher::domains::rock_sample::RockSample;
+/// use rademacher::model::partition::Partition;
+/// use std::sync::Arc;
+///
+/// let rs = Arc::new(RockSample::new(3, 2, false, 1).unwrap());
+/// let partition = Partition::parse("0,1", 2).unwrap();
+/// let params = ValidateParams {
+///     ns: vec![50],
+///     trials: 10,
+///     delta: 0.05,
+///     horizon: 2,
+///     partitions: vec![partition.clone()],
+///     sigma_draws: 50,
+///     count_agent_cell: false,
+///     max_nodes: 1_000_000,
+///     instance_file: None,
+/// }
+/// .check_for(2)
+/// .unwrap();
+/// let row = validate_row_on(&rs, 1.0, &partition, 50, &params, 1).unwrap();
+/// for c in row.joint.coverage.iter().filter(|c| c.valid_for_joint_class) {
+///     assert_eq!(c.trials, 10); // each valid bound, held to the exact joint deviation
+/// }
+/// ```
 pub fn validate_row_on<D: ObjectDomain>(
     domain: &Arc<D>,
     cell: f64,

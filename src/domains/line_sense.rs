@@ -35,7 +35,7 @@ pub use crate::model::object::RewardScale;
 pub const MAX_OBJECTS: usize = 14;
 /// Most cells on the line (cells are `u8`; 255 marks an object abstracted away as far).
 pub const MAX_LOCATIONS: usize = 254;
-/// Marks an object that cannot matter within the remaining horizon (see [`Explicit::abstract_state`]).
+/// Marks an object that cannot matter within the remaining horizon (see [`crate::model::Explicit::abstract_state`]).
 pub const FAR: u8 = u8::MAX;
 
 /// Action index of `Left`.

@@ -348,6 +348,34 @@ pub fn estimate_unit(
 }
 
 /// Estimate one unit on any object-factored domain.
+///
+/// ```
+/// use rademacher::domains::rock_sample::RockSample;
+/// use rademacher::experiment::estimate::{estimate_unit_on, EstimateParams, SupMode};
+/// use rademacher::model::partition::Partition;
+/// use rademacher::rademacher::SigmaMode;
+/// use std::sync::Arc;
+///
+/// let rs = Arc::new(RockSample::new(3, 2, false, 1).unwrap());
+/// let partition = Partition::parse("0/1", 2).unwrap();
+/// let params = EstimateParams {
+///     samples: 10,
+///     sigma: SigmaMode::MonteCarlo { draws: 200 },
+///     sup: SupMode::Exact { max_nodes: 1_000_000 },
+///     horizons: vec![2],
+///     partitions: vec![partition.clone()],
+///     instances: 1,
+///     generation: None,
+///     instance_file: None,
+///     reward_scale: Default::default(),
+/// }
+/// .check_for(2)
+/// .unwrap();
+/// let unit = estimate_unit_on(&rs, 0, &partition, 2, &params, 7).unwrap();
+/// assert_eq!(unit.factors, 2);
+/// assert_eq!(unit.per_training_set.len(), 2 * unit.actions); // one set per (factor, action)
+/// assert!(unit.r_hat_max >= unit.r_hat_mean);
+/// ```
 pub fn estimate_unit_on<D: ObjectDomain>(
     domain: &Arc<D>,
     instance: usize,

@@ -1,7 +1,7 @@
 //! # The experiment layer: which domain a run is on
 //!
 //! The drivers (estimate, the bounds, validation) are generic over any [`ObjectDomain`]; a
-//! record names its domain with a [`DomainSpec`], and [`with_domain!`] builds the domain from it
+//! record names its domain with a [`DomainSpec`], and [`with_domain!`](crate::with_domain) builds the domain from it
 //! and runs generic code on it. This module and the CLI are the only places that name concrete
 //! domains.
 //!

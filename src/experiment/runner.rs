@@ -30,6 +30,15 @@ use std::str::FromStr;
 use std::sync::Mutex;
 
 /// A deterministic slice of a run's units: those `u` with `u mod count = index`.
+///
+/// ```
+/// use rademacher::experiment::runner::Shard;
+///
+/// let s: Shard = "1/4".parse().unwrap();
+/// assert!(s.holds(1) && s.holds(5) && !s.holds(4));
+/// let err = "4/4".parse::<Shard>().unwrap_err().to_string();
+/// assert!(err.contains("0 <= I < N = 4"), "{err}");
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Shard {

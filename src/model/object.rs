@@ -21,6 +21,26 @@
 //!   [`ObjectDomain::place`]d values, and for the group of every object this is the joint
 //!   reading (so the product's observation space is the joint model's);
 //! - a transition, reward or reading depends only on the known part and the group's own objects.
+//!
+//! `examples/light_bulbs.rs` is a complete domain in about 100 lines. With one of the crate's
+//! domains, deriving `M_C` and reading its parts:
+//!
+//! ```
+//! use rademacher::domains::rock_sample::RockSample;
+//! use rademacher::model::object::{Factorisation, ProductModel, RewardScale};
+//! use rademacher::model::partition::Partition;
+//! use rademacher::model::{Explicit, Factored, Pomdp};
+//! use std::sync::Arc;
+//!
+//! let rs = Arc::new(RockSample::new(4, 4, false, 1).unwrap());
+//! let partition = Partition::parse("0,1/2,3", 4).unwrap(); // two factors of two rocks each
+//! let m_c = Factorisation::new(rs, &partition, RewardScale::Split).unwrap();
+//! assert_eq!(m_c.factors().len(), 2);
+//! let product = ProductModel::new(&m_c); // one action for all factors, every reading
+//! assert_eq!(product.num_actions(), m_c.factors()[0].num_actions());
+//! let (lo, hi) = product.reward_bounds();
+//! assert!(lo < hi);
+//! ```
 
 use super::partition::Partition;
 use super::{ActionId, Explicit, Factored, Generative, ObjectFactored, Pomdp, RewardNoise, Step};

@@ -41,6 +41,22 @@ pub struct TrialResult {
 }
 
 /// Play one episode of at most `max_steps` steps with the planner `kind`.
+///
+/// ```
+/// use rademacher::domains::tiger::Tiger;
+/// use rademacher::params::ParamGuard;
+/// use rademacher::planner::episode::run_trial;
+/// use rademacher::planner::{Budget, PlannerKind, SearchParams};
+///
+/// let mut p = SearchParams::new(Budget::Sims(200));
+/// p.max_depth = 3;
+/// p.ucb = 110.0;
+/// let p = p.check().unwrap();
+/// let a = run_trial(&Tiger::default(), PlannerKind::OoPomcp, &p, 20, 1, 0);
+/// let b = run_trial(&Tiger::default(), PlannerKind::OoPomcp, &p, 20, 1, 0);
+/// assert_eq!(a.discounted_return, b.discounted_return); // the seed and trial fix the episode
+/// assert_eq!(a.steps, 20);
+/// ```
 pub fn run_trial<M: ObjectFactored>(
     m: &M,
     kind: PlannerKind,

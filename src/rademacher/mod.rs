@@ -8,8 +8,8 @@
 //! - [`sampled`]: the supremum over `P` random trees (the paper's), a lower bound.
 //! - [`exact`]: the supremum over every tree, by backward induction (ours).
 //! - [`massart`]: Massart's finite-class upper bound.
-//! - [`estimate`]: the driver behind `rademacher estimate`: units of instance x factorisation x
-//!   horizon, in parallel, reproducible, resumable.
+//! - The driver behind `rademacher estimate` ([`crate::experiment::estimate`]) runs units of
+//!   instance x factorisation x horizon on any domain, in parallel, reproducible, resumable.
 //!
 //! ## References
 //! - Bartlett, Mendelson (2002), *Rademacher and Gaussian complexities*.
