@@ -5,7 +5,6 @@ use crate::experiment::estimate::{
     export_samples, load_record, run_specs as run_estimate, EstimateParams, EstimateRecord,
     RunOptions, SupMode, DEFAULT_MAX_NODES,
 };
-use crate::io::write_json_atomic;
 use crate::model::object::RewardScale;
 use crate::policy_tree::TreeDistribution;
 use crate::rademacher::SigmaMode;
@@ -161,7 +160,7 @@ pub fn run(a: EstimateArgs) -> Result<()> {
     };
     let record = run_estimate(&params, &instances, a.seed, &opts)?;
     if let Some(path) = &a.export_samples {
-        write_json_atomic(path, &export_samples(&checked, &instances, a.seed)?)?;
+        crate::io::write_export(path, &export_samples(&checked, &instances, a.seed)?)?;
     }
     if to_stdout {
         println!("{}", serde_json::to_string_pretty(&record)?);

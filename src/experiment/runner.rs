@@ -21,7 +21,7 @@
 //! twice, a missing or unfinished shard, and records of another kind.
 
 use crate::error::{Error, Result};
-use crate::io::{progress_bar, write_json_atomic, write_json_snapshot, Header};
+use crate::io::{check_finite, progress_bar, write_json_atomic, write_json_snapshot, Header};
 use rayon::prelude::*;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use std::fmt;
@@ -110,7 +110,7 @@ pub struct Progress {
 /// A long computation as a list of units.
 pub trait Experiment: Sync {
     /// One finished unit, as the record stores it.
-    type Unit: Clone + Send + Sync;
+    type Unit: Clone + Send + Sync + Serialize + DeserializeOwned;
     /// The record written to JSON.
     type Record: Serialize + DeserializeOwned + Sync;
     /// The record's `kind`.
@@ -248,6 +248,7 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
     };
     let shared = Mutex::new(slots);
     let finish = |u: usize, unit: E::Unit| -> Result<()> {
+        check_finite(&unit, &format!("unit {u} of the {} run", E::KIND))?;
         let mut slots = shared
             .lock()
             .map_err(|_| Error::invalid("run", "a worker panicked"))?;
@@ -271,6 +272,7 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
         .into_inner()
         .map_err(|_| Error::invalid("run", "a worker panicked"))?;
     let record = record_of(&slots);
+    check_finite(&record, &format!("the {} record", E::KIND))?;
     if let Some(path) = opts.json {
         write_json_atomic(path, &record)?;
     }

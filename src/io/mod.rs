@@ -58,9 +58,33 @@ impl Header {
     }
 }
 
-/// Serialise `value` as pretty JSON to `path`, atomically and durably (synced to disk).
-pub fn write_json_atomic<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
+/// Serialise `value` as pretty JSON to `path`, atomically and durably (synced to disk), after
+/// [`check_finite`]: no record is written that holds a non-finite number.
+pub fn write_json_atomic<T: Serialize + DeserializeOwned>(path: &Path, value: &T) -> Result<()> {
+    check_finite(value, &format!("output {}", path.display()))?;
     write_atomic(path, value, true)
+}
+
+/// [`write_json_atomic`] for an export that has no record type to read back into (the training
+/// sets of `--export-samples`, whose numbers come from range-checked instances).
+pub fn write_export<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
+    write_atomic(path, value, true)
+}
+
+/// Refuse a value that holds a non-finite number. JSON has no NaN or infinity (serde_json
+/// writes them as `null`), so the value must read back as its own type: a `null` where a
+/// number belongs fails, and names where.
+pub fn check_finite<T: Serialize + DeserializeOwned>(value: &T, what: &str) -> Result<()> {
+    let text =
+        serde_json::to_vec(value).map_err(|e| Error::invalid("JSON output", e.to_string()))?;
+    serde_json::from_slice::<T>(&text).map(|_| ()).map_err(|e| {
+        Error::invalid(
+            what,
+            format!(
+                "it would hold a non-finite number (NaN or infinity) where JSON needs a number ({e}); an input is too large for finite arithmetic, reduce it"
+            ),
+        )
+    })
 }
 
 /// A snapshot of a run in progress: compact JSON, renamed into place but not synced. A rename

@@ -1,0 +1,360 @@
+//! The loaders survive a fuzz corpus: valid files (an instance, a record of every kind, shard
+//! records) mutated by truncation, flipped types, dropped or duplicated fields, and huge or
+//! non-finite numbers. Every input gets a one-line error or a correct result, never a panic,
+//! and no command writes a record holding a non-finite number.
+//!
+//! The commands run in-process (`rademacher::cli::run`), so that a panic is caught here.
+
+use clap::Parser;
+use proptest::prelude::*;
+use rademacher::cli::{run, Cli};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Runs a command line in-process; `Err` holds the error's text. Panics are caught and
+/// reported as a test failure with the arguments.
+fn cli(args: &[&str]) -> Result<(), String> {
+    let mut full = vec!["rademacher"];
+    full.extend(args);
+    let parsed = Cli::try_parse_from(&full).map_err(|e| e.to_string())?;
+    match std::panic::catch_unwind(|| run(parsed)) {
+        Ok(r) => r.map_err(|e| format!("{e:#}")),
+        Err(_) => panic!("{args:?} panicked"),
+    }
+}
+
+/// The valid files the corpus starts from, made once.
+struct Seeds {
+    _dir: tempfile::TempDir,
+    instance: String,
+    estimate: String,
+    validate: String,
+    plan: String,
+    planner_error: String,
+    shards: [String; 2],
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap()
+}
+
+fn seeds() -> &'static Seeds {
+    static S: OnceLock<Seeds> = OnceLock::new();
+    S.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let p = |n: &str| -> PathBuf { dir.path().join(n) };
+        let s = |p: &PathBuf| p.to_str().unwrap().to_string();
+        cli(&["instance", "--out", &s(&p("inst.json"))]).unwrap();
+        let est = [
+            "estimate",
+            "--factors",
+            "1,2",
+            "--horizons",
+            "0,1",
+            "--instances",
+            "2",
+        ];
+        let small = [
+            "--samples",
+            "4",
+            "--sigma-draws",
+            "4",
+            "--trees",
+            "4",
+            "--quiet",
+        ];
+        let mut a: Vec<&str> = est.iter().chain(small.iter()).copied().collect();
+        let e = s(&p("est.json"));
+        a.extend(["--json", &e]);
+        cli(&a).unwrap();
+        let shard_paths = [s(&p("s0.json")), s(&p("s1.json"))];
+        for (i, sp) in shard_paths.iter().enumerate() {
+            let mut a: Vec<&str> = est.iter().chain(small.iter()).copied().collect();
+            let shard = format!("{i}/2");
+            a.extend(["--shard", &shard, "--json", sp]);
+            cli(&a).unwrap();
+        }
+        let v = s(&p("val.json"));
+        cli(&[
+            "validate",
+            "--n",
+            "10",
+            "--trials",
+            "3",
+            "--factors",
+            "1,2",
+            "--horizon",
+            "1",
+            "--sigma-draws",
+            "4",
+            "--quiet",
+            "--json",
+            &v,
+        ])
+        .unwrap();
+        let pl = s(&p("plan.json"));
+        cli(&[
+            "plan",
+            "--domain",
+            "tiger",
+            "--planner",
+            "pomcp",
+            "--sims",
+            "20",
+            "--trials",
+            "2",
+            "--quiet",
+            "--json",
+            &pl,
+        ])
+        .unwrap();
+        let pe = s(&p("pe.json"));
+        cli(&[
+            "validate",
+            "--planner",
+            "pomcp",
+            "--n",
+            "10",
+            "--trials",
+            "2",
+            "--horizon",
+            "1",
+            "--steps",
+            "0",
+            "--objects",
+            "2",
+            "--locations",
+            "4",
+            "--json",
+            &pe,
+        ])
+        .unwrap();
+        Seeds {
+            instance: read(&p("inst.json")),
+            estimate: read(&p("est.json")),
+            validate: read(&p("val.json")),
+            plan: read(&p("plan.json")),
+            planner_error: read(&p("pe.json")),
+            shards: [read(&p("s0.json")), read(&p("s1.json"))],
+            _dir: dir,
+        }
+    })
+}
+
+/// One mutation of a JSON text.
+#[derive(Debug, Clone)]
+enum Mutation {
+    /// Cut the text at this fraction of its length.
+    Truncate(f64),
+    /// At the `k`-th node (depth first, modulo the count), apply `op`.
+    Node(usize, u8),
+    /// Repeat the first field of the `k`-th object.
+    Duplicate(usize),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        (0.0..1.0f64).prop_map(Mutation::Truncate),
+        (any::<usize>(), 0u8..9).prop_map(|(k, op)| Mutation::Node(k, op)),
+        any::<usize>().prop_map(Mutation::Duplicate),
+    ]
+}
+
+fn count(v: &Value) -> usize {
+    1 + match v {
+        Value::Array(a) => a.iter().map(count).sum(),
+        Value::Object(o) => o.values().map(count).sum(),
+        _ => 0,
+    }
+}
+
+/// Apply `op` to the `k`-th node below `v` (pre-order); `parent_key` removes it from its
+/// object for op 0.
+fn mutate_node(v: &mut Value, k: &mut usize, op: u8) -> bool {
+    if *k == 0 {
+        *v = match (op, &*v) {
+            (1, _) => Value::String("x".into()),
+            (2, _) => serde_json::json!(1e308),
+            (3, _) => serde_json::json!(-1e308),
+            (4, _) => Value::Null,
+            (5, _) => serde_json::json!([]),
+            (6, _) => serde_json::json!({}),
+            (7, Value::Number(n)) => serde_json::json!(-n.as_f64().unwrap_or(1.0) - 1.0),
+            (8, Value::Array(a)) if !a.is_empty() => {
+                let mut a = a.clone();
+                a.push(a[0].clone());
+                Value::Array(a)
+            }
+            _ => serde_json::json!(true),
+        };
+        return true;
+    }
+    *k -= 1;
+    match v {
+        Value::Array(a) => a.iter_mut().any(|x| mutate_node(x, k, op)),
+        Value::Object(o) => {
+            let keys: Vec<String> = o.keys().cloned().collect();
+            for key in keys {
+                if *k == 0 && op == 0 {
+                    o.remove(&key);
+                    return true;
+                }
+                if mutate_node(o.get_mut(&key).unwrap(), k, op) {
+                    return true;
+                }
+            }
+            false
+        }
+        _ => false,
+    }
+}
+
+fn apply(text: &str, m: &Mutation) -> String {
+    match m {
+        Mutation::Truncate(f) => {
+            let cut = ((text.len() as f64) * f) as usize;
+            let mut cut = cut.min(text.len());
+            while !text.is_char_boundary(cut) {
+                cut -= 1;
+            }
+            text[..cut].to_string()
+        }
+        Mutation::Node(k, op) => {
+            let mut v: Value = serde_json::from_str(text).unwrap();
+            let mut k = k % count(&v);
+            mutate_node(&mut v, &mut k, *op);
+            serde_json::to_string_pretty(&v).unwrap()
+        }
+        Mutation::Duplicate(k) => {
+            // The k-th '{' followed by a field: repeat that field right after the brace.
+            let opens: Vec<usize> = text.match_indices('{').map(|(i, _)| i).collect();
+            let at = opens[k % opens.len()];
+            let rest = &text[at + 1..];
+            match rest.find(",\n") {
+                Some(end) if !rest[..end].contains('{') && !rest[..end].contains('[') => {
+                    format!("{}{{{},{}", &text[..at], &rest[..end], rest)
+                }
+                _ => text.to_string(),
+            }
+        }
+    }
+}
+
+/// Reads a written record back as its own type: a non-finite number (written as `null`) fails.
+type Loader = fn(&Path) -> Result<(), String>;
+
+fn as_estimate(p: &Path) -> Result<(), String> {
+    rademacher::experiment::estimate::load_record(p)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+fn as_bound(p: &Path) -> Result<(), String> {
+    rademacher::io::read_json::<rademacher::bound::calculator::BoundRecord>(p, "a bound record")
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+fn as_plan(p: &Path) -> Result<(), String> {
+    rademacher::experiment::plan::load_record(p)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+/// An error must be one line; a success must have written a record that reads back as its own
+/// type (so it holds no non-finite number).
+fn judge(args: &[&str], out: Option<(&Path, Loader)>) {
+    match cli(args) {
+        Err(e) => assert_eq!(e.trim().lines().count(), 1, "{args:?}: not one line: {e}"),
+        Ok(()) => {
+            if let Some((o, load)) = out {
+                assert!(o.exists(), "{args:?} succeeded without writing {o:?}");
+                load(o).unwrap_or_else(|e| panic!("{args:?} wrote an unreadable record: {e}"));
+            }
+        }
+    }
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn instance_files(m in mutation()) {
+        let dir = tempfile::tempdir().unwrap();
+        let f = write(dir.path(), "inst.json", &apply(&seeds().instance, &m));
+        let out = dir.path().join("out.json");
+        judge(&["estimate", "--instance", &f, "--horizons", "0,1", "--samples", "4",
+            "--sigma-draws", "4", "--trees", "4", "--quiet", "--json", out.to_str().unwrap()],
+            Some((&out, as_estimate)));
+    }
+
+    #[test]
+    fn estimate_records(m in mutation()) {
+        let dir = tempfile::tempdir().unwrap();
+        let f = write(dir.path(), "est.json", &apply(&seeds().estimate, &m));
+        let out = dir.path().join("out.json");
+        judge(&["bound", "--from", &f, "--json", out.to_str().unwrap()], Some((&out, as_bound)));
+        let figs = dir.path().join("figs");
+        judge(&["figure", "fig2a", "--from", &f, "--figures", figs.to_str().unwrap()], None);
+    }
+
+    #[test]
+    fn resume_files(m in mutation()) {
+        let dir = tempfile::tempdir().unwrap();
+        let f = write(dir.path(), "est.json", &apply(&seeds().estimate, &m));
+        judge(&["estimate", "--factors", "1,2", "--horizons", "0,1", "--instances", "2",
+            "--samples", "4", "--sigma-draws", "4", "--trees", "4", "--quiet", "--resume", &f],
+            Some((Path::new(&f), as_estimate)));
+    }
+
+    #[test]
+    fn validate_plan_and_planner_error_records(m in mutation(), which in 0usize..3) {
+        let dir = tempfile::tempdir().unwrap();
+        let s = seeds();
+        let (text, name) = match which {
+            0 => (&s.validate, "validate"),
+            1 => (&s.planner_error, "planner-error"),
+            _ => (&s.plan, "plan"),
+        };
+        let f = write(dir.path(), "rec.json", &apply(text, &m));
+        let figs = dir.path().join("figs");
+        if name == "plan" {
+            // A plan record is read by merge (as a would-be shard) and by --resume.
+            judge(&["merge", &f, "--json", dir.path().join("m.json").to_str().unwrap()], None);
+            judge(&["plan", "--domain", "tiger", "--planner", "pomcp", "--sims", "20",
+                "--trials", "2", "--quiet", "--resume", &f], Some((Path::new(&f), as_plan)));
+        } else {
+            judge(&["figure", name, "--from", &f, "--figures", figs.to_str().unwrap()], None);
+        }
+    }
+
+    #[test]
+    fn merge_inputs(m in mutation(), which in 0usize..2) {
+        let dir = tempfile::tempdir().unwrap();
+        let s = seeds();
+        let mutated = apply(&s.shards[which], &m);
+        let a = write(dir.path(), "a.json", if which == 0 { &mutated } else { &s.shards[0] });
+        let b = write(dir.path(), "b.json", if which == 1 { &mutated } else { &s.shards[1] });
+        let out = dir.path().join("m.json");
+        judge(&["merge", &a, &b, "--json", out.to_str().unwrap()], Some((&out, as_estimate)));
+    }
+}
+
+/// The unmutated corpus goes through: shards merge into the whole run.
+#[test]
+fn the_seed_corpus_is_valid() {
+    let s = seeds();
+    let dir = tempfile::tempdir().unwrap();
+    let a = write(dir.path(), "a.json", &s.shards[0]);
+    let b = write(dir.path(), "b.json", &s.shards[1]);
+    let out = dir.path().join("m.json");
+    cli(&["merge", &a, &b, "--json", out.to_str().unwrap()]).unwrap();
+    assert_eq!(read(&out), s.estimate);
+}
