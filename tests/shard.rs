@@ -211,3 +211,55 @@ fn shard_out_of_range_is_refused() {
         }
     }
 }
+
+/// A figure's sweep in shards (`figure fig2a --quick --shard I/N`), merged, is the unsharded
+/// sweep's result, and `figure` then draws from it without recomputing.
+#[test]
+fn figure_sweep_shards_merge_into_the_unsharded_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir_all(d).unwrap();
+        std::fs::copy(format!("{root}/analysis/fig2a.json"), d.join("fig2a.json")).unwrap();
+    }
+    let figure = |analysis: &Path, extra: &[&str]| {
+        bin()
+            .args(["figure", "fig2a", "--quick", "--quiet", "--analysis"])
+            .arg(analysis)
+            .arg("--figures")
+            .arg(analysis.join("figs"))
+            .args(extra)
+            .assert()
+            .success();
+    };
+    figure(&a, &[]);
+    for i in 0..3 {
+        figure(&b, &["--shard", &format!("{i}/3")]);
+    }
+    let quick = |d: &Path| d.join("results").join("quick");
+    assert!(!b.join("figs").exists(), "a shard drew a figure");
+    for k in ["sampled", "exact"] {
+        let merged = quick(&b).join(format!("fig2a-{k}.json"));
+        bin()
+            .arg("merge")
+            .args((0..3).map(|i| quick(&b).join(format!("fig2a-{k}.shard-{i}-of-3.json"))))
+            .arg("--json")
+            .arg(&merged)
+            .assert()
+            .success();
+        let whole = std::fs::read_to_string(quick(&a).join(format!("fig2a-{k}.json"))).unwrap();
+        assert_eq!(std::fs::read_to_string(&merged).unwrap(), whole);
+    }
+    let before = std::fs::metadata(quick(&b).join("fig2a-exact.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    figure(&b, &[]);
+    let after = std::fs::metadata(quick(&b).join("fig2a-exact.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(before, after, "figure recomputed a merged result");
+    assert!(b.join("figs").join("quick").join("fig2a.png").exists());
+}
