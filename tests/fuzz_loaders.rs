@@ -347,6 +347,31 @@ proptest! {
     }
 }
 
+/// The committed bound and heatmap records, as `figure bound|fig2b --from` reads them.
+fn committed(name: &str) -> &'static str {
+    static B: OnceLock<String> = OnceLock::new();
+    static H: OnceLock<String> = OnceLock::new();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let load = |f: &str| read(Path::new(&format!("{root}/analysis/results/{f}")));
+    match name {
+        "bound" => B.get_or_init(|| load("bound.json")),
+        _ => H.get_or_init(|| load("fig2b.json")),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn bound_and_heatmap_records(m in mutation(), which in 0usize..2) {
+        let dir = tempfile::tempdir().unwrap();
+        let name = ["bound", "fig2b"][which];
+        let f = write(dir.path(), "rec.json", &apply(committed(name), &m));
+        let figs = dir.path().join("figs");
+        judge(&["figure", name, "--from", &f, "--figures", figs.to_str().unwrap()], None);
+    }
+}
+
 /// The unmutated corpus goes through: shards merge into the whole run.
 #[test]
 fn the_seed_corpus_is_valid() {

@@ -71,6 +71,8 @@ impl Figure for BoundFigure<'_> {
                 }
             }
         }
+        super::axis("samples n", (n_lo, n_hi), true)?;
+        super::axis("bound term", (y_lo * 0.8, y_hi * 1.25), true)?;
         let parts = self.partitions();
         let areas = root.split_evenly((1, 3));
         for (k, ((name, pick), area)) in variants.iter().zip(&areas).enumerate() {

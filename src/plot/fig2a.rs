@@ -66,6 +66,8 @@ fn panel<DB: DrawingBackend>(
     h_max: f64,
     y_max: f64,
 ) -> Result<()> {
+    super::axis("horizon", (-0.25, h_max + 0.25), false)?;
+    super::axis(y_desc, (0.0, y_max.max(1e-9)), false)?;
     let mut chart = ChartBuilder::on(area)
         .caption(title, font(22.0))
         .margin(18)

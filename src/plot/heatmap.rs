@@ -27,6 +27,38 @@ pub struct HeatmapData {
 }
 
 impl HeatmapData {
+    /// Check the shape: one row per action, `samples_per_action` cells per row, `trees` values
+    /// per cell (at least one), and at most 10000 actions and samples.
+    pub fn check(&self) -> Result<()> {
+        let bad = |detail: String| Err(crate::error::Error::invalid("the heatmap data", detail));
+        if !(1..=10_000).contains(&self.samples_per_action)
+            || !(1..=10_000).contains(&self.actions.len())
+        {
+            return bad(format!(
+                "{} samples x {} actions: allowed 1 to 10000 of each",
+                self.samples_per_action,
+                self.actions.len()
+            ));
+        }
+        if self.trees == 0 || self.values.len() != self.actions.len() {
+            return bad(format!(
+                "{} rows of values for {} actions and {} trees: allowed one row per action, at least one tree",
+                self.values.len(),
+                self.actions.len(),
+                self.trees
+            ));
+        }
+        for (a, row) in self.values.iter().enumerate() {
+            if row.len() != self.samples_per_action || row.iter().any(|c| c.len() != self.trees) {
+                return bad(format!(
+                    "row {a} does not hold {} samples of {} trees each",
+                    self.samples_per_action, self.trees
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Mean over trees of cell `(a, j)`.
     pub fn mean(&self, a: usize, j: usize) -> f64 {
         let v = &self.values[a][j];
@@ -105,6 +137,7 @@ impl Figure for Heatmap<'_> {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        self.data.check()?;
         let ((lo, hi), sd_hi) = self.scales();
         let root = root.titled(&self.title, font(24.0)).map_err(draw_err)?;
         let rows = root.split_evenly((2, 1));
@@ -124,6 +157,7 @@ impl Figure for Heatmap<'_> {
             ),
         ];
         for ((label, value, lo, hi), area) in panels.iter().zip(&rows) {
+            super::axis(label, (*lo, *hi), false)?;
             let (main, bar) = area.split_horizontally(area.dim_in_pixel().0 - 150);
             let mut chart = ChartBuilder::on(&main)
                 .caption(*label, font(20.0))

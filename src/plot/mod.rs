@@ -136,6 +136,32 @@ pub(crate) fn legend_strip<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Largest magnitude an axis end may have: a result beyond it is not a plausible number (its
+/// record was edited or corrupted), and plotters' tick search does not end on such ranges.
+pub const MAX_AXIS: f64 = 1e15;
+
+/// Check an axis range before a chart is built: finite ends within [`MAX_AXIS`], and for a log
+/// axis positive ends at most 30 decades apart.
+pub(crate) fn axis(name: &str, (lo, hi): (f64, f64), log: bool) -> Result<(f64, f64)> {
+    let bad =
+        |why: &str| {
+            Err(Error::invalid(
+                format!("the {name} axis"),
+                format!(
+                "values from {lo:e} to {hi:e} {why}; allowed finite values within ±{MAX_AXIS:e}{}",
+                if log { ", positive, at most 30 decades apart" } else { "" }
+            ),
+            ))
+        };
+    if !(lo.is_finite() && hi.is_finite()) || lo.abs() > MAX_AXIS || hi.abs() > MAX_AXIS {
+        return bad("cannot be drawn");
+    }
+    if log && (lo <= 0.0 || hi / lo > 1e30) {
+        return bad("cannot be drawn on a log axis");
+    }
+    Ok((lo, hi))
+}
+
 /// A compact tick label for a log axis.
 pub(crate) fn tick(v: f64) -> String {
     if v >= 10.0 {
@@ -166,6 +192,8 @@ pub(crate) fn log_log_chart<'a, DB: DrawingBackend>(
     (x_desc, y_desc): (&str, &str),
 ) -> Result<LogLog<'a, DB>> {
     let x_hi = if n_hi > n_lo { n_hi } else { n_lo * 10.0 };
+    axis(x_desc, (n_lo, x_hi), true)?;
+    axis(y_desc, (y_lo * 0.7, y_hi * 1.4), true)?;
     let mut b = ChartBuilder::on(area);
     if let Some(c) = caption {
         b.caption(c, font(21.0));
