@@ -52,7 +52,7 @@ impl<M: Generative> Generative for Counting<'_, M> {
 
 fn params() -> Checked<SearchParams> {
     let mut p = SearchParams::new(Budget::Sims(1000));
-    p.max_depth = 30;
+    p.max_depth = Some(30);
     p.ucb = 5.0;
     p.check().expect("valid search parameters")
 }
@@ -91,6 +91,7 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
                 &p,
                 false,
                 |r| fact.sample(m, r),
+                &[],
                 &mut rng,
             ))
         })
@@ -104,6 +105,7 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
                 &p,
                 true,
                 |r| parts.sample(r),
+                &[],
                 &mut rng,
             ))
         })
@@ -116,6 +118,7 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
         &p,
         true,
         |r| parts.sample(r),
+        &[],
         &mut rng,
     );
     let steps = counting.1.load(Ordering::Relaxed);

@@ -1,7 +1,7 @@
 //! Planners and their domains: model checks, the factored belief update against the joint Bayes
 //! update, reproducibility, deprivation handling, and Tiger against its exact optimum.
 
-use rademacher::domains::rock_sample::{Robot, RockSample, CHECK, EAST, NORTH, SAMPLE};
+use rademacher::domains::rock_sample::{Robot, RockSample, CHECK, EAST, NORTH, SAMPLE, SOUTH};
 use rademacher::domains::tiger::Tiger;
 use rademacher::model::check::{check_model, CheckConfig};
 use rademacher::model::object::{ObjectDomain, ObjectModel};
@@ -125,7 +125,7 @@ fn factored_update_equals_joint_bayes() {
 
 fn params(sims: u64, depth: usize, ucb: f64) -> SearchParams {
     let mut p = SearchParams::new(Budget::Sims(sims));
-    p.max_depth = depth;
+    p.max_depth = Some(depth);
     p.ucb = ucb;
     p
 }
@@ -572,4 +572,113 @@ fn pomcp_runs_on_a_model_that_is_not_object_factored() {
             (b.discounted_return, b.steps, b.sims, b.deprivations)
         );
     }
+}
+
+/// The history summary never reads the hidden part of the state: along one real history,
+/// states that differ only in rock qualities give the same summary and the same preferred
+/// actions. It marks a sampled rock collected and counts readings.
+#[test]
+fn rock_sample_knowledge_reads_the_history_only() {
+    use rademacher::model::object::ObjState;
+    let m = rs(7, 8, false, 0);
+    let mut rng = stream(5, Purpose::Validation, &[]);
+    let s0 = m.initial_state(&mut rng);
+    let flipped = |s: &ObjState<Robot>| {
+        let mut t = *s;
+        for j in 0..8 {
+            t = t.with_value(j, 1 - s.values()[j]);
+        }
+        t
+    };
+    let (mut k, mut legal, mut pa, mut pb) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    m.initial_knowledge(&mut k);
+    assert_eq!(k, vec![0; 32]);
+    let mut s = s0;
+    // South twice reaches rock 1 at (0, 1); check it, sample it, check rock 0 from afar.
+    for a in [SOUTH, SOUTH, CHECK + 1, SAMPLE, CHECK, CHECK] {
+        let st = m.step(&s, a, &mut rng);
+        m.update_knowledge(&mut k, a, &st.obs, &st.next);
+        let (mut ka, mut kb) = (k.clone(), k.clone());
+        // The same (a, o) with the hidden qualities flipped leaves the same summary.
+        let other = flipped(&st.next);
+        m.update_knowledge(&mut ka, EAST, &0, &st.next);
+        m.update_knowledge(&mut kb, EAST, &0, &other);
+        assert_eq!(ka, kb);
+        m.legal_actions(&st.next, &mut legal);
+        m.preferred_actions(&k, &st.next, &legal, &mut pa);
+        m.preferred_actions(&k, &other, &legal, &mut pb);
+        assert_eq!(pa, pb, "after {a}: the preferred set read the hidden state");
+        assert!(pa.iter().all(|x| legal.contains(x)));
+        s = st.next;
+    }
+    assert_eq!(k[4 + 3], 1, "rock 1 is collected after Sample on its cell");
+    assert_eq!(k[4 + 1], 1, "one reading of rock 1");
+    assert_eq!(k[4 + 2], 1, "read at distance 0: certain");
+    assert_eq!(k[1], 2, "two readings of rock 0");
+    m.preferred_actions(&k, &s, &legal, &mut pa);
+    assert!(
+        !pa.contains(&(CHECK + 1)),
+        "a collected rock is not checked"
+    );
+    assert!(
+        !pa.contains(&SAMPLE),
+        "a collected rock is not sampled again"
+    );
+}
+
+/// A corridor with one observation: three steps east end the episode. Nothing is rare, so no
+/// step may count as deprived (the exit step is not tracked).
+struct Corridor;
+
+impl rademacher::model::Pomdp for Corridor {
+    type State = u8;
+    type Obs = u8;
+    fn num_actions(&self) -> usize {
+        2
+    }
+    fn discount(&self) -> f64 {
+        0.95
+    }
+}
+
+impl Generative for Corridor {
+    fn initial_state<R: rand::Rng + ?Sized>(&self, _rng: &mut R) -> u8 {
+        0
+    }
+    fn step<R: rand::Rng + ?Sized>(
+        &self,
+        s: &u8,
+        a: rademacher::model::ActionId,
+        _rng: &mut R,
+    ) -> rademacher::model::Step<u8, u8> {
+        let next = if a == 0 { s + 1 } else { *s };
+        rademacher::model::Step {
+            next,
+            obs: 0,
+            reward: if next == 3 { 10.0 } else { -1.0 },
+        }
+    }
+    fn is_terminal(&self, s: &u8) -> bool {
+        *s >= 3
+    }
+}
+
+#[test]
+fn an_exit_without_a_rare_observation_counts_no_deprivation() {
+    use rademacher::planner::episode::run_pomcp_trial;
+    let p = params(200, 10, 10.0).check().unwrap();
+    for t in 0..5 {
+        let r = run_pomcp_trial(&Corridor, &p, 20, 3, t);
+        assert_eq!(r.steps, 3, "trial {t} did not head for the exit");
+        assert_eq!(r.deprivations, 0, "trial {t}");
+    }
+}
+
+/// Tiger's smart rollout listens; the knowledge levels reach the search.
+#[test]
+fn tiger_smart_rollout_listens() {
+    let t = Tiger::default();
+    let (mut out, legal) = (Vec::new(), vec![0, 1, 2]);
+    t.preferred_actions(&[], &0, &legal, &mut out);
+    assert_eq!(out, vec![rademacher::domains::tiger::LISTEN]);
 }

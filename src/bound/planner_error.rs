@@ -292,7 +292,7 @@ impl<D: ObjectDomain> WithBelief<ObjectModel<D>> for CheckedTrial<'_, D> {
         prior: impl FnOnce(&mut Rng64) -> B,
     ) -> TrialOutcome {
         let (toy, sp, rng) = (self.toy, self.sp, &mut self.rng);
-        let mut agent = Agent::new(prior(rng));
+        let mut agent = Agent::new(toy, prior(rng));
         let mut deprived = 0;
         for &(a, o) in self.history {
             agent.plan(toy, sp, rng);
@@ -466,7 +466,7 @@ pub fn run_on<D: ObjectDomain>(
         for (ni, &n) in params.ns.iter().enumerate() {
             for &kind in &params.planners {
                 let mut sp = SearchParams::new(Budget::Sims(n as u64));
-                sp.max_depth = h + 1;
+                sp.max_depth = Some(h + 1);
                 sp.ucb = params.ucb;
                 let sp = sp.check()?;
                 let per_trial: Vec<TrialOutcome> = (0..params.trials)

@@ -6,7 +6,7 @@ use crate::domains::tiger::Tiger;
 use crate::experiment::plan::{load_record, run as run_plan, PlanDomain, PlanParams};
 use crate::experiment::runner::RunOptions;
 use crate::model::Explicit;
-use crate::planner::{Budget, PlannerKind, SearchParams};
+use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -31,15 +31,6 @@ impl PlannerArg {
     }
 }
 
-/// Rollout policies.
-#[derive(Debug, Clone, Copy, ValueEnum)]
-pub enum RolloutArg {
-    /// Uniformly random legal actions.
-    Uniform,
-    /// The domain's preferred actions (Rock Sample: sample a good rock, else go east).
-    Preferred,
-}
-
 /// Arguments of `rademacher plan`.
 #[derive(Debug, Args)]
 pub struct PlanArgs {
@@ -58,22 +49,37 @@ pub struct PlanArgs {
     /// Planning time per step in milliseconds (instead of --sims).
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub time_ms: Option<usize>,
-    /// Largest simulation depth [default: Tiger 3, Rock Sample 30].
+    /// The horizon: simulations (tree and rollout) stop at depth ceil(ln(accuracy)/ln(gamma)),
+    /// 90 at gamma = 0.95 and the default 0.01.
+    #[arg(long, default_value_t = 0.01, value_parser = number, allow_negative_numbers = true)]
+    pub accuracy: f64,
+    /// Largest simulation depth, in place of the horizon by --accuracy.
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub max_depth: Option<usize>,
+    /// Tree knowledge: pure (every action), legal, or smart (legal, preferred actions get a
+    /// prior of --smart-visits visits at --smart-value).
+    #[arg(long, value_enum, default_value = "legal")]
+    pub tree: Knowledge,
+    /// Smart tree knowledge: the prior visits of a preferred action.
+    #[arg(long, default_value_t = 10, value_parser = count, allow_negative_numbers = true)]
+    pub smart_visits: usize,
+    /// Smart tree knowledge: the prior value of a preferred action.
+    #[arg(long, default_value_t = 1.0, value_parser = number, allow_negative_numbers = true)]
+    pub smart_value: f64,
     /// UCB1 exploration constant [default: the domain's reward range].
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub ucb: Option<f64>,
-    /// Rollout policy: uniform, or the domain's preferred actions.
-    #[arg(long, value_enum, default_value = "uniform")]
-    pub rollout: RolloutArg,
+    /// Rollout knowledge: pure, legal, smart (preferred actions from the history summary), or
+    /// hidden-state (a heuristic that reads the simulated hidden state; not a policy).
+    #[arg(long, value_enum, default_value = "legal")]
+    pub rollout: Rollout,
     /// Discount gamma in [0, 1).
     #[arg(long, default_value_t = 0.95, value_parser = number, allow_negative_numbers = true)]
     pub gamma: f64,
     /// POMCP's initial particles.
     #[arg(long, default_value_t = 1000, value_parser = count, allow_negative_numbers = true)]
     pub particles: usize,
-    /// Most real steps per episode [default: Tiger 100, Rock Sample 200].
+    /// Most real steps per episode [default: the horizon's depth].
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub steps: Option<usize>,
     /// Episodes.
@@ -114,32 +120,31 @@ pub fn run(a: PlanArgs) -> Result<()> {
         (s, None) => Budget::Sims(s.unwrap_or(1000) as u64),
     };
     let kind = a.planner.kind();
-    let (size, reward_range, (default_steps, default_depth)) = match a.domain {
+    let (size, reward_range) = match a.domain {
         PlanDomain::Tiger => {
             if a.size.is_some() {
                 bail!("--size applies to rocksample and joint-rocksample, not tiger");
             }
             let (lo, hi) = Tiger::default().reward_bounds();
-            (None, hi - lo, (100, 3))
+            (None, hi - lo)
         }
         PlanDomain::Rocksample | PlanDomain::JointRocksample => {
             let (m, n) = parse_size(a.size.as_deref().unwrap_or("11,11"))?;
             let rs = RockSample::new(m, n, a.domain == PlanDomain::JointRocksample, a.seed)?;
             let (lo, hi) = rs.joint_model().reward_bounds();
-            (Some((m, n)), hi - lo, (200, 30))
+            (Some((m, n)), hi - lo)
         }
     };
     let mut search = SearchParams::new(budget);
     search.ucb = a.ucb.unwrap_or(reward_range);
-    // Tiger's uniform rollouts open a door two times in three (-100 half the time), so deep
-    // rollouts drown the tree's estimates; a short horizon is the usual remedy.
-    search.max_depth = a.max_depth.unwrap_or(default_depth);
+    search.accuracy = a.accuracy;
+    search.max_depth = a.max_depth;
+    search.tree = a.tree;
+    search.rollout = a.rollout;
+    search.smart_visits = a.smart_visits as u64;
+    search.smart_value = a.smart_value;
     search.particles = a.particles;
-    search.rollout = match a.rollout {
-        RolloutArg::Uniform => crate::planner::Rollout::Uniform,
-        RolloutArg::Preferred => crate::planner::Rollout::Preferred,
-    };
-    let steps = a.steps.unwrap_or(default_steps);
+    let steps = a.steps.unwrap_or_else(|| search.depth_limit(a.gamma));
     if steps == 0 {
         bail!("--steps = 0 is out of range: allowed at least 1");
     }

@@ -1,29 +1,20 @@
 //! # Rock Sample RS(m, n) and Joint Rock Sample (Smith and Simmons 2004)
 //!
 //! A robot on an `m x m` grid knows its cell; `n` rocks are good or bad, uniformly and
-//! independently. Actions: North, East, South, West, Sample, and `Check(i)` per rock (or, in
-//! Joint RS, one `CheckAll` that reads every rock at once).
-//! - Moving east off the grid pays +10 and ends the episode. Moves off the other edges are not
-//!   offered.
-//! - Sample is offered only on a rock's cell (our choice: sampling an empty cell is not an
-//!   action). A good rock pays +10 and turns bad, so re-sampling it pays -10; a bad rock pays -10.
-//! - A check reads good or bad correctly with probability `(1 + 2^(-d/20)) / 2`, for Euclidean
-//!   distance `d` between robot and rock; a joint check reads every rock, each with its own
-//!   accuracy, and observes the vector.
-//! - `gamma = 0.95`. RS(7,8) and RS(11,11) use the standard layouts; other sizes draw rocks at
-//!   distinct cells (never the start, `(0, m/2)`) from a seed.
+//! independently. Actions: North, East, South, West, Sample, and `Check(i)` per rock (Joint
+//! RS: one `CheckAll` that reads every rock, each with its own accuracy, as a vector).
+//! - Moving east off the grid pays +10 and ends the episode; moves off other edges are not
+//!   offered. Sample is offered only on a rock's cell (our choice: sampling an empty cell is
+//!   not an action); a good rock pays +10 and turns bad, a bad rock pays -10.
+//! - A check reads correctly with probability `(1 + 2^(-d/20)) / 2` at Euclidean distance `d`.
+//! - `gamma = 0.95`; RS(7,8) and RS(11,11) use the standard layouts, other sizes a seeded one.
+//! - Smart knowledge ([`ObjectDomain::preferred_actions`]) reads a per-rock history summary.
 //!
 //! Stated once as an [`ObjectDomain`]: the rocks are the objects (0 bad, 1 good); the robot's
-//! cell and whether it has exited are the known part. The models are derived
-//! ([`crate::model::object`]); [`RockSample::joint_model`] is the one the planners use.
-//!
-//! **`M_C` for Rock Sample** (a partition of the rocks):
-//! - factor `i` holds the robot and its own rocks; sampling one of its rocks pays that rock's
-//!   +10 or -10 to it alone, and the exit reward (+10) is split evenly over the factors;
-//! - a check of a rock outside the factor gives no reading in that factor (reading 0); a joint
-//!   check reads the factor's own rocks only;
-//! - the product model combines the readings (a single check: the one factor that holds the
-//!   rock; a joint check: every factor's bits).
+//! cell and whether it has exited are the known part ([`RockSample::joint_model`] is the
+//! planners' model). **`M_C`**: factor `i` holds the robot and its own rocks; sampling one
+//! pays its +10 or -10 to factor `i` alone, the exit's +10 is split evenly, and a check of a
+//! rock outside the factor gives no reading there (a joint check reads the factor's rocks).
 //!
 //! ## References
 //! - Smith, Simmons (2004), *Heuristic search value iteration for POMDPs*.
@@ -36,6 +27,13 @@ use crate::rng::{stream, Purpose};
 use rand::{Rng, RngExt};
 use serde::Serialize;
 use std::sync::Arc;
+
+/// The standard layouts (Silver and Veness 2010): RS(7,8) starts at (0, 3), RS(11,11) at (0, 5).
+#[rustfmt::skip]
+const RS78: [(u8, u8); 8] = [(2, 0), (0, 1), (3, 1), (6, 3), (2, 4), (3, 4), (5, 5), (1, 6)];
+#[rustfmt::skip]
+const RS1111: [(u8, u8); 11] =
+    [(0, 3), (0, 7), (1, 8), (2, 4), (3, 3), (3, 8), (4, 3), (5, 8), (6, 1), (9, 3), (9, 9)];
 
 /// Most rocks (the rock qualities are a `u32` bit set; a joint reading is a `2^n` vector).
 pub const MAX_ROCKS: usize = 16;
@@ -100,35 +98,8 @@ impl RockSample {
             ));
         }
         let (start, layout): ((u8, u8), Vec<(u8, u8)>) = match (size, rocks) {
-            (7, 8) => (
-                (0, 3),
-                vec![
-                    (2, 0),
-                    (0, 1),
-                    (3, 1),
-                    (6, 3),
-                    (2, 4),
-                    (3, 4),
-                    (5, 5),
-                    (1, 6),
-                ],
-            ),
-            (11, 11) => (
-                (0, 5),
-                vec![
-                    (0, 3),
-                    (0, 7),
-                    (1, 8),
-                    (2, 4),
-                    (3, 3),
-                    (3, 8),
-                    (4, 3),
-                    (5, 8),
-                    (6, 1),
-                    (9, 3),
-                    (9, 9),
-                ],
-            ),
+            (7, 8) => ((0, 3), RS78.to_vec()),
+            (11, 11) => ((0, 5), RS1111.to_vec()),
             _ => {
                 let start = (0u8, (size / 2) as u8);
                 let mut rng = stream(
@@ -457,34 +428,66 @@ impl ObjectDomain for RockSample {
         if r.exited {
             return;
         }
-        if (r.y as usize) + 1 < self.size {
-            out.push(NORTH);
-        }
-        out.push(EAST);
-        if r.y > 0 {
-            out.push(SOUTH);
-        }
-        if r.x > 0 {
-            out.push(WEST);
-        }
-        if self.rock_here(r).is_some() {
-            out.push(SAMPLE);
-        }
+        let moves = [(r.y as usize) + 1 < self.size, true, r.y > 0, r.x > 0];
+        out.extend(
+            [NORTH, EAST, SOUTH, WEST]
+                .into_iter()
+                .zip(moves)
+                .filter_map(|(a, ok)| ok.then_some(a)),
+        );
+        out.extend(self.rock_here(r).map(|_| SAMPLE));
         out.extend(CHECK..self.num_actions());
     }
-    /// The rollout heuristic: sample a rock that is good in the simulated state, else head
-    /// east to the exit. It reads the simulated state, as rollout policies do; it is not a
-    /// policy the agent could follow.
-    fn preferred_action<R: Rng + ?Sized>(
-        &self,
-        r: &Robot,
-        values: &[u8],
-        legal: &[ActionId],
-        _rng: &mut R,
-    ) -> Option<ActionId> {
-        match self.rock_here(r) {
-            Some(i) if values[i] == 1 && legal.contains(&SAMPLE) => Some(SAMPLE),
-            _ => legal.contains(&EAST).then_some(EAST),
+    /// Per rock `i`, `k[4i..4i+4]`: good minus bad readings, readings, certain (read at
+    /// distance 0, where a check is exact), collected.
+    fn initial_knowledge(&self, out: &mut Vec<i32>) {
+        out.clear();
+        out.resize(4 * self.rocks.len(), 0);
+    }
+    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &u64, next: &Robot) {
+        match self.rock_here(next) {
+            Some(i) if a == SAMPLE => k[4 * i + 3] = 1,
+            _ => {}
+        }
+        for i in self.checked(a).filter(|_| *o != 0).into_iter().flatten() {
+            let good = if self.joint { o >> i & 1 == 1 } else { *o == 1 };
+            k[4 * i] += if good { 1 } else { -1 };
+            k[4 * i + 1] += 1;
+            k[4 * i + 2] |= i32::from(self.accuracy[self.cell(next)][i] >= 1.0);
+        }
+    }
+    /// Silver's smart moves, from the history only: sample a rock with more good than bad
+    /// readings; go east once every remaining rock looks bad; else move only towards rocks not
+    /// known bad, and check uncertain rocks (|count| < 2, under 5 readings, not certain; Joint
+    /// RS: its one check while any rock is uncertain).
+    fn preferred_actions(&self, k: &[i32], r: &Robot, legal: &[ActionId], out: &mut Vec<ActionId>) {
+        out.clear();
+        let rock = |i: usize| &k[4 * i..4 * i + 4];
+        if (self.rock_here(r)).is_some_and(|i| rock(i)[3] == 0 && rock(i)[0] > 0) {
+            return out.push(SAMPLE);
+        }
+        let open: Vec<usize> = (0..self.rocks.len()).filter(|&i| rock(i)[3] == 0).collect();
+        let hopeful = open.iter().filter(|&&i| rock(i)[0] >= 0);
+        let (mut n, mut e, mut s, mut w) = (false, false, false, false);
+        for &i in hopeful {
+            let (x, y) = self.rocks[i];
+            (n, e, s, w) = (n || y > r.y, e || x > r.x, s || y < r.y, w || x < r.x);
+        }
+        if open.iter().all(|&i| rock(i)[0] < 0) {
+            return out.push(EAST);
+        }
+        let moves = [(n, NORTH), (e, EAST), (s, SOUTH), (w, WEST)].into_iter();
+        out.extend(
+            moves
+                .filter(|&(go, a)| go && legal.contains(&a))
+                .map(|(_, a)| a),
+        );
+        let uncertain =
+            |i: &&usize| rock(**i)[0].abs() < 2 && rock(**i)[1] < 5 && rock(**i)[2] == 0;
+        let checks = open.iter().filter(uncertain).map(|i| CHECK + i);
+        match self.joint {
+            true => out.extend(checks.take(1).map(|_| CHECK)),
+            false => out.extend(checks),
         }
     }
     /// Flip one rock's quality.

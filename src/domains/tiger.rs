@@ -107,6 +107,11 @@ impl Generative for Tiger {
     }
 
     /// Move the tiger to the other door.
+    /// Smart knowledge (Silver's): listen.
+    fn preferred_actions(&self, _k: &[i32], _s: &u8, _legal: &[ActionId], out: &mut Vec<ActionId>) {
+        out.clear();
+        out.push(LISTEN);
+    }
     fn perturb<R: Rng + ?Sized>(&self, s: &u8, _rng: &mut R) -> Option<u8> {
         Some(1 - *s)
     }

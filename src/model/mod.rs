@@ -84,15 +84,39 @@ pub trait Generative: Pomdp {
         out.extend(0..self.num_actions());
     }
 
-    /// A domain's preferred rollout action in `s` among `legal`, if it has one (planners fall
-    /// back to a uniform choice). Default: none.
-    fn preferred_action<R: Rng + ?Sized>(
+    /// A rollout action that reads the simulated state `s`, hidden part included, among
+    /// `legal` (`Rollout::HiddenState`). It is not a policy an agent could follow, and no
+    /// comparison with the reference uses it. Default: none.
+    fn hidden_state_action<R: Rng + ?Sized>(
         &self,
         _s: &Self::State,
         _legal: &[ActionId],
         _rng: &mut R,
     ) -> Option<ActionId> {
         None
+    }
+
+    /// The history summary that preferred actions read, at the start of an episode, into
+    /// `out` (cleared). It is a function of the action-observation history only, never of the
+    /// hidden state. Default: empty (no knowledge).
+    fn initial_knowledge(&self, out: &mut Vec<i32>) {
+        out.clear();
+    }
+
+    /// Update the summary by a step `(a, o)` that led to `next`; only `next`'s known part (what
+    /// the agent knows, such as the robot's cell) may be read. Default: nothing.
+    fn update_knowledge(&self, _k: &mut [i32], _a: ActionId, _o: &Self::Obs, _next: &Self::State) {}
+
+    /// The preferred actions (smart knowledge) among `legal`, into `out` (cleared), from the
+    /// summary `k` and `s`'s known part only; empty when the domain prefers none. Default: none.
+    fn preferred_actions(
+        &self,
+        _k: &[i32],
+        _s: &Self::State,
+        _legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        out.clear();
     }
 
     /// A small random change of `s` that keeps what the agent knows (for example, flip one

@@ -300,9 +300,10 @@ pub trait ObjectDomain: Sync + Send {
         out.clear();
         out.extend(0..self.num_actions());
     }
-    /// A rollout heuristic that reads the (simulated) state; `values` holds every object, by
-    /// index (it is offered for the joint model only).
-    fn preferred_action<R: Rng + ?Sized>(
+    /// A rollout action that reads the simulated state, hidden objects included
+    /// ([`Generative::hidden_state_action`]); `values` holds every object, by index (it is
+    /// offered for the joint model only).
+    fn hidden_state_action<R: Rng + ?Sized>(
         &self,
         _k: &Self::Known,
         _values: &[u8],
@@ -310,6 +311,23 @@ pub trait ObjectDomain: Sync + Send {
         _rng: &mut R,
     ) -> Option<ActionId> {
         None
+    }
+    /// The history summary at the start ([`Generative::initial_knowledge`]). Default: empty.
+    fn initial_knowledge(&self, out: &mut Vec<i32>) {
+        out.clear();
+    }
+    /// Update the summary by `(a, o)`, reading the next known part only.
+    fn update_knowledge(&self, _k: &mut [i32], _a: ActionId, _o: &Self::Obs, _next: &Self::Known) {}
+    /// The preferred actions among `legal`, from the summary and the known part only, into
+    /// `out` (cleared; empty: none). Offered for the joint model only.
+    fn preferred_actions(
+        &self,
+        _k: &[i32],
+        _known: &Self::Known,
+        _legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        out.clear();
     }
     /// A small random change of the joint model's objects (POMCP's reinvigoration); `false`
     /// when the domain has none.
@@ -363,6 +381,11 @@ impl<D: ObjectDomain> FactorModel<D> {
         let n = domain.num_objects();
         Self::new(domain, (0..n).collect(), 1)
     }
+    /// Whether this is the joint model (its group holds every object).
+    fn is_joint(&self) -> bool {
+        self.group.len() == self.domain.num_objects()
+    }
+
     /// The objects of this factor.
     pub fn group(&self) -> &[usize] {
         &self.group
@@ -541,19 +564,43 @@ impl<D: ObjectDomain> Generative for FactorModel<D> {
     fn legal_actions(&self, s: &Self::State, out: &mut Vec<ActionId>) {
         self.domain.legal_actions(s.known(), out)
     }
-    fn preferred_action<R: Rng + ?Sized>(
+    fn hidden_state_action<R: Rng + ?Sized>(
         &self,
         s: &Self::State,
         legal: &[ActionId],
         rng: &mut R,
     ) -> Option<ActionId> {
         // The heuristic reads objects by index, so it is offered for the joint model only.
-        (self.group.len() == self.domain.num_objects())
+        self.is_joint()
             .then(|| {
                 self.domain
-                    .preferred_action(s.known(), s.values(), legal, rng)
+                    .hidden_state_action(s.known(), s.values(), legal, rng)
             })
             .flatten()
+    }
+    fn initial_knowledge(&self, out: &mut Vec<i32>) {
+        if self.is_joint() {
+            self.domain.initial_knowledge(out);
+        } else {
+            out.clear();
+        }
+    }
+    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &D::Obs, next: &Self::State) {
+        if self.is_joint() {
+            self.domain.update_knowledge(k, a, o, next.known());
+        }
+    }
+    fn preferred_actions(
+        &self,
+        k: &[i32],
+        s: &Self::State,
+        legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        out.clear();
+        if self.is_joint() {
+            self.domain.preferred_actions(k, s.known(), legal, out);
+        }
     }
     fn perturb<R: Rng + ?Sized>(&self, s: &Self::State, rng: &mut R) -> Option<Self::State> {
         let mut t = *s;
@@ -826,13 +873,28 @@ impl<D: ObjectDomain> Generative for ObjectModel<D> {
     fn legal_actions(&self, s: &Self::State, out: &mut Vec<ActionId>) {
         self.model.legal_actions(s, out)
     }
-    fn preferred_action<R: Rng + ?Sized>(
+    fn hidden_state_action<R: Rng + ?Sized>(
         &self,
         s: &Self::State,
         legal: &[ActionId],
         rng: &mut R,
     ) -> Option<ActionId> {
-        self.model.preferred_action(s, legal, rng)
+        self.model.hidden_state_action(s, legal, rng)
+    }
+    fn initial_knowledge(&self, out: &mut Vec<i32>) {
+        self.model.initial_knowledge(out);
+    }
+    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &D::Obs, next: &Self::State) {
+        self.model.update_knowledge(k, a, o, next);
+    }
+    fn preferred_actions(
+        &self,
+        k: &[i32],
+        s: &Self::State,
+        legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        self.model.preferred_actions(k, s, legal, out);
     }
     fn perturb<R: Rng + ?Sized>(&self, s: &Self::State, rng: &mut R) -> Option<Self::State> {
         self.model.perturb(s, rng)

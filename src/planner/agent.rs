@@ -19,14 +19,22 @@ pub struct Agent<B, S, O> {
     pub belief: B,
     /// The search tree, rerooted after every real step.
     pub tree: Tree<S, O>,
+    /// The real history's summary, for smart knowledge (empty until [`Agent::new`] fills it).
+    pub knowledge: Vec<i32>,
 }
 
 impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
-    /// A planner at `belief`, with an empty tree.
-    pub fn new(belief: B) -> Self {
+    /// A planner at `belief`, with an empty tree and the model's initial history summary.
+    pub fn new<M>(m: &M, belief: B) -> Self
+    where
+        M: Generative<State = S, Obs = O>,
+    {
+        let mut knowledge = Vec::new();
+        m.initial_knowledge(&mut knowledge);
         Self {
             belief,
             tree: Tree::new(),
+            knowledge,
         }
     }
 
@@ -45,6 +53,7 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
             params,
             keep,
             |r| belief.sample(m, r),
+            &self.knowledge,
             rng,
         )
     }
@@ -66,6 +75,11 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
     {
         let child = self.tree.child(a, o).map(|n| n.particles.as_slice());
         let info = self.belief.update(m, a, o, child, params, rng);
+        if params.uses_knowledge() {
+            if let Some(next) = self.belief.known() {
+                m.update_knowledge(&mut self.knowledge, a, o, next);
+            }
+        }
         self.tree.reroot(a, o);
         info
     }

@@ -41,6 +41,9 @@ pub trait Belief<M: Generative>: Clone {
     fn object_marginals(&self, m: &M) -> Vec<Vec<f64>>
     where
         M: ObjectFactored;
+    /// A state of the belief, for its known part only (the same in every state of it), or
+    /// `None` for an empty belief.
+    fn known(&self) -> Option<&M::State>;
 }
 
 impl<M: Generative> Belief<M> for Particles<M::State>
@@ -79,6 +82,9 @@ where
         }
         out
     }
+    fn known(&self) -> Option<&M::State> {
+        self.states.first()
+    }
 }
 
 impl<M: ObjectFactored> Belief<M> for Factored<M::State>
@@ -104,6 +110,9 @@ where
     }
     fn object_marginals(&self, _m: &M) -> Vec<Vec<f64>> {
         self.marginals.clone()
+    }
+    fn known(&self) -> Option<&M::State> {
+        Some(&self.known)
     }
 }
 

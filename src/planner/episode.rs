@@ -49,7 +49,7 @@ pub struct TrialResult {
 /// use rademacher::planner::{Budget, PlannerKind, SearchParams};
 ///
 /// let mut p = SearchParams::new(Budget::Sims(200));
-/// p.max_depth = 3;
+/// p.max_depth = Some(3);
 /// p.ucb = 110.0;
 /// let p = p.check().unwrap();
 /// let a = run_trial(&Tiger::default(), PlannerKind::OoPomcp, &p, 20, 1, 0);
@@ -117,7 +117,7 @@ impl<'a, M: Generative> Episode<'a, M> {
     /// Plan, act in the true environment, track, reuse the subtree, until the end.
     fn play<B: Belief<M>>(mut self, belief: B) -> TrialResult {
         let (m, params) = (self.m, self.params);
-        let mut agent = Agent::new(belief);
+        let mut agent = Agent::new(m, belief);
         let (mut ret, mut undiscounted, mut disc) = (0.0, 0.0, 1.0);
         let (mut steps, mut sims, mut deprivations, mut fallbacks) = (0, 0, 0, 0);
         let mut planning = 0.0;
@@ -132,9 +132,14 @@ impl<'a, M: Generative> Episode<'a, M> {
             ret += disc * step.reward;
             undiscounted += step.reward;
             disc *= gamma;
-            let info = agent.observe(m, res.action, &step.obs, params, &mut self.rng);
-            deprivations += usize::from(info.deprived);
-            fallbacks += usize::from(info.fallback);
+            // No tracking after a terminal step: there is nothing left to plan for, and the
+            // search stores no particle in a terminal state, so tracking would count a
+            // deprivation that is not one.
+            if !m.is_terminal(&step.next) {
+                let info = agent.observe(m, res.action, &step.obs, params, &mut self.rng);
+                deprivations += usize::from(info.deprived);
+                fallbacks += usize::from(info.fallback);
+            }
             s = step.next;
             steps += 1;
         }

@@ -42,16 +42,34 @@ pub enum Budget {
     Time(Duration),
 }
 
+/// What the tree offers at a new node (Silver's knowledge levels).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Knowledge {
+    /// Every action.
+    Pure,
+    /// The legal actions.
+    #[default]
+    Legal,
+    /// The legal actions, the preferred ones with a prior (`smart_visits`, `smart_value`).
+    Smart,
+}
+
 /// The rollout policy beyond the tree.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Rollout {
+    /// Uniformly random actions, legal or not.
+    Pure,
     /// Uniformly random legal actions.
     #[default]
-    Uniform,
-    /// The domain's preferred action ([`crate::model::Generative::preferred_action`]), or a
-    /// uniform one where it has none.
-    Preferred,
+    Legal,
+    /// Uniformly random preferred actions ([`crate::model::Generative::preferred_actions`],
+    /// from the simulation's history summary), legal ones where the domain prefers none.
+    Smart,
+    /// A heuristic that reads the simulated hidden state
+    /// ([`crate::model::Generative::hidden_state_action`]); not a policy an agent could follow.
+    HiddenState,
 }
 
 /// The planners.
@@ -96,12 +114,19 @@ pub struct SearchParams {
     pub budget: Budget,
     /// UCB1 exploration constant `c >= 0`.
     pub ucb: f64,
-    /// Largest depth of a simulation (tree plus rollout).
-    pub max_depth: usize,
-    /// A simulation also stops once `gamma^depth < epsilon`.
-    pub epsilon: f64,
+    /// Largest depth of a simulation (tree plus rollout); `None`: set by `accuracy`.
+    pub max_depth: Option<usize>,
+    /// The depth is `ceil(ln(accuracy) / ln(gamma))` unless `max_depth` is given (about 90 at
+    /// gamma = 0.95 and the default 0.01).
+    pub accuracy: f64,
+    /// Tree knowledge.
+    pub tree: Knowledge,
     /// The rollout policy.
     pub rollout: Rollout,
+    /// Smart tree knowledge: the prior visit count of a preferred action.
+    pub smart_visits: u64,
+    /// Smart tree knowledge: the prior mean return of a preferred action.
+    pub smart_value: f64,
     /// POMCP: particles in the initial belief.
     pub particles: usize,
     /// POMCP: reinvigorate the belief up to this many particles after each step.
@@ -111,31 +136,40 @@ pub struct SearchParams {
 }
 
 impl SearchParams {
-    /// Defaults around a budget: `c` = 1, depth 30, epsilon 1e-3, 1000 particles. The discount
-    /// is the model's ([`crate::model::Pomdp::discount`]).
+    /// Defaults around a budget: `c` = 1, depth by accuracy 0.01, legal tree and rollout
+    /// knowledge, a smart prior of 10 visits at value 1 (Silver's), 1000 particles. The
+    /// discount is the model's ([`crate::model::Pomdp::discount`]).
     pub fn new(budget: Budget) -> Self {
         Self {
             budget,
             ucb: 1.0,
-            max_depth: 30,
-            epsilon: 1e-3,
-            rollout: Rollout::Uniform,
+            max_depth: None,
+            accuracy: 0.01,
+            tree: Knowledge::Legal,
+            rollout: Rollout::Legal,
+            smart_visits: 10,
+            smart_value: 1.0,
             particles: 1000,
             reinvigorate_to: 500,
             rejection_tries: 20_000,
         }
     }
 
-    /// The depth at which a simulation with discount `gamma` stops: `max_depth`, or the first
-    /// depth where `gamma^depth < epsilon` if that comes sooner.
+    /// The depth at which a simulation with discount `gamma` stops (tree and rollout steps
+    /// together): `max_depth`, else `ceil(ln(accuracy) / ln(gamma))`, at least 1.
     pub fn depth_limit(&self, gamma: f64) -> usize {
-        let mut d = 0;
-        let mut g = 1.0;
-        while d < self.max_depth && g >= self.epsilon {
-            g *= gamma;
-            d += 1;
-        }
-        d
+        self.max_depth.unwrap_or_else(|| {
+            if gamma <= 0.0 {
+                1
+            } else {
+                ((self.accuracy.ln() / gamma.ln()).ceil() as usize).max(1)
+            }
+        })
+    }
+
+    /// Whether the search needs the history summary (smart tree or rollout knowledge).
+    pub fn uses_knowledge(&self) -> bool {
+        self.tree == Knowledge::Smart || self.rollout == Rollout::Smart
     }
 }
 
@@ -149,10 +183,17 @@ impl ParamGuard for SearchParams {
         if !(self.ucb.is_finite() && self.ucb >= 0.0) {
             return Err(Error::range("ucb", num(self.ucb), "a finite number >= 0"));
         }
-        if self.max_depth == 0 {
+        if self.max_depth == Some(0) {
             return Err(Error::range("max_depth", 0, "at least 1"));
         }
-        check_open("epsilon", self.epsilon, 0.0, 1.0)?;
+        check_open("accuracy", self.accuracy, 0.0, 1.0)?;
+        if !(self.smart_value.is_finite()) {
+            return Err(Error::range(
+                "smart_value",
+                num(self.smart_value),
+                "a finite number",
+            ));
+        }
         if self.particles == 0 {
             return Err(Error::range("particles", 0, "at least 1"));
         }

@@ -4,7 +4,7 @@
 //! (for POMCP) the states simulations passed through; each edge holds a visit count, a mean
 //! return and its children by observation.
 
-use super::{Budget, Rollout, SearchParams};
+use super::{Budget, Knowledge, Rollout, SearchParams};
 use crate::model::{ActionId, Generative};
 use crate::params::Checked;
 use rand::{Rng, RngExt};
@@ -139,14 +139,16 @@ pub struct SearchResult {
     pub root: Vec<(ActionId, u64, f64)>,
 }
 
-/// Run simulations from the root, each starting from `sample_root()`, until the budget is
-/// spent; then pick the root action with the best mean return.
+/// Run simulations from the root, each starting from `sample_root()` with the root's history
+/// summary `knowledge` ([`Generative::initial_knowledge`], updated by the real steps), until
+/// the budget is spent; then pick the root action with the best mean return.
 pub fn search<M, R, F>(
     m: &M,
     tree: &mut Tree<M::State, M::Obs>,
     params: &Checked<SearchParams>,
     keep_particles: bool,
     mut sample_root: F,
+    knowledge: &[i32],
     rng: &mut R,
 ) -> SearchResult
 where
@@ -156,8 +158,16 @@ where
 {
     let started = Instant::now();
     let mut sims = 0u64;
-    let mut legal = Vec::new();
-    let limit = params.depth_limit(m.discount());
+    let mut sim = Sim {
+        m,
+        params,
+        keep_particles,
+        limit: params.depth_limit(m.discount()),
+        smart: params.uses_knowledge(),
+        legal: Vec::new(),
+        preferred: Vec::new(),
+        knowledge: Vec::with_capacity(knowledge.len()),
+    };
     loop {
         let done = match params.budget {
             Budget::Sims(n) => sims >= n,
@@ -168,18 +178,11 @@ where
             break;
         }
         let s = sample_root(rng);
-        simulate(
-            m,
-            tree,
-            0,
-            s,
-            0,
-            limit,
-            params,
-            keep_particles,
-            &mut legal,
-            rng,
-        );
+        if sim.smart {
+            sim.knowledge.clear();
+            sim.knowledge.extend_from_slice(knowledge);
+        }
+        sim.simulate(tree, 0, s, 0, rng);
         sims += 1;
     }
     let root = &tree.nodes[0];
@@ -200,76 +203,130 @@ where
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn simulate<M, R>(
-    m: &M,
-    tree: &mut Tree<M::State, M::Obs>,
-    node: usize,
-    s: M::State,
-    depth: usize,
-    limit: usize,
-    params: &Checked<SearchParams>,
+/// One search's model, parameters and scratch buffers.
+struct Sim<'a, M: Generative> {
+    m: &'a M,
+    params: &'a Checked<SearchParams>,
     keep_particles: bool,
-    legal: &mut Vec<ActionId>,
-    rng: &mut R,
-) -> f64
-where
-    M: Generative,
-    R: Rng + ?Sized,
-{
-    if depth >= limit || m.is_terminal(&s) {
-        return 0.0;
-    }
-    if keep_particles && node != 0 {
-        tree.nodes[node].particles.push(s.clone());
-    }
-    if tree.nodes[node].edges.is_empty() {
-        // Expand: one new node per simulation, valued by a rollout.
-        m.legal_actions(&s, legal);
-        tree.nodes[node].edges = legal
-            .iter()
-            .map(|&action| Edge {
-                action,
-                visits: 0,
-                value: 0.0,
-                children: HashMap::new(),
-            })
-            .collect();
-        tree.nodes[node].visits += 1;
-        return rollout(m, s, depth, limit, params, legal, rng);
-    }
-    let e = select(&tree.nodes[node], params.ucb, rng);
-    let a = tree.nodes[node].edges[e].action;
-    let step = m.step(&s, a, rng);
-    let child = match tree.nodes[node].edges[e].children.get(&step.obs) {
-        Some(&c) => c,
-        None => {
-            tree.nodes.push(Node::new());
-            let c = tree.nodes.len() - 1;
-            tree.nodes[node].edges[e].children.insert(step.obs, c);
-            c
+    limit: usize,
+    /// Whether the history summary is kept (smart tree or rollout knowledge).
+    smart: bool,
+    legal: Vec<ActionId>,
+    preferred: Vec<ActionId>,
+    /// The simulation's history summary.
+    knowledge: Vec<i32>,
+}
+
+impl<M: Generative> Sim<'_, M> {
+    /// The actions a knowledge level offers in `s`, into `self.legal`.
+    fn offered(&mut self, s: &M::State, pure: bool) {
+        if pure {
+            self.legal.clear();
+            self.legal.extend(0..self.m.num_actions());
+        } else {
+            self.m.legal_actions(s, &mut self.legal);
         }
-    };
-    let r = step.reward
-        + m.discount()
-            * simulate(
-                m,
-                tree,
-                child,
-                step.next,
-                depth + 1,
-                limit,
-                params,
-                keep_particles,
-                legal,
-                rng,
-            );
-    let n = &mut tree.nodes[node];
-    n.visits += 1;
-    let edge = &mut n.edges[e];
-    edge.visits += 1;
-    edge.value += (r - edge.value) / edge.visits as f64;
-    r
+    }
+
+    /// One step's effect on the history summary.
+    fn learn(&mut self, a: ActionId, o: &M::Obs, next: &M::State) {
+        if self.smart {
+            self.m.update_knowledge(&mut self.knowledge, a, o, next);
+        }
+    }
+
+    fn simulate<R: Rng + ?Sized>(
+        &mut self,
+        tree: &mut Tree<M::State, M::Obs>,
+        node: usize,
+        s: M::State,
+        depth: usize,
+        rng: &mut R,
+    ) -> f64 {
+        let (m, params) = (self.m, self.params);
+        if depth >= self.limit || m.is_terminal(&s) {
+            return 0.0;
+        }
+        if self.keep_particles && node != 0 {
+            tree.nodes[node].particles.push(s.clone());
+        }
+        if tree.nodes[node].edges.is_empty() {
+            // Expand: one new node per simulation, valued by a rollout.
+            self.offered(&s, params.tree == Knowledge::Pure);
+            if params.tree == Knowledge::Smart {
+                m.preferred_actions(&self.knowledge, &s, &self.legal, &mut self.preferred);
+            } else {
+                self.preferred.clear();
+            }
+            let prior = |a: &ActionId| self.preferred.contains(a);
+            tree.nodes[node].edges = self
+                .legal
+                .iter()
+                .map(|&action| {
+                    let smart = prior(&action);
+                    Edge {
+                        action,
+                        visits: if smart { params.smart_visits } else { 0 },
+                        value: if smart { params.smart_value } else { 0.0 },
+                        children: HashMap::new(),
+                    }
+                })
+                .collect();
+            tree.nodes[node].visits += 1;
+            return self.rollout(s, depth, rng);
+        }
+        let e = select(&tree.nodes[node], params.ucb, rng);
+        let a = tree.nodes[node].edges[e].action;
+        let step = m.step(&s, a, rng);
+        self.learn(a, &step.obs, &step.next);
+        let child = match tree.nodes[node].edges[e].children.get(&step.obs) {
+            Some(&c) => c,
+            None => {
+                tree.nodes.push(Node::new());
+                let c = tree.nodes.len() - 1;
+                tree.nodes[node].edges[e].children.insert(step.obs, c);
+                c
+            }
+        };
+        let r = step.reward + m.discount() * self.simulate(tree, child, step.next, depth + 1, rng);
+        let n = &mut tree.nodes[node];
+        n.visits += 1;
+        let edge = &mut n.edges[e];
+        edge.visits += 1;
+        edge.value += (r - edge.value) / edge.visits as f64;
+        r
+    }
+
+    /// The rollout policy's actions to the depth limit.
+    fn rollout<R: Rng + ?Sized>(&mut self, mut s: M::State, depth: usize, rng: &mut R) -> f64 {
+        let (m, params) = (self.m, self.params);
+        let (mut total, mut disc) = (0.0, 1.0);
+        for _ in depth..self.limit {
+            if m.is_terminal(&s) {
+                break;
+            }
+            self.offered(&s, params.rollout == Rollout::Pure);
+            if self.legal.is_empty() {
+                break;
+            }
+            let chosen = match params.rollout {
+                Rollout::HiddenState => m.hidden_state_action(&s, &self.legal, rng),
+                Rollout::Smart => {
+                    m.preferred_actions(&self.knowledge, &s, &self.legal, &mut self.preferred);
+                    (!self.preferred.is_empty())
+                        .then(|| self.preferred[rng.random_range(0..self.preferred.len())])
+                }
+                Rollout::Pure | Rollout::Legal => None,
+            };
+            let a = chosen.unwrap_or_else(|| self.legal[rng.random_range(0..self.legal.len())]);
+            let step = m.step(&s, a, rng);
+            self.learn(a, &step.obs, &step.next);
+            total += disc * step.reward;
+            disc *= m.discount();
+            s = step.next;
+        }
+        total
+    }
 }
 
 /// UCB1: an untried action first (chosen at random), else the largest
@@ -305,40 +362,4 @@ fn select<S, O, R: Rng + ?Sized>(node: &Node<S, O>, c: f64, rng: &mut R) -> usiz
         }
     }
     pick
-}
-
-/// The rollout policy's actions to the depth limit.
-fn rollout<M, R>(
-    m: &M,
-    mut s: M::State,
-    depth: usize,
-    limit: usize,
-    params: &Checked<SearchParams>,
-    legal: &mut Vec<ActionId>,
-    rng: &mut R,
-) -> f64
-where
-    M: Generative,
-    R: Rng + ?Sized,
-{
-    let (mut total, mut disc) = (0.0, 1.0);
-    for _ in depth..limit {
-        if m.is_terminal(&s) {
-            break;
-        }
-        m.legal_actions(&s, legal);
-        if legal.is_empty() {
-            break;
-        }
-        let preferred = match params.rollout {
-            Rollout::Preferred => m.preferred_action(&s, legal, rng),
-            Rollout::Uniform => None,
-        };
-        let a = preferred.unwrap_or_else(|| legal[rng.random_range(0..legal.len())]);
-        let step = m.step(&s, a, rng);
-        total += disc * step.reward;
-        disc *= m.discount();
-        s = step.next;
-    }
-    total
 }
