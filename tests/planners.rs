@@ -550,8 +550,13 @@ impl<M: Generative> Generative for OnlyGenerative<M> {
     fn legal_actions(&self, s: &Self::State, out: &mut Vec<rademacher::model::ActionId>) {
         self.0.legal_actions(s, out)
     }
-    fn perturb<R: rand::Rng + ?Sized>(&self, s: &Self::State, rng: &mut R) -> Option<Self::State> {
-        self.0.perturb(s, rng)
+    fn perturb<R: rand::Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        last: (rademacher::model::ActionId, &Self::Obs),
+        rng: &mut R,
+    ) -> Option<Self::State> {
+        self.0.perturb(s, last, rng)
     }
 }
 
@@ -592,10 +597,12 @@ fn rock_sample_knowledge_reads_the_history_only() {
     };
     let (mut k, mut legal, mut pa, mut pb) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     m.initial_knowledge(&mut k);
-    assert_eq!(k, vec![0; 32]);
+    assert_eq!(k, vec![0; 24]);
     let mut s = s0;
     // South twice reaches rock 1 at (0, 1); check it, sample it, check rock 0 from afar.
     for a in [SOUTH, SOUTH, CHECK + 1, SAMPLE, CHECK, CHECK] {
+        m.legal_actions(&s, &mut legal);
+        assert!(legal.contains(&a), "{a} is legal here");
         let st = m.step(&s, a, &mut rng);
         m.update_knowledge(&mut k, a, &st.obs, &st.next);
         let (mut ka, mut kb) = (k.clone(), k.clone());
@@ -611,19 +618,26 @@ fn rock_sample_knowledge_reads_the_history_only() {
         assert!(pa.iter().all(|x| legal.contains(x)));
         s = st.next;
     }
-    assert_eq!(k[4 + 3], 1, "rock 1 is collected after Sample on its cell");
-    assert_eq!(k[4 + 1], 1, "one reading of rock 1");
-    assert_eq!(k[4 + 2], 1, "read at distance 0: certain");
+    assert_eq!(
+        s.known().collected,
+        1 << 1,
+        "rock 1 is collected after Sample on its cell"
+    );
+    assert_eq!(k[3 + 1], 1, "one reading of rock 1");
+    assert_eq!(k[3 + 2], 1, "read at distance 0: certain");
     assert_eq!(k[1], 2, "two readings of rock 0");
+    m.legal_actions(&s, &mut legal);
+    assert!(
+        !legal.contains(&(CHECK + 1)),
+        "a collected rock's check is not offered"
+    );
+    assert!(
+        !legal.contains(&SAMPLE),
+        "a collected rock is not offered for sampling"
+    );
+    assert!(legal.contains(&CHECK), "rock 0's check still is");
     m.preferred_actions(&k, &s, &legal, &mut pa);
-    assert!(
-        !pa.contains(&(CHECK + 1)),
-        "a collected rock is not checked"
-    );
-    assert!(
-        !pa.contains(&SAMPLE),
-        "a collected rock is not sampled again"
-    );
+    assert!(pa.iter().all(|a| legal.contains(a)));
 }
 
 /// A corridor with one observation: three steps east end the episode. Nothing is rare, so no
@@ -681,4 +695,32 @@ fn tiger_smart_rollout_listens() {
     let (mut out, legal) = (Vec::new(), vec![0, 1, 2]);
     t.preferred_actions(&[], &0, &legal, &mut out);
     assert_eq!(out, vec![rademacher::domains::tiger::LISTEN]);
+}
+
+/// POMCP's reinvigoration keeps only perturbations consistent with the last reading: after a
+/// check at distance 0 (exact), a flip of that rock is always rejected; a flip of another rock
+/// is kept.
+#[test]
+fn perturbation_is_consistent_with_the_last_observation() {
+    let m = rs(7, 8, false, 0);
+    let mut rng = stream(6, Purpose::Validation, &[]);
+    let mut s = m.initial_state(&mut rng);
+    for a in [SOUTH, SOUTH] {
+        s = m.step(&s, a, &mut rng).next;
+    }
+    // On rock 1's cell: an exact check.
+    let st = m.step(&s, CHECK + 1, &mut rng);
+    let (mut kept, mut flipped_1) = (0, 0);
+    for _ in 0..400 {
+        if let Some(t) = m.perturb(&st.next, (CHECK + 1, &st.obs), &mut rng) {
+            kept += 1;
+            flipped_1 += usize::from(t.values()[1] != st.next.values()[1]);
+        }
+    }
+    assert_eq!(
+        flipped_1, 0,
+        "a flip contradicting an exact reading was kept"
+    );
+    // About 7 of 8 flips touch another rock and are kept.
+    assert!((300..=400).contains(&kept), "{kept} of 400 kept");
 }

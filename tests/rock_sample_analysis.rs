@@ -157,6 +157,7 @@ fn derived_rock_sample_models_pass_the_checker() {
                         x,
                         y,
                         exited: false,
+                        collected: 0,
                     })
                 })
             })

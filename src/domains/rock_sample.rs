@@ -59,6 +59,8 @@ pub struct Robot {
     pub y: u8,
     /// The robot has left the grid.
     pub exited: bool,
+    /// Rock `i` has been sampled (bit `i`).
+    pub collected: u16,
 }
 
 /// A state of a derived Rock Sample model: the robot and its rocks' qualities (1 good).
@@ -102,17 +104,12 @@ impl RockSample {
             (11, 11) => ((0, 5), RS1111.to_vec()),
             _ => {
                 let start = (0u8, (size / 2) as u8);
-                let mut rng = stream(
-                    layout_seed,
-                    Purpose::Instance,
-                    &[size as u64, rocks as u64, 0x50C5],
-                );
+                let key = [size as u64, rocks as u64, 0x50C5];
+                let mut rng = stream(layout_seed, Purpose::Instance, &key);
                 let mut cells: Vec<(u8, u8)> = Vec::new();
                 while cells.len() < rocks {
-                    let c = (
-                        rng.random_range(0..size) as u8,
-                        rng.random_range(0..size) as u8,
-                    );
+                    let mut draw = || rng.random_range(0..size) as u8;
+                    let c = (draw(), draw());
                     if c != start && !cells.contains(&c) {
                         cells.push(c);
                     }
@@ -256,6 +253,7 @@ impl ObjectDomain for RockSample {
             x: self.start.0,
             y: self.start.1,
             exited: false,
+            collected: 0,
         }
     }
     fn object_prior(&self, _j: usize) -> Vec<f64> {
@@ -276,6 +274,7 @@ impl ObjectDomain for RockSample {
             WEST if r.x > 0 => t.x -= 1,
             EAST if (r.x as usize) + 1 == self.size => t.exited = true,
             EAST => t.x += 1,
+            SAMPLE => t.collected |= self.rock_here(r).map_or(0, |i| 1 << i),
             _ => {}
         }
         t
@@ -435,25 +434,25 @@ impl ObjectDomain for RockSample {
                 .zip(moves)
                 .filter_map(|(a, ok)| ok.then_some(a)),
         );
-        out.extend(self.rock_here(r).map(|_| SAMPLE));
-        out.extend(CHECK..self.num_actions());
+        let open = |i: &usize| r.collected >> i & 1 == 0;
+        out.extend(self.rock_here(r).filter(open).map(|_| SAMPLE));
+        match self.joint {
+            true => out.extend((0..self.rocks.len()).find(open).map(|_| CHECK)),
+            false => out.extend((0..self.rocks.len()).filter(open).map(|i| CHECK + i)),
+        }
     }
-    /// Per rock `i`, `k[4i..4i+4]`: good minus bad readings, readings, certain (read at
-    /// distance 0, where a check is exact), collected.
+    /// Per rock `i`, `k[3i..3i+3]`: good minus bad readings, readings, and certain (read at
+    /// distance 0, where a check is exact). Collected rocks are in the known part.
     fn initial_knowledge(&self, out: &mut Vec<i32>) {
         out.clear();
-        out.resize(4 * self.rocks.len(), 0);
+        out.resize(3 * self.rocks.len(), 0);
     }
     fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &u64, next: &Robot) {
-        match self.rock_here(next) {
-            Some(i) if a == SAMPLE => k[4 * i + 3] = 1,
-            _ => {}
-        }
         for i in self.checked(a).filter(|_| *o != 0).into_iter().flatten() {
             let good = if self.joint { o >> i & 1 == 1 } else { *o == 1 };
-            k[4 * i] += if good { 1 } else { -1 };
-            k[4 * i + 1] += 1;
-            k[4 * i + 2] |= i32::from(self.accuracy[self.cell(next)][i] >= 1.0);
+            k[3 * i] += if good { 1 } else { -1 };
+            k[3 * i + 1] += 1;
+            k[3 * i + 2] |= i32::from(self.accuracy[self.cell(next)][i] >= 1.0);
         }
     }
     /// Silver's smart moves, from the history only: sample a rock with more good than bad
@@ -462,11 +461,13 @@ impl ObjectDomain for RockSample {
     /// RS: its one check while any rock is uncertain).
     fn preferred_actions(&self, k: &[i32], r: &Robot, legal: &[ActionId], out: &mut Vec<ActionId>) {
         out.clear();
-        let rock = |i: usize| &k[4 * i..4 * i + 4];
-        if (self.rock_here(r)).is_some_and(|i| rock(i)[3] == 0 && rock(i)[0] > 0) {
+        let rock = |i: usize| &k[3 * i..3 * i + 3];
+        if legal.contains(&SAMPLE) && self.rock_here(r).is_some_and(|i| rock(i)[0] > 0) {
             return out.push(SAMPLE);
         }
-        let open: Vec<usize> = (0..self.rocks.len()).filter(|&i| rock(i)[3] == 0).collect();
+        let open: Vec<usize> = (0..self.rocks.len())
+            .filter(|i| r.collected >> i & 1 == 0)
+            .collect();
         let hopeful = open.iter().filter(|&&i| rock(i)[0] >= 0);
         let (mut n, mut e, mut s, mut w) = (false, false, false, false);
         for &i in hopeful {

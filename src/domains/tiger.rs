@@ -112,7 +112,7 @@ impl Generative for Tiger {
         out.clear();
         out.push(LISTEN);
     }
-    fn perturb<R: Rng + ?Sized>(&self, s: &u8, _rng: &mut R) -> Option<u8> {
+    fn perturb<R: Rng + ?Sized>(&self, s: &u8, _last: (ActionId, &u8), _rng: &mut R) -> Option<u8> {
         Some(1 - *s)
     }
 

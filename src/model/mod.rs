@@ -120,8 +120,15 @@ pub trait Generative: Pomdp {
     }
 
     /// A small random change of `s` that keeps what the agent knows (for example, flip one
-    /// rock's quality), used by POMCP to reinvigorate a thin particle belief. Default: none.
-    fn perturb<R: Rng + ?Sized>(&self, _s: &Self::State, _rng: &mut R) -> Option<Self::State> {
+    /// rock's quality), used by POMCP to reinvigorate a thin particle belief after the real
+    /// step `last = (a, o)`; `None` when there is none, or when the change is rejected as
+    /// inconsistent with `o`. Default: none.
+    fn perturb<R: Rng + ?Sized>(
+        &self,
+        _s: &Self::State,
+        _last: (ActionId, &Self::Obs),
+        _rng: &mut R,
+    ) -> Option<Self::State> {
         None
     }
 }

@@ -602,9 +602,26 @@ impl<D: ObjectDomain> Generative for FactorModel<D> {
             self.domain.preferred_actions(k, s.known(), legal, out);
         }
     }
-    fn perturb<R: Rng + ?Sized>(&self, s: &Self::State, rng: &mut R) -> Option<Self::State> {
+    /// The domain's change, kept only as often as the changed state would give the real last
+    /// reading (Silver's local move, which rejects a flip that contradicts the observation): with
+    /// probability `prod_j O_j(o | v'_j, a)`, drawn only when that is below 1.
+    fn perturb<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        (a, o): (ActionId, &D::Obs),
+        rng: &mut R,
+    ) -> Option<Self::State> {
         let mut t = *s;
-        self.domain.perturb(t.values_mut(), rng).then_some(t)
+        if !self.domain.perturb(t.values_mut(), rng) {
+            return None;
+        }
+        let p: f64 = (self.group.iter().enumerate())
+            .map(|(k, &j)| {
+                self.domain
+                    .object_likelihood(s.known(), a, o, j, t.values()[k])
+            })
+            .product();
+        (p >= 1.0 || rng.random::<f64>() < p).then_some(t)
     }
 }
 
@@ -896,8 +913,13 @@ impl<D: ObjectDomain> Generative for ObjectModel<D> {
     ) {
         self.model.preferred_actions(k, s, legal, out);
     }
-    fn perturb<R: Rng + ?Sized>(&self, s: &Self::State, rng: &mut R) -> Option<Self::State> {
-        self.model.perturb(s, rng)
+    fn perturb<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        last: (ActionId, &D::Obs),
+        rng: &mut R,
+    ) -> Option<Self::State> {
+        self.model.perturb(s, last, rng)
     }
 }
 

@@ -187,7 +187,7 @@ impl<S: Clone> Particles<S> {
         }
         let have = next.len();
         while next.len() < want {
-            match m.perturb(&next[rng.random_range(0..have)], rng) {
+            match m.perturb(&next[rng.random_range(0..have)], (a, o), rng) {
                 Some(s) => next.push(s),
                 None => break,
             }
