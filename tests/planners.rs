@@ -558,6 +558,9 @@ impl<M: Generative> Generative for OnlyGenerative<M> {
     ) -> Option<Self::State> {
         self.0.perturb(s, last, rng)
     }
+    fn can_perturb(&self) -> bool {
+        self.0.can_perturb()
+    }
 }
 
 /// POMCP needs only a generative model and a belief: on a model that is not object-factored

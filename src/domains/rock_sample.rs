@@ -238,14 +238,10 @@ impl ObjectDomain for RockSample {
         self.gamma
     }
     fn action_name(&self, a: ActionId) -> String {
-        match a {
-            NORTH => "North".into(),
-            EAST => "East".into(),
-            SOUTH => "South".into(),
-            WEST => "West".into(),
-            SAMPLE => "Sample".into(),
-            _ if self.joint => "CheckAll".into(),
-            c => format!("Check({})", c - CHECK),
+        match ["North", "East", "South", "West", "Sample"].get(a) {
+            Some(name) => name.to_string(),
+            None if self.joint => "CheckAll".into(),
+            None => format!("Check({})", a - CHECK),
         }
     }
     fn initial_known(&self) -> Robot {
@@ -490,6 +486,9 @@ impl ObjectDomain for RockSample {
             true => out.extend(checks.take(1).map(|_| CHECK)),
             false => out.extend(checks),
         }
+    }
+    fn can_perturb(&self) -> bool {
+        true
     }
     /// Flip one rock's quality.
     fn perturb<R: Rng + ?Sized>(&self, values: &mut [u8], rng: &mut R) -> bool {

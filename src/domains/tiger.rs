@@ -112,6 +112,9 @@ impl Generative for Tiger {
         out.clear();
         out.push(LISTEN);
     }
+    fn can_perturb(&self) -> bool {
+        true
+    }
     fn perturb<R: Rng + ?Sized>(&self, s: &u8, _last: (ActionId, &u8), _rng: &mut R) -> Option<u8> {
         Some(1 - *s)
     }

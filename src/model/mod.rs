@@ -131,6 +131,12 @@ pub trait Generative: Pomdp {
     ) -> Option<Self::State> {
         None
     }
+
+    /// Whether [`Generative::perturb`] has perturbations at all, so that a `None` from it is a
+    /// rejection worth retrying rather than the end of them. Default: no.
+    fn can_perturb(&self) -> bool {
+        false
+    }
 }
 
 /// A model whose state is a known part plus independent objects with finite domains, and whose

@@ -334,6 +334,10 @@ pub trait ObjectDomain: Sync + Send {
     fn perturb<R: Rng + ?Sized>(&self, _values: &mut [u8], _rng: &mut R) -> bool {
         false
     }
+    /// Whether [`ObjectDomain::perturb`] has perturbations. Default: no.
+    fn can_perturb(&self) -> bool {
+        false
+    }
     /// Replace values that cannot matter within `remaining` steps by a shared stand-in
     /// ([`Explicit::abstract_state`]). Default: none.
     fn abstract_values(
@@ -622,6 +626,9 @@ impl<D: ObjectDomain> Generative for FactorModel<D> {
             })
             .product();
         (p >= 1.0 || rng.random::<f64>() < p).then_some(t)
+    }
+    fn can_perturb(&self) -> bool {
+        self.domain.can_perturb()
     }
 }
 
@@ -920,6 +927,9 @@ impl<D: ObjectDomain> Generative for ObjectModel<D> {
         rng: &mut R,
     ) -> Option<Self::State> {
         self.model.perturb(s, last, rng)
+    }
+    fn can_perturb(&self) -> bool {
+        self.model.can_perturb()
     }
 }
 

@@ -146,7 +146,8 @@ impl<S: Clone> Particles<S> {
     ///    propagate previous particles through `a` and keep those that reproduce `o`;
     /// 3. if there are still none (particle deprivation), fall back to the prediction that
     ///    ignores `o`;
-    /// 4. if still short, add the domain's perturbations of existing particles.
+    /// 4. if still short, add the domain's perturbations of existing particles (those
+    ///    consistent with `o`; rejected ones are retried a bounded number of times).
     pub fn track<M, R>(
         &mut self,
         m: &M,
@@ -185,10 +186,12 @@ impl<S: Clone> Particles<S> {
                 next.push(m.initial_state(rng));
             }
         }
-        let have = next.len();
+        // A rejected perturbation (inconsistent with `o`) is retried, up to 4 `want` times.
+        let (have, mut rejected) = (next.len(), 0);
         while next.len() < want {
             match m.perturb(&next[rng.random_range(0..have)], (a, o), rng) {
                 Some(s) => next.push(s),
+                None if m.can_perturb() && rejected < 4 * want => rejected += 1,
                 None => break,
             }
         }
