@@ -76,6 +76,10 @@ pub struct PlanArgs {
     /// Discount gamma in [0, 1).
     #[arg(long, default_value_t = 0.95, value_parser = number, allow_negative_numbers = true)]
     pub gamma: f64,
+    /// Start every step from a fresh tree, as the reference POMCP does (default: keep the
+    /// subtree under the real action and observation).
+    #[arg(long)]
+    pub no_reuse: bool,
     /// POMCP's initial particles.
     #[arg(long, default_value_t = 1000, value_parser = count, allow_negative_numbers = true)]
     pub particles: usize,
@@ -144,6 +148,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     search.smart_visits = a.smart_visits as u64;
     search.smart_value = a.smart_value;
     search.particles = a.particles;
+    search.reuse = !a.no_reuse;
     let steps = a.steps.unwrap_or_else(|| search.depth_limit(a.gamma));
     if steps == 0 {
         bail!("--steps = 0 is out of range: allowed at least 1");

@@ -80,7 +80,11 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
                 m.update_knowledge(&mut self.knowledge, a, o, next);
             }
         }
-        self.tree.reroot(a, o);
+        if params.reuse {
+            self.tree.reroot(a, o);
+        } else {
+            self.tree = Tree::new();
+        }
         info
     }
 }

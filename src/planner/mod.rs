@@ -107,6 +107,10 @@ impl PlannerKind {
     }
 }
 
+fn reuse_default() -> bool {
+    true
+}
+
 /// Search parameters, validated once and shared by both planners.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SearchParams {
@@ -127,6 +131,10 @@ pub struct SearchParams {
     pub smart_visits: u64,
     /// Smart tree knowledge: the prior mean return of a preferred action.
     pub smart_value: f64,
+    /// Keep the subtree under the real `(a, o)` as the next step's tree (the reference starts
+    /// every step from a fresh tree: `false`).
+    #[serde(default = "reuse_default")]
+    pub reuse: bool,
     /// POMCP: particles in the initial belief.
     pub particles: usize,
     /// POMCP: reinvigorate the belief up to this many particles after each step.
@@ -149,6 +157,7 @@ impl SearchParams {
             rollout: Rollout::Legal,
             smart_visits: 10,
             smart_value: 1.0,
+            reuse: true,
             particles: 1000,
             reinvigorate_to: 500,
             rejection_tries: 20_000,
