@@ -84,17 +84,30 @@ impl Error {
     }
 }
 
+/// Check that a finite `value` lies between `lo` and `hi`, each end included or not, naming it
+/// and the interval in the error otherwise.
+fn check_interval(
+    name: &str,
+    value: f64,
+    (lo, lo_in): (f64, bool),
+    (hi, hi_in): (f64, bool),
+) -> Result<()> {
+    let above = if lo_in { value >= lo } else { value > lo };
+    let below = if hi_in { value <= hi } else { value < hi };
+    if value.is_finite() && above && below {
+        return Ok(());
+    }
+    let (open, close) = (if lo_in { '[' } else { '(' }, if hi_in { ']' } else { ')' });
+    Err(Error::range(
+        name,
+        num(value),
+        format!("{open}{}, {}{close}", num(lo), num(hi)),
+    ))
+}
+
 /// Check that `value` lies in `[lo, hi]` (inclusive), naming it in the error otherwise.
 pub fn check_closed(name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(Error::range(
-            name,
-            num(value),
-            format!("[{}, {}]", num(lo), num(hi)),
-        ))
-    }
+    check_interval(name, value, (lo, true), (hi, true))
 }
 
 /// A number as a person reads it: plain, or in exponent form when very large or small.
@@ -126,26 +139,10 @@ pub fn check_count(name: &str, value: usize, lo: usize, hi: usize) -> Result<()>
 
 /// Check that `value` lies in `[lo, hi)`.
 pub fn check_half_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
-    if value.is_finite() && value >= lo && value < hi {
-        Ok(())
-    } else {
-        Err(Error::range(
-            name,
-            num(value),
-            format!("[{}, {})", num(lo), num(hi)),
-        ))
-    }
+    check_interval(name, value, (lo, true), (hi, false))
 }
 
 /// Check that `value` lies in `(lo, hi)`.
 pub fn check_open(name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
-    if value.is_finite() && value > lo && value < hi {
-        Ok(())
-    } else {
-        Err(Error::range(
-            name,
-            num(value),
-            format!("({}, {})", num(lo), num(hi)),
-        ))
-    }
+    check_interval(name, value, (lo, false), (hi, false))
 }

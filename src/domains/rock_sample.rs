@@ -461,16 +461,14 @@ impl ObjectDomain for RockSample {
         if legal.contains(&SAMPLE) && self.rock_here(r).is_some_and(|i| rock(i)[0] > 0) {
             return out.push(SAMPLE);
         }
-        let open: Vec<usize> = (0..self.rocks.len())
-            .filter(|i| r.collected >> i & 1 == 0)
-            .collect();
-        let hopeful = open.iter().filter(|&&i| rock(i)[0] >= 0);
-        let (mut n, mut e, mut s, mut w) = (false, false, false, false);
-        for &i in hopeful {
+        let open = || (0..self.rocks.len()).filter(|i| r.collected >> i & 1 == 0);
+        // Directions towards rocks not known bad; none at all means every rock left looks bad.
+        let (mut any, mut n, mut e, mut s, mut w) = (false, false, false, false, false);
+        for i in open().filter(|&i| rock(i)[0] >= 0) {
             let (x, y) = self.rocks[i];
-            (n, e, s, w) = (n || y > r.y, e || x > r.x, s || y < r.y, w || x < r.x);
+            (any, n, e, s, w) = (true, n || y > r.y, e || x > r.x, s || y < r.y, w || x < r.x);
         }
-        if open.iter().all(|&i| rock(i)[0] < 0) {
+        if !any {
             return out.push(EAST);
         }
         let moves = [(n, NORTH), (e, EAST), (s, SOUTH), (w, WEST)].into_iter();
@@ -479,9 +477,8 @@ impl ObjectDomain for RockSample {
                 .filter(|&(go, a)| go && legal.contains(&a))
                 .map(|(_, a)| a),
         );
-        let uncertain =
-            |i: &&usize| rock(**i)[0].abs() < 2 && rock(**i)[1] < 5 && rock(**i)[2] == 0;
-        let checks = open.iter().filter(uncertain).map(|i| CHECK + i);
+        let uncertain = |i: &usize| rock(*i)[0].abs() < 2 && rock(*i)[1] < 5 && rock(*i)[2] == 0;
+        let checks = open().filter(uncertain).map(|i| CHECK + i);
         match self.joint {
             true => out.extend(checks.take(1).map(|_| CHECK)),
             false => out.extend(checks),

@@ -272,9 +272,10 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
         .into_inner()
         .map_err(|_| Error::invalid("run", "a worker panicked"))?;
     let record = record_of(&slots);
-    check_finite(&record, &format!("the {} record", E::KIND))?;
-    if let Some(path) = opts.json {
-        write_json_atomic(path, &record)?;
+    // The atomic write checks finiteness itself; without a file, check here.
+    match opts.json {
+        Some(path) => write_json_atomic(path, &record)?,
+        None => check_finite(&record, &format!("the {} record", E::KIND))?,
     }
     Ok(record)
 }
