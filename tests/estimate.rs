@@ -178,7 +178,7 @@ fn resume_reproduces_the_uninterrupted_run() {
         &inst,
         3,
         &RunOptions {
-            json: Some(path.clone()),
+            json: Some(&path),
             quiet: true,
             ..Default::default()
         },
@@ -195,8 +195,8 @@ fn resume_reproduces_the_uninterrupted_run() {
         &inst,
         3,
         &RunOptions {
-            json: Some(path.clone()),
-            resume: Some(partial),
+            json: Some(&path),
+            resume: Some(&partial),
             shard: None,
             quiet: true,
         },
@@ -211,7 +211,7 @@ fn resume_reproduces_the_uninterrupted_run() {
         &inst,
         4,
         &RunOptions {
-            resume: Some(full),
+            resume: Some(&full),
             quiet: true,
             ..Default::default()
         },

@@ -81,7 +81,7 @@ fn estimate_fixture(dir: &Path, sup: SupMode, name: &str) -> PathBuf {
         &inst,
         1,
         &RunOptions {
-            json: Some(path.clone()),
+            json: Some(&path),
             quiet: true,
             ..Default::default()
         },

@@ -153,8 +153,8 @@ pub fn run(a: EstimateArgs) -> Result<()> {
         _ => None,
     };
     let opts = RunOptions {
-        json: json_path.clone(),
-        resume,
+        json: json_path.as_deref(),
+        resume: resume.as_ref(),
         shard: a.shard,
         quiet: a.quiet,
     };

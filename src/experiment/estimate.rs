@@ -28,7 +28,7 @@ use crate::rng::{mix64, stream, stream_key, Purpose};
 use crate::with_domain;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 /// Schema version of estimate records.
@@ -559,25 +559,15 @@ fn precheck_exact_on<D: ObjectDomain>(
     Ok(())
 }
 
-/// Where and how a run reports.
-#[derive(Debug, Default)]
-pub struct RunOptions {
-    /// Write the record here after every finished unit.
-    pub json: Option<PathBuf>,
-    /// A record from an interrupted run with the same parameters (and shard).
-    pub resume: Option<EstimateRecord>,
-    /// Only this shard's units.
-    pub shard: Option<Shard>,
-    /// Hide the progress bar.
-    pub quiet: bool,
-}
+/// Where and how a run reports (the runner's options).
+pub use crate::experiment::runner::RunOptions;
 
 /// Run every unit on toy instances (those not already in `opts.resume`), writing after each one.
 pub fn run(
     params: &EstimateParams,
     instances: &[Instance],
     seed: u64,
-    opts: &RunOptions,
+    opts: &RunOptions<'_, EstimateRecord>,
 ) -> Result<EstimateRecord> {
     let specs: Vec<DomainSpec> = instances.iter().cloned().map(DomainSpec::Toy).collect();
     run_specs(params, &specs, seed, opts)
@@ -695,19 +685,11 @@ pub fn run_specs(
     params: &EstimateParams,
     instances: &[DomainSpec],
     seed: u64,
-    opts: &RunOptions,
+    opts: &RunOptions<'_, EstimateRecord>,
 ) -> Result<EstimateRecord> {
     let exp = EstimateRun::new(params, instances, seed)?;
     precheck_exact(&exp.params, &instances[0], seed)?;
-    runner::run(
-        &exp,
-        &runner::RunOptions {
-            json: opts.json.as_deref(),
-            resume: opts.resume.as_ref(),
-            shard: opts.shard,
-            quiet: opts.quiet,
-        },
-    )
+    runner::run(&exp, opts)
 }
 
 /// Read an estimate record, checking its kind and schema version.

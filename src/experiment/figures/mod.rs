@@ -378,8 +378,8 @@ fn estimate_at(
     let gen = params.generation.clone().unwrap_or_default();
     let instances = generate_instances(&gen, params.instances, seed)?;
     let opts = RunOptions {
-        json: Some(path.to_path_buf()),
-        resume: same.filter(|_| !ctx.force).cloned(),
+        json: Some(path),
+        resume: same.filter(|_| !ctx.force),
         shard: ctx.shard,
         quiet: ctx.quiet,
     };
