@@ -192,16 +192,18 @@ impl RockSample {
     }
 
     /// The group's rocks that `a` reads, as `(position in group, rock)`.
-    fn read_by(&self, a: ActionId, r: &Robot, group: &[usize]) -> Vec<(usize, usize)> {
-        match self.checked(a).filter(|_| !r.exited) {
-            None => Vec::new(),
-            Some(range) => group
-                .iter()
-                .enumerate()
-                .filter(|(_, j)| range.contains(j))
-                .map(|(k, &j)| (k, j))
-                .collect(),
-        }
+    fn read_by<'a>(
+        &self,
+        a: ActionId,
+        r: &Robot,
+        group: &'a [usize],
+    ) -> impl Iterator<Item = (usize, usize)> + 'a {
+        let range = self.checked(a).filter(|_| !r.exited).unwrap_or(0..0);
+        group
+            .iter()
+            .enumerate()
+            .filter(move |(_, j)| range.contains(j))
+            .map(|(k, &j)| (k, j))
     }
 
     /// The reading whose reads-good bits are `bits`, in the order of [`Self::read_by`] (for a
@@ -281,6 +283,22 @@ impl ObjectDomain for RockSample {
         let sampled = a == SAMPLE && !r.exited && self.rock_here(r) == Some(j);
         out.push((if sampled { 0 } else { v }, 1.0));
     }
+    /// Only a sample moves an object: the rock under the robot turns bad.
+    fn sample_objects<R: Rng + ?Sized>(
+        &self,
+        r: &Robot,
+        a: ActionId,
+        group: &[usize],
+        values: &mut [u8],
+        _rng: &mut R,
+    ) {
+        if a != SAMPLE || r.exited {
+            return;
+        }
+        if let Some(k) = (self.rock_here(r)).and_then(|i| group.iter().position(|&j| j == i)) {
+            values[k] = 0;
+        }
+    }
     fn deterministic(&self) -> bool {
         true
     }
@@ -332,7 +350,7 @@ impl ObjectDomain for RockSample {
         out: &mut Vec<(u64, f64)>,
     ) {
         out.clear();
-        let read = self.read_by(a, next, group);
+        let read: Vec<_> = self.read_by(a, next, group).collect();
         if read.is_empty() {
             out.push((0, 1.0));
             return;
@@ -358,13 +376,13 @@ impl ObjectDomain for RockSample {
         values: &[u8],
         rng: &mut R,
     ) -> u64 {
-        let read = self.read_by(a, next, group);
-        if read.is_empty() {
+        if self.checked(a).is_none() || next.exited {
             return 0;
         }
         let acc = &self.accuracy[self.cell(next)];
         let mut bits = 0u64;
-        for (i, &(k, j)) in read.iter().enumerate() {
+        let mut read = 0;
+        for (i, (k, j)) in self.read_by(a, next, group).enumerate() {
             let truth = values[k] == 1;
             let good = if rng.random_bool(acc[j]) {
                 truth
@@ -372,6 +390,10 @@ impl ObjectDomain for RockSample {
                 !truth
             };
             bits |= u64::from(good) << i;
+            read += 1;
+        }
+        if read == 0 {
+            return 0;
         }
         self.code(bits)
     }
@@ -423,18 +445,27 @@ impl ObjectDomain for RockSample {
         if r.exited {
             return;
         }
-        let moves = [(r.y as usize) + 1 < self.size, true, r.y > 0, r.x > 0];
-        out.extend(
-            [NORTH, EAST, SOUTH, WEST]
-                .into_iter()
-                .zip(moves)
-                .filter_map(|(a, ok)| ok.then_some(a)),
-        );
-        let open = |i: &usize| r.collected >> i & 1 == 0;
-        out.extend(self.rock_here(r).filter(open).map(|_| SAMPLE));
-        match self.joint {
-            true => out.extend((0..self.rocks.len()).find(open).map(|_| CHECK)),
-            false => out.extend((0..self.rocks.len()).filter(open).map(|i| CHECK + i)),
+        if (r.y as usize) + 1 < self.size {
+            out.push(NORTH);
+        }
+        out.push(EAST);
+        if r.y > 0 {
+            out.push(SOUTH);
+        }
+        if r.x > 0 {
+            out.push(WEST);
+        }
+        let open = |i: usize| r.collected >> i & 1 == 0;
+        if self.rock_here(r).is_some_and(open) {
+            out.push(SAMPLE);
+        }
+        let n = self.rocks.len();
+        if self.joint {
+            if (0..n).any(open) {
+                out.push(CHECK);
+            }
+        } else {
+            out.extend((0..n).filter(|&i| open(i)).map(|i| CHECK + i));
         }
     }
     /// Per rock `i`, `k[3i..3i+3]`: good minus bad readings, readings, and certain (read at

@@ -214,6 +214,36 @@ pub trait ObjectDomain: Sync + Send {
         out.clear();
         out.push((v, 1.0));
     }
+    /// Draws every object's next value of `group` in place, `values` holding their values
+    /// before `a` (in group order). Default: one draw from [`Self::object_transition`] per
+    /// object, a uniform only where a transition branches. A domain whose objects rarely move
+    /// overrides it to skip the per-object calls (the generative hot path).
+    fn sample_objects<R: Rng + ?Sized>(
+        &self,
+        k: &Self::Known,
+        a: ActionId,
+        group: &[usize],
+        values: &mut [u8],
+        rng: &mut R,
+    ) {
+        let mut t = Vec::new();
+        for (v, &j) in values.iter_mut().zip(group) {
+            self.object_transition(k, a, j, *v, &mut t);
+            *v = if t.len() == 1 {
+                t[0].0
+            } else {
+                let u: f64 = rng.random();
+                let mut acc = 0.0;
+                t.iter()
+                    .find(|(_, p)| {
+                        acc += p;
+                        u < acc
+                    })
+                    .unwrap_or(&t[t.len() - 1])
+                    .0
+            };
+        }
+    }
     /// True when the known step and every object transition are deterministic.
     fn deterministic(&self) -> bool {
         false
@@ -510,7 +540,7 @@ impl<D: ObjectDomain> Explicit for FactorModel<D> {
     }
 }
 
-/// Draw one next state of `m` for `(s, a)`: a uniform only where a transition branches.
+/// Draw one next state of `m` for `(s, a)`.
 fn sample_next<D: ObjectDomain, R: Rng + ?Sized>(
     m: &FactorModel<D>,
     s: &ObjState<D::Known>,
@@ -519,24 +549,7 @@ fn sample_next<D: ObjectDomain, R: Rng + ?Sized>(
 ) -> ObjState<D::Known> {
     let d = &m.domain;
     let mut next = s.with_known(d.known_step(s.known(), a));
-    let mut t = Vec::new();
-    for (pos, &j) in m.group.iter().enumerate() {
-        d.object_transition(s.known(), a, j, s.values()[pos], &mut t);
-        let v = if t.len() == 1 {
-            t[0].0
-        } else {
-            let u: f64 = rng.random();
-            let mut acc = 0.0;
-            t.iter()
-                .find(|(_, p)| {
-                    acc += p;
-                    u < acc
-                })
-                .unwrap_or(&t[t.len() - 1])
-                .0
-        };
-        next = next.with_value(pos, v);
-    }
+    d.sample_objects(s.known(), a, &m.group, next.values_mut(), rng);
     next
 }
 
