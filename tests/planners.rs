@@ -161,8 +161,8 @@ fn trials_do_not_depend_on_the_thread_count() {
 fn pomcp_survives_particle_deprivation() {
     let m = rs(7, 8, true, 0);
     let mut p = params(50, 20, 20.0);
-    p.particles = 50;
-    p.reinvigorate_to = 20;
+    p.particles = Some(50);
+    p.fill_to = Some(20);
     p.rejection_tries = 200;
     let pomcp = run_trials(&m, PlannerKind::Pomcp, &p.check().unwrap(), 40, 4, 3).unwrap();
     assert!(pomcp.iter().map(|t| t.deprivations).sum::<usize>() > 0);
@@ -726,4 +726,49 @@ fn perturbation_is_consistent_with_the_last_observation() {
     );
     // About 7 of 8 flips touch another rock and are kept.
     assert!((300..=400).contains(&kept), "{kept} of 400 kept");
+}
+
+/// The reference's particle budget: as many particles as simulations, a sixteenth of them added
+/// as transforms after every real step, each consistent with the real reading.
+#[test]
+fn reference_particle_budget_and_transforms() {
+    use rademacher::planner::belief::Particles;
+    let p = SearchParams::new(Budget::Sims(1024)).check().unwrap();
+    assert_eq!((p.particle_count(), p.transform_count()), (1024, 64));
+    let timed = SearchParams::new(Budget::Time(std::time::Duration::from_millis(5)));
+    assert_eq!(
+        (timed.particle_count(), timed.transform_count()),
+        (1000, 62)
+    );
+    let mut few = SearchParams::new(Budget::Sims(8));
+    assert_eq!(few.transform_count(), 1);
+    few.transforms = Some(0);
+    assert_eq!(few.transform_count(), 0);
+
+    let m = rs(7, 8, false, 0);
+    let mut rng = stream(8, Purpose::Validation, &[]);
+    let mut belief = Particles::initial(&m, p.particle_count(), &mut rng);
+    // A move reads nothing: the child's 10 particles plus 64 transforms.
+    let child: Vec<_> = belief.states[..10]
+        .iter()
+        .map(|s| m.step(s, SOUTH, &mut rng).next)
+        .collect();
+    let info = belief.track(&m, SOUTH, &0, Some(&child), &p, &mut rng);
+    assert!(!info.deprived);
+    assert_eq!(belief.states.len(), 74);
+    // On rock 1's cell (0,1) an exact check: every transform agrees with the reading.
+    let child: Vec<_> = belief.states[..10]
+        .iter()
+        .map(|s| m.step(s, SOUTH, &mut rng).next)
+        .collect();
+    belief.track(&m, SOUTH, &0, Some(&child), &p, &mut rng);
+    let good = 1u64;
+    let child: Vec<_> = (belief.states.iter())
+        .filter(|s| s.values()[1] == 1)
+        .cloned()
+        .collect();
+    assert!(!child.is_empty());
+    belief.track(&m, CHECK + 1, &good, Some(&child), &p, &mut rng);
+    assert_eq!(belief.states.len(), child.len() + 64);
+    assert!(belief.states.iter().all(|s| s.values()[1] == 1));
 }

@@ -13,8 +13,9 @@
 //!   beliefs after `t = 2` are the prefixes of those after `t = 5`.
 //! - **The planners track their own beliefs.** Each planner searches at every one of the `t`
 //!   steps, is told the trajectory's action and observation, and updates as in a real episode
-//!   ([`crate::planner::agent::Agent`]): POMCP from the tree child's particles, reinvigorated
-//!   by rejection when too few; OO-POMCP by the per-object Bayes update. It then searches from
+//!   ([`crate::planner::agent::Agent`]): POMCP with 1000 particles at every `n` (not the
+//!   reference's particles = simulations, so that `n` changes the search alone), from the tree
+//!   child's particles refilled to 500 by rejection (`fill_to`); OO-POMCP by the per-object Bayes update. It then searches from
 //!   that belief with the subtree it kept. The record gives how far each planner's per-object
 //!   marginals are from the exact ones (total variation).
 //! - **The bounds** are computed at each trajectory's own `b_t`
@@ -26,6 +27,9 @@
 //!   adaptive choices), so comparing them is a check of scale, not a test of a theorem.
 
 use super::joint::{class_envelope, joint_forms_at, JointForm};
+
+/// POMCP's particles in the planner-error check, whatever the simulation budget.
+const PARTICLES: usize = 1000;
 use super::validate::{bound_forms_on, quantile, Variants};
 use super::BoundTerms;
 use crate::error::{Error, Result};
@@ -468,6 +472,10 @@ pub fn run_on<D: ObjectDomain>(
                 let mut sp = SearchParams::new(Budget::Sims(n as u64));
                 sp.max_depth = Some(h + 1);
                 sp.ucb = params.ucb;
+                // A belief of its own size at every n, refilled after each real step, so that
+                // n measures the search alone (not the reference's particles = sims).
+                sp.particles = Some(PARTICLES);
+                sp.fill_to = Some(PARTICLES / 2);
                 let sp = sp.check()?;
                 let per_trial: Vec<TrialOutcome> = (0..params.trials)
                     .into_par_iter()

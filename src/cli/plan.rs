@@ -80,9 +80,17 @@ pub struct PlanArgs {
     /// subtree under the real action and observation).
     #[arg(long)]
     pub no_reuse: bool,
-    /// POMCP's initial particles.
-    #[arg(long, default_value_t = 1000, value_parser = count, allow_negative_numbers = true)]
-    pub particles: usize,
+    /// POMCP's particles [default: as many as --sims, the reference's; 1000 with --time-ms].
+    #[arg(long, value_parser = count, allow_negative_numbers = true)]
+    pub particles: Option<usize>,
+    /// POMCP's transforms (perturbed states added after each real step) [default: particles/16,
+    /// at least 1, the reference's].
+    #[arg(long, value_parser = count, allow_negative_numbers = true)]
+    pub transforms: Option<usize>,
+    /// POMCP, ours: refill the belief to N particles after each real step by rejection
+    /// sampling, then perturbations, in place of the reference's fixed transforms.
+    #[arg(long, value_name = "N", value_parser = count, allow_negative_numbers = true, conflicts_with = "transforms")]
+    pub fill_to: Option<usize>,
     /// Most real steps per episode [default: the horizon's depth].
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub steps: Option<usize>,
@@ -148,6 +156,8 @@ pub fn run(a: PlanArgs) -> Result<()> {
     search.smart_visits = a.smart_visits as u64;
     search.smart_value = a.smart_value;
     search.particles = a.particles;
+    search.transforms = a.transforms;
+    search.fill_to = a.fill_to;
     search.reuse = !a.no_reuse;
     let steps = a.steps.unwrap_or_else(|| search.depth_limit(a.gamma));
     if steps == 0 {

@@ -140,14 +140,20 @@ impl<S: Clone> Particles<S> {
         self.states[rng.random_range(0..self.states.len())].clone()
     }
 
-    /// After the real `(a, o)`:
+    /// After the real `(a, o)`, by the reference's rule (`fill_to` unset):
     /// 1. take the tree child's particles (POMCP's filtering);
-    /// 2. if fewer than `reinvigorate_to`, add posterior samples by bounded rejection:
-    ///    propagate previous particles through `a` and keep those that reproduce `o`;
-    /// 3. if there are still none (particle deprivation), fall back to the prediction that
-    ///    ignores `o`;
-    /// 4. if still short, add the domain's perturbations of existing particles (those
-    ///    consistent with `o`; rejected ones are retried a bounded number of times).
+    /// 2. if there are none (particle deprivation), draw up to
+    ///    [`SearchParams::particle_count`] posterior samples by bounded rejection: propagate
+    ///    previous particles through `a` and keep those that reproduce `o`; if still none, fall
+    ///    back to the prediction that ignores `o` (the reference stops planning here instead);
+    /// 3. add [`SearchParams::transform_count`] transforms: a previous particle propagated
+    ///    through `a`, then changed by the domain's perturbation, which keeps a change only as
+    ///    often as it reproduces `o` ([`Generative::perturb`]); at most
+    ///    [`super::TRANSFORM_ATTEMPTS`] tries per transform, as the reference.
+    ///
+    /// With `fill_to = Some(n)` (ours): the child's particles are filled up to `n` by rejection
+    /// sampling, then the fallback if none, then perturbations of the filtered particles up to
+    /// `n` (a rejected one retried at most `4 n` times).
     pub fn track<M, R>(
         &mut self,
         m: &M,
@@ -165,7 +171,11 @@ impl<S: Clone> Particles<S> {
         let previous = std::mem::take(&mut self.states);
         let mut next: Vec<S> = child.map(|c| c.to_vec()).unwrap_or_default();
         info.deprived = next.is_empty();
-        let want = p.reinvigorate_to.max(1);
+        let want = match p.fill_to {
+            Some(n) => n,
+            None if info.deprived => p.particle_count(),
+            None => 0,
+        };
         let mut tries = 0;
         while next.len() < want && tries < p.rejection_tries && !previous.is_empty() {
             tries += 1;
@@ -179,24 +189,51 @@ impl<S: Clone> Particles<S> {
             info.fallback = true;
             next = previous
                 .iter()
-                .take(want)
+                .take(want.max(1))
                 .map(|s| m.step(s, a, rng).next)
                 .collect();
             if next.is_empty() {
                 next.push(m.initial_state(rng));
             }
         }
-        // A rejected perturbation (inconsistent with `o`) is retried, up to 4 `want` times.
-        let (have, mut rejected) = (next.len(), 0);
-        while next.len() < want {
-            match m.perturb(&next[rng.random_range(0..have)], (a, o), rng) {
-                Some(s) => next.push(s),
-                None if m.can_perturb() && rejected < 4 * want => rejected += 1,
-                None => break,
+        match p.fill_to {
+            Some(want) => fill_by_perturbation(m, &mut next, want, (a, o), rng),
+            None if m.can_perturb() && !previous.is_empty() => {
+                let want = p.transform_count();
+                let (mut added, mut attempts) = (0, 0);
+                while added < want && attempts < super::TRANSFORM_ATTEMPTS * want {
+                    attempts += 1;
+                    let s = &previous[rng.random_range(0..previous.len())];
+                    let moved = m.step(s, a, rng).next;
+                    if let Some(t) = m.perturb(&moved, (a, o), rng) {
+                        next.push(t);
+                        added += 1;
+                    }
+                }
             }
+            None => {}
         }
         self.states = next;
         info
+    }
+}
+
+/// Perturbations of `next`'s states appended until it holds `want` (ours, `fill_to`); a rejected
+/// perturbation (inconsistent with `o`) is retried, up to `4 want` times.
+fn fill_by_perturbation<M: Generative, R: Rng + ?Sized>(
+    m: &M,
+    next: &mut Vec<M::State>,
+    want: usize,
+    (a, o): (ActionId, &M::Obs),
+    rng: &mut R,
+) {
+    let (have, mut rejected) = (next.len(), 0);
+    while next.len() < want {
+        match m.perturb(&next[rng.random_range(0..have)], (a, o), rng) {
+            Some(s) => next.push(s),
+            None if m.can_perturb() && rejected < 4 * want => rejected += 1,
+            None => break,
+        }
     }
 }
 

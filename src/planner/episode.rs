@@ -77,7 +77,7 @@ pub fn run_pomcp_trial<M: Generative>(
     trial: usize,
 ) -> TrialResult {
     let mut episode = Episode::new(m, params, max_steps, seed, trial);
-    let belief = Particles::initial(m, params.particles, &mut episode.rng);
+    let belief = Particles::initial(m, params.particle_count(), &mut episode.rng);
     episode.play(belief)
 }
 

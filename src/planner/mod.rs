@@ -92,7 +92,7 @@ pub trait WithBelief<M: Generative> {
 }
 
 impl PlannerKind {
-    /// Run `f` with this planner's belief at the model's prior: `params.particles` particles
+    /// Run `f` with this planner's belief at the model's prior: `params.particle_count()` particles
     /// for POMCP, the exact per-object priors for OO-POMCP.
     pub fn with_prior<M: ObjectFactored, F: WithBelief<M>>(
         self,
@@ -101,7 +101,7 @@ impl PlannerKind {
         f: F,
     ) -> F::Output {
         match self {
-            PlannerKind::Pomcp => f.run(|r| Particles::initial(m, params.particles, r)),
+            PlannerKind::Pomcp => f.run(|r| Particles::initial(m, params.particle_count(), r)),
             PlannerKind::OoPomcp => f.run(|r| Factored::initial(m, r)),
         }
     }
@@ -135,17 +135,35 @@ pub struct SearchParams {
     /// every step from a fresh tree: `false`).
     #[serde(default = "reuse_default")]
     pub reuse: bool,
-    /// POMCP: particles in the initial belief.
-    pub particles: usize,
-    /// POMCP: reinvigorate the belief up to this many particles after each step.
-    pub reinvigorate_to: usize,
+    /// POMCP: particles in the initial belief, and the target of rejection sampling after a
+    /// deprivation; `None`: the reference's, as many as simulations per step
+    /// ([`Self::particle_count`]).
+    #[serde(default)]
+    pub particles: Option<usize>,
+    /// POMCP: perturbed states added to the belief after every real step (Silver's
+    /// transforms); `None`: the reference's, a sixteenth of the particles, at least 1
+    /// ([`Self::transform_count`]).
+    #[serde(default)]
+    pub transforms: Option<usize>,
+    /// POMCP, ours (not the reference's): after the real step, fill the tree child's particles
+    /// up to this many by rejection sampling, then by perturbations, in place of the fixed
+    /// transforms. `None`: the reference's rule.
+    #[serde(default)]
+    pub fill_to: Option<usize>,
     /// POMCP: tries of rejection sampling when no particle matches the observation.
     pub rejection_tries: usize,
 }
 
+/// Tries per wanted transform before giving up (the reference's `TransformAttempts`).
+pub const TRANSFORM_ATTEMPTS: usize = 1000;
+
+/// Particles when the budget is a time and no count is given.
+pub const TIMED_PARTICLES: usize = 1000;
+
 impl SearchParams {
     /// Defaults around a budget: `c` = 1, depth by accuracy 0.01, legal tree and rollout
-    /// knowledge, a smart prior of 10 visits at value 1 (Silver's), 1000 particles. The
+    /// knowledge, a smart prior of 10 visits at value 1 (Silver's), and the reference's particle
+    /// budget (as many particles as simulations, a sixteenth of that in transforms). The
     /// discount is the model's ([`crate::model::Pomdp::discount`]).
     pub fn new(budget: Budget) -> Self {
         Self {
@@ -158,10 +176,27 @@ impl SearchParams {
             smart_visits: 10,
             smart_value: 1.0,
             reuse: true,
-            particles: 1000,
-            reinvigorate_to: 500,
+            particles: None,
+            transforms: None,
+            fill_to: None,
             rejection_tries: 20_000,
         }
+    }
+
+    /// POMCP's particle count: `particles`, else the simulations per step (the reference's
+    /// `NumStartStates`), else [`TIMED_PARTICLES`] for a time budget.
+    pub fn particle_count(&self) -> usize {
+        self.particles.unwrap_or(match self.budget {
+            Budget::Sims(n) => n as usize,
+            Budget::Time(_) => TIMED_PARTICLES,
+        })
+    }
+
+    /// POMCP's transforms per real step: `transforms`, else a sixteenth of the particle count,
+    /// at least 1 (the reference's `NumTransforms = 2^(doubles - 4)`).
+    pub fn transform_count(&self) -> usize {
+        self.transforms
+            .unwrap_or_else(|| (self.particle_count() / 16).max(1))
     }
 
     /// The depth at which a simulation with discount `gamma` stops (tree and rollout steps
@@ -203,8 +238,11 @@ impl ParamGuard for SearchParams {
                 "a finite number",
             ));
         }
-        if self.particles == 0 {
+        if self.particles == Some(0) {
             return Err(Error::range("particles", 0, "at least 1"));
+        }
+        if self.fill_to == Some(0) {
+            return Err(Error::range("fill_to", 0, "at least 1"));
         }
         Ok(())
     }
