@@ -1,6 +1,8 @@
 //! `rademacher figure`: run a figure's experiment from its definition and draw it.
 
-use crate::experiment::figures::{make, redraw, run_shard, Context, FIGURES, SHARDED};
+use crate::experiment::figures::{
+    make, redraw, run_shard, Context, FIGURES, LONG_FIGURES, SHARDED,
+};
 use anyhow::{bail, Result};
 use clap::Args;
 use std::path::PathBuf;
@@ -8,7 +10,8 @@ use std::path::PathBuf;
 /// Arguments of `rademacher figure`.
 #[derive(Debug, Args)]
 pub struct FigureArgs {
-    /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all.
+    /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all (those seven);
+    /// or fig4-rocksample (hours at full scale, never part of all).
     pub name: String,
     /// Redraw from existing result file(s) without recomputing (fig2a: sampled and/or exact).
     #[arg(long, value_name = "FILE")]
@@ -39,12 +42,19 @@ pub struct FigureArgs {
 pub fn run(a: FigureArgs) -> Result<()> {
     let names: Vec<&str> = match a.name.as_str() {
         "all" => FIGURES.to_vec(),
-        n if FIGURES.contains(&n) => vec![n],
+        n if FIGURES.contains(&n) || LONG_FIGURES.contains(&n) => vec![n],
         other => bail!(
-            "figure '{other}' is unknown: allowed {}, all",
-            FIGURES.join(", ")
+            "figure '{other}' is unknown: allowed {}, all, {}",
+            FIGURES.join(", "),
+            LONG_FIGURES.join(", ")
         ),
     };
+    if !a.from.is_empty() && LONG_FIGURES.contains(&a.name.as_str()) {
+        bail!(
+            "--from does not apply to {}: it redraws from its point records, reusing every finished one",
+            a.name
+        );
+    }
     if !a.from.is_empty() && names.len() > 1 {
         bail!("--from redraws one figure; name it instead of 'all'");
     }

@@ -21,7 +21,7 @@ use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
 
 /// Schema version of plan records.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// The domains `plan` runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]

@@ -10,6 +10,7 @@
 //!   spread over trees, on colour scales shared with the sibling figure.
 //! - [`BoundFigure`]: the bound's two terms against `n`, per `|C|`, log axes, `n*` marked.
 //! - [`ValidateFigure`]: deviation quantiles against `n` with the bound curves, a panel per `|C|`.
+//! - [`Fig4Figure`]: Figure 4 on Rock Sample, return against simulations with the reference runs.
 //! - [`PlannerErrorFigure`]: POMCP's and OO-POMCP's root error against simulations, with the bounds.
 //!
 //! ## References
@@ -17,12 +18,14 @@
 
 mod bound;
 mod fig2a;
+mod fig4;
 mod heatmap;
 mod planner_error;
 mod validate;
 
 pub use bound::BoundFigure;
 pub use fig2a::Fig2a;
+pub use fig4::Fig4Figure;
 pub use heatmap::{Heatmap, HeatmapData};
 pub use planner_error::PlannerErrorFigure;
 pub use validate::ValidateFigure;

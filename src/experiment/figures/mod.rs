@@ -9,6 +9,7 @@
 //! - `quick` runs the definition's reduced scale into `analysis/results/quick/` and
 //!   `figures/quick/`, so a preview never overwrites the full-scale results.
 
+pub mod fig4;
 mod heatmap;
 
 pub use heatmap::heatmap_data;
@@ -46,6 +47,9 @@ pub const FIGURES: [&str; 7] = [
     "validate",
     "planner-error",
 ];
+
+/// Figures that take hours and are made only by name, never by `all`.
+pub const LONG_FIGURES: [&str; 1] = [fig4::NAME];
 
 /// Where definitions, results and figures live, and how to run.
 #[derive(Debug, Clone)]
@@ -649,11 +653,13 @@ pub fn run_shard(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
             validate_record(ctx)?;
             Ok(vec![ctx.sweep_result("validate")])
         }
+        fig4::NAME => fig4::make(ctx),
         other => Err(Error::invalid(
             "--shard",
             format!(
-                "figure {other} has no sweep to shard: allowed {} (merge their shards, then run the rest unsharded)",
-                SHARDED.join(", ")
+                "figure {other} has no sweep to shard: allowed {}, {} (merge their shards, then run the rest unsharded)",
+                SHARDED.join(", "),
+                LONG_FIGURES.join(", ")
             ),
         )),
     }
@@ -686,6 +692,10 @@ pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             },
             &stem,
         ),
+        fig4::NAME => {
+            let files = fig4::make(ctx)?;
+            Ok((files[0].clone(), files[1].clone()))
+        }
         other => Err(Error::range(
             "figure",
             other,
