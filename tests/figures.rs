@@ -304,3 +304,85 @@ fn planner_error_renders_a_panel_per_step_count() {
         ],
     );
 }
+
+/// A one-series Figure 4 definition at RS(7,8), `trials` trials at `sims`, with one reference
+/// point at the first budget.
+fn fig4_def(dir: &Path, sims: &[u64], trials: usize) {
+    use rademacher::experiment::figures::fig4::{Fig4Def, Fig4Quick, Reference, Series};
+    use rademacher::experiment::plan::PlanDomain;
+    use rademacher::planner::{Knowledge, PlannerKind, Rollout};
+    let def = Fig4Def {
+        figure: "fig4-rocksample".into(),
+        description: "test".into(),
+        seed: 3,
+        trials,
+        sims: sims.to_vec(),
+        gamma: 0.95,
+        ucb: 20.0,
+        accuracy: 0.01,
+        series: vec![Series {
+            domain: PlanDomain::Rocksample,
+            size: (7, 8),
+            planner: PlannerKind::Pomcp,
+            tree: Knowledge::Legal,
+            rollout: Rollout::Legal,
+            reuse: false,
+        }],
+        reference: vec![Reference {
+            domain: PlanDomain::Rocksample,
+            size: (7, 8),
+            rollout: Rollout::Legal,
+            sims: sims[0],
+            mean: 5.0,
+            se: 0.5,
+            runs: 1000,
+        }],
+        quick: Fig4Quick {
+            trials: 1,
+            sims: vec![4],
+        },
+    };
+    std::fs::create_dir_all(dir.join("analysis")).unwrap();
+    let text = serde_json::to_string_pretty(&def).unwrap();
+    std::fs::write(dir.join("analysis/fig4-rocksample.json"), text).unwrap();
+}
+
+/// Figure 4 runs every point into its own plan record, reuses finished points, matches the
+/// reference by domain, size, rollout and budget with the combined standard error, and writes
+/// the table and the figure.
+#[test]
+fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
+    use rademacher::experiment::figures::{fig4, make};
+    let dir = tempfile::tempdir().unwrap();
+    fig4_def(dir.path(), &[8, 32], 3);
+    let c = ctx(dir.path());
+    let (png, svg) = make("fig4-rocksample", &c).unwrap();
+    check(
+        &png,
+        &svg,
+        (620, 620 + 40 + 26 * 2),
+        &["RS(7,8)", "simulations per step"],
+    );
+    let results = c.analysis.join("results");
+    let rec = fig4::load_record(&results.join("fig4-rocksample.json")).unwrap();
+    assert!(rec.complete);
+    assert_eq!(rec.points.len(), 2);
+    let p = &rec.points[0];
+    assert_eq!((p.sims, p.trials_done), (8, 3));
+    let want = (p.mean - 5.0) / (p.se * p.se + 0.25f64).sqrt();
+    assert!((p.z_vs_reference.unwrap() - want).abs() < 1e-12);
+    assert_eq!(rec.points[1].z_vs_reference, None);
+    let table = std::fs::read_to_string(results.join("fig4-rocksample.md")).unwrap();
+    assert_eq!(table.lines().count(), 4, "{table}");
+    assert!(table.contains("5.00 ± 0.50"), "{table}");
+    // A second run reuses both points: their records are untouched.
+    let point = results.join("fig4-rocksample/rs7-8-pomcp-legal-noreuse-8.json");
+    let before = std::fs::read(&point).unwrap();
+    make("fig4-rocksample", &c).unwrap();
+    assert_eq!(std::fs::read(&point).unwrap(), before);
+    // A changed definition (five trials) reruns the points.
+    fig4_def(dir.path(), &[8, 32], 5);
+    make("fig4-rocksample", &c).unwrap();
+    let rec = fig4::load_record(&results.join("fig4-rocksample.json")).unwrap();
+    assert_eq!(rec.points[0].trials_done, 5);
+}
