@@ -48,6 +48,21 @@ impl<M: Generative> Generative for Counting<'_, M> {
     fn legal_actions(&self, s: &M::State, out: &mut Vec<ActionId>) {
         self.0.legal_actions(s, out)
     }
+    fn initial_knowledge(&self, out: &mut Vec<i32>) {
+        self.0.initial_knowledge(out)
+    }
+    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &M::Obs, next: &M::State) {
+        self.0.update_knowledge(k, a, o, next)
+    }
+    fn preferred_actions(
+        &self,
+        k: &[i32],
+        s: &M::State,
+        legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        self.0.preferred_actions(k, s, legal, out)
+    }
 }
 
 fn params() -> Checked<SearchParams> {
@@ -129,6 +144,59 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
     g.finish();
 }
 
+/// Issue 9's speed settings: RS(11,11), POMCP, 1024 simulations, depth 90 (accuracy 0.01),
+/// c = 20, the reference's particle budget, legal and smart (preferred) rollouts, from the
+/// initial belief with a fresh tree; beside the same number of bare model steps, so that the
+/// share spent in the model is the ratio of the medians.
+fn reference_settings(c: &mut Criterion) {
+    use rademacher::planner::Rollout;
+    let m = RockSample::new(11, 11, false, 0).unwrap().joint_model();
+    let mut g = c.benchmark_group("reference-settings");
+    g.sample_size(20);
+    for rollout in [Rollout::Legal, Rollout::Smart] {
+        let mut p = SearchParams::new(Budget::Sims(1024));
+        p.ucb = 20.0;
+        p.rollout = rollout;
+        let p = p.check().expect("valid search parameters");
+        let mut rng = stream(1, Purpose::Planner, &[]);
+        let parts = Particles::initial(&m, p.particle_count(), &mut rng);
+        let mut k = Vec::new();
+        m.initial_knowledge(&mut k);
+        g.bench_function(format!("RS(11,11) POMCP {rollout:?}, 1024 sims"), |b| {
+            b.iter(|| {
+                let mut tree = Tree::new();
+                black_box(search(
+                    &m,
+                    &mut tree,
+                    &p,
+                    true,
+                    |r| parts.sample(r),
+                    &k,
+                    &mut rng,
+                ))
+            })
+        });
+        let counting = Counting(&m, AtomicU64::new(0));
+        let mut tree = Tree::new();
+        search(
+            &counting,
+            &mut tree,
+            &p,
+            true,
+            |r| parts.sample(r),
+            &k,
+            &mut rng,
+        );
+        let steps = counting.1.load(Ordering::Relaxed);
+        eprintln!("RS(11,11) {rollout:?}: one 1024-simulation search makes {steps} model steps");
+        g.bench_function(
+            format!("RS(11,11) {rollout:?}: {steps} bare model steps"),
+            |b| b.iter(|| black_box(bare_steps(&m, steps, &mut rng))),
+        );
+    }
+    g.finish();
+}
+
 fn planners(c: &mut Criterion) {
     bench_domain(c, "Tiger", &Tiger::default());
     bench_domain(
@@ -141,6 +209,6 @@ fn planners(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();
-    targets = planners
+    targets = planners, reference_settings
 }
 criterion_main!(benches);
