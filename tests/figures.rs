@@ -386,3 +386,34 @@ fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
     let rec = fig4::load_record(&results.join("fig4-rocksample.json")).unwrap();
     assert_eq!(rec.points[0].trials_done, 5);
 }
+
+/// The README's Rock Sample planner table is the one `figure fig4-rocksample` writes from the
+/// committed point records and definition: redrawn from them in a scratch folder, it is the same
+/// text, and the README holds it verbatim.
+#[test]
+fn readme_planner_table_is_regenerated_from_the_committed_records() {
+    use rademacher::experiment::figures::fig4;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let committed = root.join("analysis/results/fig4-rocksample.md");
+    let dir = tempfile::tempdir().unwrap();
+    let c = ctx(dir.path());
+    let results = c.analysis.join("results").join("fig4-rocksample");
+    std::fs::create_dir_all(&results).unwrap();
+    std::fs::copy(
+        root.join("analysis/fig4-rocksample.json"),
+        c.analysis.join("fig4-rocksample.json"),
+    )
+    .unwrap();
+    for f in std::fs::read_dir(root.join("analysis/results/fig4-rocksample")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, results.join(f.file_name().unwrap())).unwrap();
+    }
+    fig4::redraw(&c).unwrap();
+    let table = std::fs::read_to_string(c.analysis.join("results/fig4-rocksample.md")).unwrap();
+    assert_eq!(table, std::fs::read_to_string(committed).unwrap());
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    assert!(
+        readme.contains(&table),
+        "README.md does not hold the table of analysis/results/fig4-rocksample.md"
+    );
+}

@@ -5,7 +5,7 @@ use rademacher::domains::rock_sample::{Robot, RockSample, CHECK, EAST, NORTH, SA
 use rademacher::domains::tiger::Tiger;
 use rademacher::model::check::{check_model, CheckConfig};
 use rademacher::model::object::{ObjectDomain, ObjectModel};
-use rademacher::model::{Explicit, Generative, ObjectFactored};
+use rademacher::model::{Explicit, Generative, ObjectFactored, Pomdp};
 use rademacher::params::ParamGuard;
 use rademacher::planner::belief::Factored;
 use rademacher::planner::episode::run_trials;
@@ -171,30 +171,30 @@ fn pomcp_survives_particle_deprivation() {
     assert_eq!(oo.iter().map(|t| t.deprivations).sum::<usize>(), 0);
 }
 
-/// Tiger: the exact optimum from the uniform belief is 19.37 (infinite horizon, gamma 0.95); both
-/// planners, at 1000 simulations and a horizon of 3, score far above always listening (-19.9)
-/// and the optimum lies within 4 standard errors of their mean or below it.
+/// Tiger: the exact optimum from the uniform belief is 19.37 (infinite horizon, gamma 0.95). At
+/// the default horizon (depth 90 by accuracy 0.01), UCB c = the reward range (110), Listen
+/// rollouts and 8000 simulations, both planners' mean discounted return over 60 episodes of 90
+/// steps lies within 2 standard errors of it. (At 1000 simulations neither does: see the
+/// README.)
 #[test]
-fn tiger_planners_against_the_optimum() {
+fn tiger_planners_reach_the_optimum_at_the_default_horizon() {
+    use rademacher::planner::Rollout;
     let t = Tiger::default();
     let v = t.optimal_value(None, 1000);
     assert!((v - 19.3714).abs() < 1e-3, "{v}");
-    let v100 = t.optimal_value(Some(100), 1000);
+    let mut p = SearchParams::new(Budget::Sims(8000));
+    p.ucb = 110.0;
+    p.rollout = Rollout::Smart;
+    let p = p.check().unwrap();
+    let steps = p.depth_limit(t.discount());
+    assert_eq!(steps, 90);
     for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
-        let trials = run_trials(
-            &t,
-            kind,
-            &params(1000, 3, 110.0).check().unwrap(),
-            100,
-            60,
-            5,
-        )
-        .unwrap();
+        let trials = run_trials(&t, kind, &p, steps, 60, 5).unwrap();
         let (mean, se) = mean_se(trials.iter().map(|x| x.discounted_return));
-        assert!(mean > 0.0, "{kind:?}: {mean} ± {se}");
+        eprintln!("Tiger {kind:?}, 8000 sims: {mean:.2} ± {se:.2} (optimum {v:.2})");
         assert!(
-            mean <= v100 + 4.0 * se,
-            "{kind:?} beats the optimum: {mean} ± {se} vs {v100}"
+            (mean - v).abs() <= 2.0 * se,
+            "{kind:?}: {mean:.2} ± {se:.2} is not within 2 SE of the optimum {v:.2}"
         );
     }
 }

@@ -465,7 +465,9 @@ impl ObjectDomain for RockSample {
                 out.push(CHECK);
             }
         } else {
-            out.extend((0..n).filter(|&i| open(i)).map(|i| CHECK + i));
+            for i in (0..n).filter(|&i| open(i)) {
+                out.push(CHECK + i);
+            }
         }
     }
     /// Per rock `i`, `k[3i..3i+3]`: good minus bad readings, readings, and certain (read at
@@ -502,17 +504,17 @@ impl ObjectDomain for RockSample {
         if !any {
             return out.push(EAST);
         }
-        let moves = [(n, NORTH), (e, EAST), (s, SOUTH), (w, WEST)].into_iter();
-        out.extend(
-            moves
-                .filter(|&(go, a)| go && legal.contains(&a))
-                .map(|(_, a)| a),
-        );
-        let uncertain = |i: &usize| rock(*i)[0].abs() < 2 && rock(*i)[1] < 5 && rock(*i)[2] == 0;
-        let checks = open().filter(uncertain).map(|i| CHECK + i);
-        match self.joint {
-            true => out.extend(checks.take(1).map(|_| CHECK)),
-            false => out.extend(checks),
+        for (go, a) in [(n, NORTH), (e, EAST), (s, SOUTH), (w, WEST)] {
+            if go && legal.contains(&a) {
+                out.push(a);
+            }
+        }
+        let uncertain = |i: usize| rock(i)[0].abs() < 2 && rock(i)[1] < 5 && rock(i)[2] == 0;
+        for i in open().filter(|&i| uncertain(i)) {
+            if self.joint {
+                return out.push(CHECK);
+            }
+            out.push(CHECK + i);
         }
     }
     fn can_perturb(&self) -> bool {
