@@ -1,9 +1,10 @@
-//! `rademacher plan`: POMCP or OO-POMCP on Tiger, Rock Sample or Joint Rock Sample.
+//! `rademacher plan`: POMCP or OO-POMCP on Tiger, Rock Sample, Joint Rock Sample or CDAP.
 
 use super::args::{count, number, seed};
+use crate::domains::cdap::Cdap;
 use crate::domains::rock_sample::RockSample;
 use crate::domains::tiger::Tiger;
-use crate::experiment::plan::{load_record, run as run_plan, PlanDomain, PlanParams};
+use crate::experiment::plan::{load_record, run as run_plan, CdapSpec, PlanDomain, PlanParams};
 use crate::experiment::runner::RunOptions;
 use crate::model::Explicit;
 use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
@@ -40,6 +41,15 @@ pub struct PlanArgs {
     /// Rock Sample's grid side and rock count, `m,n` [default: 11,11].
     #[arg(long, value_name = "M,N")]
     pub size: Option<String>,
+    /// CDAP's pedestrians, 1..=15.
+    #[arg(long, default_value_t = 4, value_parser = count, allow_negative_numbers = true)]
+    pub pedestrians: usize,
+    /// CDAP's sensor noise at the car (standard deviation in cells), > 0.
+    #[arg(long, default_value_t = 0.5, value_parser = number, allow_negative_numbers = true)]
+    pub noise_base: f64,
+    /// CDAP's sensor noise growth per column of distance, >= 0.
+    #[arg(long, default_value_t = 0.1, value_parser = number, allow_negative_numbers = true)]
+    pub noise_slope: f64,
     /// The planner.
     #[arg(long, value_enum)]
     pub planner: PlannerArg,
@@ -140,6 +150,15 @@ pub fn run(a: PlanArgs) -> Result<()> {
             let (lo, hi) = Tiger::default().reward_bounds();
             (None, hi - lo)
         }
+        PlanDomain::Cdap => {
+            if a.size.is_some() {
+                bail!("--size applies to rocksample and joint-rocksample, not cdap");
+            }
+            let (lo, hi) = Cdap::new(a.pedestrians, a.noise_base, a.noise_slope)?
+                .joint_model()
+                .reward_bounds();
+            (None, hi - lo)
+        }
         PlanDomain::Rocksample | PlanDomain::JointRocksample => {
             let (m, n) = parse_size(a.size.as_deref().unwrap_or("11,11"))?;
             let rs = RockSample::new(m, n, a.domain == PlanDomain::JointRocksample, a.seed)?;
@@ -166,6 +185,11 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let params = PlanParams {
         domain: a.domain,
         size,
+        cdap: (a.domain == PlanDomain::Cdap).then_some(CdapSpec {
+            pedestrians: a.pedestrians,
+            noise_base: a.noise_base,
+            noise_slope: a.noise_slope,
+        }),
         gamma: a.gamma,
         planner: kind,
         search,

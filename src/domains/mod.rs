@@ -6,7 +6,9 @@
 //! - [`line_sense`]: the Appendix B toy OO-POMDP behind the paper's Figure 2.
 //! - [`tiger`]: the Tiger problem, for tests and a micro-benchmark.
 //! - [`rock_sample`]: Rock Sample RS(m, n) and Joint Rock Sample (the paper's Figure 4).
+//! - [`cdap`]: Car Driving Among Pedestrians (the paper's Figure 4).
 
+pub mod cdap;
 pub mod line_sense;
 pub mod rock_sample;
 pub mod tiger;

@@ -8,6 +8,7 @@
 //! measurements: they differ between any two runs, sharded or not; every other field is
 //! bit-identical for a seed.
 
+use crate::domains::cdap::Cdap;
 use crate::domains::rock_sample::RockSample;
 use crate::domains::tiger::Tiger;
 use crate::error::{check_half_open, Error, Result};
@@ -33,6 +34,20 @@ pub enum PlanDomain {
     Rocksample,
     /// Joint Rock Sample: one check reads every rock.
     JointRocksample,
+    /// Car Driving Among Pedestrians.
+    Cdap,
+}
+
+/// CDAP's settings in a plan run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CdapSpec {
+    /// Pedestrians, 1..=15.
+    pub pedestrians: usize,
+    /// Sensor noise at the car's column (standard deviation in cells), > 0.
+    pub noise_base: f64,
+    /// Its growth per column of distance, >= 0.
+    pub noise_slope: f64,
 }
 
 /// Everything that defines a plan run (besides the seed, which also lays out Rock Sample).
@@ -43,6 +58,9 @@ pub struct PlanParams {
     pub domain: PlanDomain,
     /// Rock Sample's grid side and rocks.
     pub size: Option<(usize, usize)>,
+    /// CDAP's pedestrians and sensor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cdap: Option<CdapSpec>,
     /// The domain's discount `gamma`, in `[0, 1)` (the search discounts with the model's).
     pub gamma: f64,
     /// The planner.
@@ -124,6 +142,7 @@ pub fn summarize(trials: &[TrialResult]) -> Option<PlanSummary> {
 enum Built {
     Tiger(Tiger),
     RockSample(Box<crate::model::object::ObjectModel<RockSample>>),
+    Cdap(Box<crate::model::object::ObjectModel<Cdap>>),
 }
 
 /// A plan run as an [`Experiment`]: one unit per trial.
@@ -147,17 +166,25 @@ impl PlanRun {
             return Err(Error::range("trials", 0, "at least 1"));
         }
         let gamma = params.gamma;
+        let not_rs = || Error::invalid("size", "applies to rocksample and joint-rocksample only");
+        if params.cdap.is_some() != (params.domain == PlanDomain::Cdap) {
+            return Err(Error::invalid(
+                "pedestrians",
+                "apply to cdap only, and cdap needs them",
+            ));
+        }
         let model = match (params.domain, params.size) {
             (PlanDomain::Tiger, None) => Built::Tiger(Tiger {
                 gamma,
                 ..Tiger::default()
             }),
-            (PlanDomain::Tiger, Some(_)) => {
-                return Err(Error::invalid(
-                    "size",
-                    "applies to rocksample and joint-rocksample, not tiger",
-                ))
+            (PlanDomain::Cdap, None) => {
+                let c = params.cdap.expect("checked above");
+                let mut d = Cdap::new(c.pedestrians, c.noise_base, c.noise_slope)?;
+                d.set_gamma(gamma)?;
+                Built::Cdap(Box::new(d.joint_model()))
             }
+            (PlanDomain::Tiger | PlanDomain::Cdap, Some(_)) => return Err(not_rs()),
             (d, size) => {
                 let (m, n) = size.ok_or_else(|| Error::invalid("size", "Rock Sample needs M,N"))?;
                 let mut rs = RockSample::new(m, n, d == PlanDomain::JointRocksample, seed)?;
@@ -200,6 +227,7 @@ impl Experiment for PlanRun {
         Ok(match &self.model {
             Built::Tiger(m) => self.trial(m, u),
             Built::RockSample(m) => self.trial(&**m, u),
+            Built::Cdap(m) => self.trial(&**m, u),
         })
     }
     fn position(&self, t: &TrialResult) -> Option<usize> {

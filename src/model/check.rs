@@ -5,6 +5,10 @@
 //! - the initial distribution sums to 1;
 //! - sampled `(s', o)` frequencies agree with `T(s'|s,a) O(o|s',a)`, and the sampled mean
 //!   reward agrees with [`Explicit::expected_reward`], each within `z` standard errors;
+//! - cells expected fewer than [`MIN_EXPECTED`] times (5, the chi-square convention) are pooled
+//!   into one per `(s, a)`, compared by the normal approximation when the pool is large enough,
+//!   else by its exact binomial tails (a large observation space has many cells of 1e-6, where
+//!   one hit would otherwise read as hundreds of standard errors);
 //! - every sampled `(s', o)` has positive stated probability, and every sampled reward lies in
 //!   [`Explicit::reward_bounds`].
 //!
@@ -18,7 +22,7 @@
 use super::{Explicit, Generative};
 use crate::error::{Error, Result};
 use rand::{Rng, RngExt};
-use statrs::distribution::{ContinuousCDF, Normal};
+use statrs::distribution::{Binomial, ContinuousCDF, DiscreteCDF, Normal};
 use std::collections::HashMap;
 
 /// Settings of a model check.
@@ -183,9 +187,17 @@ where
                     ));
                 }
             }
+            // Cells expected fewer than MIN_EXPECTED times are pooled (the normal approximation
+            // fails there: one hit of a 1e-6 cell is hundreds of "standard errors").
+            let (mut rare_p, mut rare_c) = (0.0, 0usize);
             for (key, p) in &joint {
-                let c = counts.get(key).copied().unwrap_or(0) as f64;
-                let freq = c / n as f64;
+                let c = counts.get(key).copied().unwrap_or(0);
+                if p * (n as f64) < MIN_EXPECTED {
+                    rare_p += p;
+                    rare_c += c;
+                    continue;
+                }
+                let freq = c as f64 / n as f64;
                 let se = (p * (1.0 - p) / n as f64).sqrt();
                 compare(
                     &mut report,
@@ -193,6 +205,16 @@ where
                     freq - p,
                     se,
                     &format!("P({key:?} | {s:?}, {a})"),
+                );
+            }
+            if rare_p > 0.0 {
+                let what = format!("P(cells expected < {MIN_EXPECTED} times | {s:?}, {a})");
+                compare_pool(
+                    &mut report,
+                    (z, cfg.alpha / (2.0 * family)),
+                    (rare_c, n),
+                    rare_p,
+                    &what,
                 );
             }
             let mean = sum / n as f64;
@@ -209,6 +231,35 @@ where
         }
     }
     Ok(report)
+}
+
+/// Expected count below which a cell is pooled with the other rare cells of its pair.
+pub const MIN_EXPECTED: f64 = 5.0;
+
+/// The pooled rare cells: a normal comparison when the pool itself is expected at least
+/// [`MIN_EXPECTED`] times, else the exact binomial tails against the per-comparison level.
+fn compare_pool(
+    report: &mut CheckReport,
+    (z, level): (f64, f64),
+    (c, n): (usize, usize),
+    p: f64,
+    what: &str,
+) {
+    let p = p.min(1.0);
+    if p * n as f64 >= MIN_EXPECTED {
+        let se = (p * (1.0 - p) / n as f64).sqrt();
+        return compare(report, z, c as f64 / n as f64 - p, se, what);
+    }
+    report.comparisons += 1;
+    let b = Binomial::new(p, n as u64).expect("a probability in [0, 1]");
+    let upper = if c == 0 { 1.0 } else { b.sf(c as u64 - 1) };
+    let lower = b.cdf(c as u64);
+    if upper.min(lower) < level {
+        report.failures.push(format!(
+            "{what}: {c} of {n} draws against probability {p:.3e} (binomial tail {:.2e} < {level:.2e})",
+            upper.min(lower)
+        ));
+    }
 }
 
 fn note_sum(report: &mut CheckReport, what: &str, total: f64, tol: f64) {

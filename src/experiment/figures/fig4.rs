@@ -261,6 +261,7 @@ pub fn point_params(def: &Fig4Def, s: &Series, sims: u64, trials: usize) -> Plan
     PlanParams {
         domain: s.domain,
         size: Some(s.size),
+        cdap: None,
         gamma: def.gamma,
         planner: s.planner,
         steps: search.depth_limit(def.gamma),

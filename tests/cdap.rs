@@ -1,0 +1,294 @@
+//! Car Driving Among Pedestrians: the model checker, the factored update against the joint
+//! Bayes filter, the edge dynamics, collisions on a two-cell move, bad input, and both planners.
+
+use rademacher::domains::cdap::{
+    pedestrian_parts, pedestrian_step, pedestrian_value, Car, Cdap, CdapState, LANE, ONE_STEP,
+    ROWS, STAY, TWO_STEP,
+};
+use rademacher::model::check::{check_model, CheckConfig};
+use rademacher::model::object::{
+    Factorisation, ObjState, ObjectDomain, ObjectModel, ProductModel, RewardScale,
+};
+use rademacher::model::partition::Partition;
+use rademacher::model::{Explicit, Factored as _, Generative, ObjectFactored};
+use rademacher::params::ParamGuard;
+use rademacher::planner::belief::Factored;
+use rademacher::planner::episode::run_trials;
+use rademacher::planner::{Budget, PlannerKind, SearchParams};
+use rademacher::rng::{stream, Purpose};
+use rand::RngExt;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+fn cdap(n: usize) -> ObjectModel<Cdap> {
+    Cdap::standard(n).unwrap().joint_model()
+}
+
+fn cfg() -> CheckConfig {
+    CheckConfig {
+        probe_states: 6,
+        max_walk: 8,
+        samples_per_pair: 4000,
+        ..CheckConfig::default()
+    }
+}
+
+#[test]
+fn joint_factor_and_product_models_pass_the_model_checker() {
+    for n in [1, 2] {
+        let r = check_model(
+            &cdap(n),
+            &cfg(),
+            &mut stream(1, Purpose::Validation, &[n as u64]),
+        )
+        .unwrap();
+        assert!(
+            r.passed(),
+            "{n} pedestrians: {:?}",
+            &r.failures[..r.failures.len().min(3)]
+        );
+        assert!(r.comparisons > 20, "only {} comparisons", r.comparisons);
+    }
+    let d = Arc::new(Cdap::standard(2).unwrap());
+    let fm =
+        Factorisation::new(d, &Partition::canonical(2, 2).unwrap(), RewardScale::Split).unwrap();
+    for (i, f) in fm.factors().iter().enumerate() {
+        let r = check_model(f, &cfg(), &mut stream(2, Purpose::Validation, &[i as u64])).unwrap();
+        assert!(
+            r.passed(),
+            "factor {i}: {:?}",
+            &r.failures[..r.failures.len().min(3)]
+        );
+    }
+    let p = ProductModel::new(&fm);
+    let r = check_model(&p, &cfg(), &mut stream(3, Purpose::Validation, &[])).unwrap();
+    assert!(
+        r.passed(),
+        "product: {:?}",
+        &r.failures[..r.failures.len().min(3)]
+    );
+}
+
+/// OO-POMCP's per-pedestrian update equals the joint Bayes update over all 30^2 pedestrian
+/// configurations, along random episodes.
+#[test]
+fn factored_update_equals_joint_bayes_with_two_pedestrians() {
+    let m = cdap(2);
+    for episode in 0..3u64 {
+        let mut rng = stream(4, Purpose::Validation, &[episode]);
+        let mut belief = Vec::new();
+        m.initial_distribution(&mut belief);
+        let mut fact = Factored::initial(&m, &mut rng);
+        let mut truth = m.initial_state(&mut rng);
+        let (mut trans, mut obs) = (Vec::new(), Vec::new());
+        while !m.is_terminal(&truth) {
+            let a = rng.random_range(0..3);
+            let step = m.step(&truth, a, &mut rng);
+            // Two pedestrian values can step to the same one (a bounce), so states are merged.
+            let mut next: BTreeMap<CdapState, f64> = BTreeMap::new();
+            for (s, p) in &belief {
+                m.transitions(s, a, &mut trans);
+                for (s2, pt) in &trans {
+                    m.observations(a, s2, &mut obs);
+                    let po = obs.iter().find(|x| x.0 == step.obs).map_or(0.0, |x| x.1);
+                    *next.entry(*s2).or_insert(0.0) += p * pt * po;
+                }
+            }
+            let z: f64 = next.iter().map(|x| x.1).sum();
+            assert!(z > 0.0, "the real reading has probability 0");
+            belief = next
+                .into_iter()
+                .map(|(s, p)| (s, p / z))
+                .collect::<Vec<_>>();
+            fact.track(&m, a, &step.obs);
+            truth = step.next;
+            for (s, p) in &belief {
+                let q: f64 = (0..2)
+                    .map(|j| fact.marginals[j][m.object_value(s, j)])
+                    .product();
+                assert!((p - q).abs() < 1e-12, "{p} vs {q} at {s:?}");
+            }
+        }
+    }
+}
+
+/// Pedestrians bounce at the top and bottom edges, keep their column, and never leave the grid.
+#[test]
+fn pedestrians_bounce_at_the_edges() {
+    assert_eq!(
+        pedestrian_step(pedestrian_value(4, 1, true)),
+        pedestrian_value(3, 1, false)
+    );
+    assert_eq!(
+        pedestrian_step(pedestrian_value(0, 2, false)),
+        pedestrian_value(1, 2, true)
+    );
+    assert_eq!(
+        pedestrian_step(pedestrian_value(2, 0, true)),
+        pedestrian_value(3, 0, true)
+    );
+    for v in 0..30u8 {
+        let (row, col, _) = pedestrian_parts(v);
+        let (row2, col2, _) = pedestrian_parts(pedestrian_step(v));
+        assert!(row2 < ROWS && col2 == col && row.abs_diff(row2) == 1, "{v}");
+    }
+}
+
+/// A step covers every cell from the car's column before to after it: a two-cell move hits a
+/// pedestrian arriving in the lane on the skipped cell, at the start or at the end, and not one
+/// beyond it or one leaving the lane.
+#[test]
+fn collisions_on_a_two_cell_move() {
+    let d = Cdap::standard(1).unwrap();
+    let x0 = d.strip(0); // the strip's first column
+    let car = |col: usize| Car {
+        col: col as u8,
+        done: false,
+    };
+    // The pedestrian walks up from row 1 into the lane, in the strip's first column.
+    let arriving = pedestrian_value(LANE - 1, 0, true);
+    let r = |c: usize, a| d.group_reward(&car(c), a, &[0], &[arriving]);
+    assert_eq!(r(x0 - 1, TWO_STEP), -100.0, "the skipped cell");
+    assert_eq!(r(x0, TWO_STEP), -100.0, "the start cell");
+    assert_eq!(r(x0 - 2, TWO_STEP), -100.0, "the end cell");
+    assert_eq!(r(x0 - 3, TWO_STEP), 0.0, "one cell short");
+    assert_eq!(r(x0 + 1, STAY), 0.0, "behind the car");
+    assert_eq!(r(x0, STAY), -100.0, "walking into a car that stays");
+    assert_eq!(r(x0 - 1, ONE_STEP), -100.0);
+    // A pedestrian in the lane walking out of it is not hit.
+    let leaving = pedestrian_value(LANE, 0, true);
+    assert_eq!(
+        d.group_reward(&car(x0 - 1), TWO_STEP, &[0], &[leaving]),
+        0.0
+    );
+    // The goal ends the episode; the car stops there.
+    let k = d.known_step(&car(23), TWO_STEP);
+    assert!(k.done && k.col == 24);
+    assert_eq!(d.shared_reward(&car(23), TWO_STEP), 99.0);
+    assert!(d.is_terminal(&k));
+}
+
+/// The sensor is noisier farther from the car.
+#[test]
+fn readings_are_noisier_with_distance() {
+    let d = Cdap::standard(1).unwrap();
+    let x0 = d.strip(0);
+    let v = pedestrian_value(2, 0, true);
+    let correct = |col: usize| {
+        let c = Car {
+            col: col as u8,
+            done: false,
+        };
+        d.object_likelihood(&c, STAY, &((2 * 3) as u64), 0, v)
+    };
+    assert!(correct(x0) > correct(x0 - 1), "one column away is noisier");
+    assert!(
+        correct(x0) > 0.5 && correct(x0) > correct(24) + 0.3,
+        "{}",
+        correct(x0)
+    );
+    let s = ObjState::new(d.initial_known(), &[v]);
+    let mut obs = Vec::new();
+    d.observations(s.known(), STAY, &[0], s.values(), &mut obs);
+    assert_eq!(obs.len(), 15);
+    assert!((obs.iter().map(|x| x.1).sum::<f64>() - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn bad_settings_are_refused() {
+    for (n, base, slope, needle) in [
+        (0, 0.5, 0.1, "pedestrians = 0"),
+        (16, 0.5, 0.1, "1..=15"),
+        (3, 0.0, 0.1, "noise base"),
+        (3, f64::NAN, 0.1, "noise base"),
+        (3, 0.5, -0.1, "noise slope"),
+    ] {
+        let e = Cdap::new(n, base, slope).unwrap_err().to_string();
+        assert!(e.contains(needle), "{e}");
+        assert_eq!(e.lines().count(), 1);
+    }
+}
+
+/// Both planners drive to the goal on 4 pedestrians; OO-POMCP's exact belief is never deprived.
+#[test]
+fn both_planners_reach_the_goal() {
+    let m = cdap(4);
+    let mut p = SearchParams::new(Budget::Sims(200));
+    p.ucb = 200.0;
+    let p = p.check().unwrap();
+    for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
+        let t = run_trials(&m, kind, &p, 90, 6, 2).unwrap();
+        assert!(
+            t.iter().all(|x| x.steps < 90),
+            "{kind:?}: an episode did not reach the goal"
+        );
+        if kind == PlannerKind::OoPomcp {
+            assert_eq!(t.iter().map(|x| x.deprivations).sum::<usize>(), 0);
+        }
+    }
+}
+
+/// A model that states one sensor and samples from another.
+struct Mismatch(ObjectModel<Cdap>, ObjectModel<Cdap>);
+
+impl rademacher::model::Pomdp for Mismatch {
+    type State = CdapState;
+    type Obs = u64;
+    fn num_actions(&self) -> usize {
+        3
+    }
+    fn discount(&self) -> f64 {
+        0.95
+    }
+}
+
+impl Explicit for Mismatch {
+    fn expected_reward(&self, s: &CdapState, a: usize) -> f64 {
+        self.0.expected_reward(s, a)
+    }
+    fn transitions(&self, s: &CdapState, a: usize, out: &mut Vec<(CdapState, f64)>) {
+        self.0.transitions(s, a, out)
+    }
+    fn observations(&self, a: usize, next: &CdapState, out: &mut Vec<(u64, f64)>) {
+        self.0.observations(a, next, out)
+    }
+    fn observation_space(&self, a: usize) -> Vec<u64> {
+        self.0.observation_space(a)
+    }
+    fn initial_distribution(&self, out: &mut Vec<(CdapState, f64)>) {
+        self.0.initial_distribution(out)
+    }
+    fn reward_bounds(&self) -> (f64, f64) {
+        self.0.reward_bounds()
+    }
+}
+
+impl Generative for Mismatch {
+    fn initial_state<R: rand::Rng + ?Sized>(&self, rng: &mut R) -> CdapState {
+        self.1.initial_state(rng)
+    }
+    fn step<R: rand::Rng + ?Sized>(
+        &self,
+        s: &CdapState,
+        a: usize,
+        rng: &mut R,
+    ) -> rademacher::model::Step<CdapState, u64> {
+        self.1.step(s, a, rng)
+    }
+    fn is_terminal(&self, s: &CdapState) -> bool {
+        self.1.is_terminal(s)
+    }
+}
+
+/// The checker, with its pooling of rare cells, still catches a sensor 40% noisier than stated
+/// (and passes the stated sensor against itself, with its 225 readings of which most are rare).
+#[test]
+fn model_checker_catches_a_noisier_sensor() {
+    let stated = || Cdap::new(2, 0.5, 0.1).unwrap().joint_model();
+    let wrong = Mismatch(stated(), Cdap::new(2, 0.7, 0.14).unwrap().joint_model());
+    let r = check_model(&wrong, &cfg(), &mut stream(5, Purpose::Validation, &[])).unwrap();
+    assert!(!r.passed(), "a noisier sensor passed");
+    let right = Mismatch(stated(), stated());
+    let r = check_model(&right, &cfg(), &mut stream(5, Purpose::Validation, &[])).unwrap();
+    assert!(r.passed(), "{:?}", &r.failures[..r.failures.len().min(3)]);
+}
