@@ -320,9 +320,11 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize) {
         gamma: 0.95,
         ucb: 20.0,
         accuracy: 0.01,
+        pedestrians: vec![],
+        noise: None,
         series: vec![Series {
             domain: PlanDomain::Rocksample,
-            size: (7, 8),
+            size: Some((7, 8)),
             planner: PlannerKind::Pomcp,
             tree: Knowledge::Legal,
             rollout: Rollout::Legal,
@@ -340,6 +342,7 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize) {
         quick: Fig4Quick {
             trials: 1,
             sims: vec![4],
+            pedestrians: vec![],
         },
     };
     std::fs::create_dir_all(dir.join("analysis")).unwrap();
@@ -364,7 +367,7 @@ fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
         &["RS(7,8)", "simulations per step"],
     );
     let results = c.analysis.join("results");
-    let rec = fig4::load_record(&results.join("fig4-rocksample.json")).unwrap();
+    let rec = fig4::load_record(fig4::NAME, &results.join("fig4-rocksample.json")).unwrap();
     assert!(rec.complete);
     assert_eq!(rec.points.len(), 2);
     let p = &rec.points[0];
@@ -383,7 +386,7 @@ fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
     // A changed definition (five trials) reruns the points.
     fig4_def(dir.path(), &[8, 32], 5);
     make("fig4-rocksample", &c).unwrap();
-    let rec = fig4::load_record(&results.join("fig4-rocksample.json")).unwrap();
+    let rec = fig4::load_record(fig4::NAME, &results.join("fig4-rocksample.json")).unwrap();
     assert_eq!(rec.points[0].trials_done, 5);
 }
 
@@ -408,7 +411,7 @@ fn readme_planner_table_is_regenerated_from_the_committed_records() {
         let f = f.unwrap().path();
         std::fs::copy(&f, results.join(f.file_name().unwrap())).unwrap();
     }
-    fig4::redraw(&c).unwrap();
+    fig4::redraw(fig4::NAME, &c).unwrap();
     let table = std::fs::read_to_string(c.analysis.join("results/fig4-rocksample.md")).unwrap();
     assert_eq!(table, std::fs::read_to_string(committed).unwrap());
     let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
@@ -416,4 +419,37 @@ fn readme_planner_table_is_regenerated_from_the_committed_records() {
         readme.contains(&table),
         "README.md does not hold the table of analysis/results/fig4-rocksample.md"
     );
+}
+
+/// The committed definitions of both Figure 4 sweeps run at their `--quick` scale, and their
+/// figures draw: CDAP's with a panel per budget.
+#[test]
+fn committed_fig4_definitions_run_at_quick_scale() {
+    use rademacher::experiment::figures::{fig4, make};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let mut c = ctx(dir.path());
+    c.quick = true;
+    std::fs::create_dir_all(&c.analysis).unwrap();
+    for name in fig4::SWEEPS {
+        let def = format!("{name}.json");
+        std::fs::copy(root.join("analysis").join(&def), c.analysis.join(&def)).unwrap();
+        let (png, svg) = make(name, &c).unwrap();
+        let rec = fig4::load_record(name, &c.analysis.join("results/quick").join(&def)).unwrap();
+        assert!(rec.complete, "{name}");
+        let texts: &[&str] = if name == fig4::CDAP {
+            &["20 simulations", "100 simulations", "pedestrians"]
+        } else {
+            &["RS(11,11)", "Joint RS(11,11)"]
+        };
+        assert!(png.exists());
+        check_svg_texts(&svg, texts);
+    }
+}
+
+fn check_svg_texts(svg: &Path, texts: &[&str]) {
+    let s = std::fs::read_to_string(svg).unwrap();
+    for t in texts {
+        assert!(s.contains(t), "{svg:?} lacks the text '{t}'");
+    }
 }

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct FigureArgs {
     /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all (those seven);
-    /// or fig4-rocksample (hours at full scale, never part of all).
+    /// or fig4-rocksample, fig4-cdap (hours at full scale, never part of all).
     pub name: String,
     /// Redraw from existing result file(s) without recomputing (fig2a: sampled and/or exact).
     #[arg(long, value_name = "FILE")]
@@ -31,6 +31,10 @@ pub struct FigureArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// fig4-rocksample, fig4-cdap: redraw the summary, table and figure from the point records
+    /// present, running nothing.
+    #[arg(long)]
+    pub no_run: bool,
     /// Run only shard I of N of the figure's sweeps (fig2a, fig2a-equal, validate; `all` means
     /// those three), into `NAME.shard-I-of-N.json`, and draw nothing; join the shards with
     /// `rademacher merge`, then run `figure` unsharded to draw.
@@ -49,10 +53,17 @@ pub fn run(a: FigureArgs) -> Result<()> {
             LONG_FIGURES.join(", ")
         ),
     };
-    if !a.from.is_empty() && LONG_FIGURES.contains(&a.name.as_str()) {
+    let long = LONG_FIGURES.contains(&a.name.as_str());
+    if !a.from.is_empty() && long {
         bail!(
-            "--from does not apply to {}: it redraws from its point records, reusing every finished one",
+            "--from does not apply to {}: it reuses every finished point record (--no-run redraws from them)",
             a.name
+        );
+    }
+    if a.no_run && !long {
+        bail!(
+            "--no-run applies to {}; redraw other figures with --from FILE",
+            LONG_FIGURES.join(", ")
         );
     }
     if !a.from.is_empty() && names.len() > 1 {
@@ -84,7 +95,9 @@ pub fn run(a: FigureArgs) -> Result<()> {
     }
     for name in names {
         let t = std::time::Instant::now();
-        let (png, svg) = if a.from.is_empty() {
+        let (png, svg) = if a.no_run {
+            crate::experiment::figures::fig4::redraw(name, &ctx)?
+        } else if a.from.is_empty() {
             make(name, &ctx)?
         } else {
             redraw(name, &a.from, &ctx)?

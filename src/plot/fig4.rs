@@ -1,10 +1,10 @@
-//! Figure 4 on Rock Sample: discounted return against simulations (log axis), a panel per
-//! domain and size, a line per series with ± 1 SE bars, and the reference runs as black
-//! triangles with their own ± 1 SE bars.
+//! Figure 4's planner sweeps: Rock Sample's discounted return against simulations (log2 axis),
+//! a panel per domain and size, with the reference runs as black triangles and their ± 1 SE
+//! bars; CDAP's against pedestrians, a panel per budget. A line per series, ± 1 SE bars.
 
 use super::{axis, draw_err, font, legend_strip, series_color, Figure, LegendEntry};
 use crate::error::{Error, Result};
-use crate::experiment::figures::fig4::Fig4Record;
+use crate::experiment::figures::fig4::{Fig4Point, Fig4Record};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -18,14 +18,41 @@ const PANEL_W: u32 = 620;
 const LEGEND_ROW: u32 = 26;
 
 impl Fig4Figure<'_> {
+    fn cdap(&self) -> bool {
+        !self.record.definition.pedestrians.is_empty()
+    }
+    /// Panels: per domain and size (Rock Sample), per budget (CDAP).
     fn panels(&self) -> Vec<String> {
         let mut v: Vec<String> = Vec::new();
+        if self.cdap() {
+            let mut sims: Vec<u64> = self.record.points.iter().map(|p| p.sims).collect();
+            if sims.is_empty() {
+                sims = self.record.definition.sims.clone();
+            }
+            sims.sort_unstable();
+            sims.dedup();
+            return sims.iter().map(|s| format!("{s} simulations")).collect();
+        }
         for s in &self.record.definition.series {
             if !v.contains(&s.panel()) {
                 v.push(s.panel());
             }
         }
         v
+    }
+    fn panel_of(&self, p: &Fig4Point) -> String {
+        if self.cdap() {
+            format!("{} simulations", p.sims)
+        } else {
+            self.record.definition.series[p.series].panel()
+        }
+    }
+    /// The x coordinate: pedestrians (CDAP), or log2 of the simulations (Rock Sample).
+    fn x(&self, p: &Fig4Point) -> f64 {
+        match p.pedestrians {
+            Some(n) => n as f64,
+            None => (p.sims as f64).log2(),
+        }
     }
     fn legend_h(&self) -> u32 {
         let rows = self.record.definition.series.len().div_ceil(2) + 1;
@@ -51,17 +78,31 @@ impl Figure for Fig4Figure<'_> {
             ));
         }
         let trials = r.points.first().map_or(def.trials, |p| p.trials);
+        let (what, x_desc) = if self.cdap() {
+            ("CDAP: discounted return against pedestrians", "pedestrians")
+        } else {
+            (
+                "Rock Sample: discounted return against simulations",
+                "simulations per step",
+            )
+        };
         let title = format!(
-            "Rock Sample: discounted return against simulations (mean ± SE; {trials} trials per point{})",
+            "{what} (mean ± SE; {trials} trials per point{})",
             if r.complete { "" } else { "; sweep incomplete" }
         );
         let root = root.titled(&title, font(22.0)).map_err(draw_err)?;
         let (panels, legend) = root.split_vertically(root.dim_in_pixel().1 - self.legend_h());
-        let sims: Vec<f64> = (r.points.iter().map(|p| p.sims as f64))
-            .chain(def.sims.iter().map(|&s| s as f64))
-            .collect();
-        let x_lo = sims.iter().cloned().fold(f64::INFINITY, f64::min) / 1.5;
-        let x_hi = sims.iter().cloned().fold(0.0, f64::max) * 1.5;
+        let xs: Vec<f64> = if self.cdap() {
+            (r.points.iter().map(|p| self.x(p)))
+                .chain(def.pedestrians.iter().map(|&n| n as f64))
+                .collect()
+        } else {
+            (r.points.iter().map(|p| self.x(p)))
+                .chain(def.sims.iter().map(|&s| (s as f64).log2()))
+                .collect()
+        };
+        let x_lo = xs.iter().cloned().fold(f64::INFINITY, f64::min) - 0.5;
+        let x_hi = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + 0.5;
         let ys: Vec<f64> = (r.points.iter())
             .flat_map(|p| [p.mean - p.se, p.mean + p.se])
             .chain(
@@ -72,36 +113,52 @@ impl Figure for Fig4Figure<'_> {
             .collect();
         let y_lo = ys.iter().cloned().fold(f64::INFINITY, f64::min).min(0.0);
         let y_hi = ys.iter().cloned().fold(1.0, f64::max) * 1.08;
-        axis("simulations", (x_lo, x_hi), true)?;
+        axis(x_desc, (x_lo, x_hi), false)?;
         axis("discounted return", (y_lo, y_hi), false)?;
+        let cdap = self.cdap();
         let names = self.panels();
         let mut entries: Vec<LegendEntry> = Vec::new();
-        for (area, name) in panels.split_evenly((1, names.len())).iter().zip(&names) {
+        for (pi, (area, name)) in panels
+            .split_evenly((1, names.len()))
+            .iter()
+            .zip(&names)
+            .enumerate()
+        {
             let mut chart = ChartBuilder::on(area)
                 .caption(name, font(21.0))
                 .margin(14)
                 .margin_right(30)
                 .x_label_area_size(52)
                 .y_label_area_size(64)
-                .build_cartesian_2d((x_lo..x_hi).log_scale(), y_lo..y_hi)
+                .build_cartesian_2d(x_lo..x_hi, y_lo..y_hi)
                 .map_err(draw_err)?;
             chart
                 .configure_mesh()
-                .x_desc("simulations per step")
+                .x_desc(x_desc)
                 .y_desc("discounted return")
-                .x_label_formatter(&|x| format!("{x:.0}"))
+                .x_labels(((x_hi - x_lo).round() as usize + 1).min(16))
+                .x_label_formatter(&|x| {
+                    if cdap {
+                        format!("{x:.0}")
+                    } else {
+                        format!("{:.0}", x.exp2())
+                    }
+                })
                 .label_style(font(15.0))
                 .axis_desc_style(font(17.0))
                 .light_line_style(BLACK.mix(0.05))
                 .draw()
                 .map_err(draw_err)?;
-            let mine = (def.series.iter().enumerate()).filter(|(_, s)| s.panel() == *name);
-            for (k, (i, s)) in mine.enumerate() {
+            let mine: Vec<usize> = (0..def.series.len())
+                .filter(|&i| cdap || def.series[i].panel() == *name)
+                .collect();
+            for (k, &i) in mine.iter().enumerate() {
+                let s = &def.series[i];
                 let color = series_color(k);
                 let dashed = !s.reuse;
                 let pts: Vec<(f64, f64, f64)> = (r.points.iter())
-                    .filter(|p| p.series == i)
-                    .map(|p| (p.sims as f64, p.mean, p.se))
+                    .filter(|p| p.series == i && self.panel_of(p) == *name)
+                    .map(|p| (self.x(p), p.mean, p.se))
                     .collect();
                 if dashed {
                     chart
@@ -125,19 +182,22 @@ impl Figure for Fig4Figure<'_> {
                         ErrorBar::new_vertical(x, m - se, m, m + se, color.stroke_width(2), 8)
                     }))
                     .map_err(draw_err)?;
-                entries.push((s.label(), color, if dashed { 2 } else { 3 }, dashed));
+                if !cdap || pi == 0 {
+                    entries.push((s.label(), color, if dashed { 2 } else { 3 }, dashed));
+                }
             }
             let refs: Vec<_> = (def.reference.iter())
                 .filter(|q| {
-                    def.series
-                        .iter()
-                        .any(|s| s.panel() == *name && s.domain == q.domain && s.size == q.size)
+                    def.series.iter().any(|s| {
+                        s.panel() == *name && s.domain == q.domain && s.size == Some(q.size)
+                    })
                 })
                 .collect();
+            let rx = |q: &crate::experiment::figures::fig4::Reference| (q.sims as f64).log2();
             chart
                 .draw_series(refs.iter().map(|q| {
                     ErrorBar::new_vertical(
-                        q.sims as f64,
+                        rx(q),
                         q.mean - q.se,
                         q.mean,
                         q.mean + q.se,
@@ -149,16 +209,18 @@ impl Figure for Fig4Figure<'_> {
             chart
                 .draw_series(
                     refs.iter()
-                        .map(|q| TriangleMarker::new((q.sims as f64, q.mean), 7, BLACK.filled())),
+                        .map(|q| TriangleMarker::new((rx(q), q.mean), 7, BLACK.filled())),
                 )
                 .map_err(draw_err)?;
         }
-        entries.push((
-            "reference (Silver's POMCP, legal tree): triangles; smart = preferred".into(),
-            BLACK,
-            2,
-            false,
-        ));
+        if !def.reference.is_empty() {
+            entries.push((
+                "reference (Silver's POMCP, legal tree): triangles; smart = preferred".into(),
+                BLACK,
+                2,
+                false,
+            ));
+        }
         legend_strip(&legend, &entries, 2)
     }
 }

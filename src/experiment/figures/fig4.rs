@@ -1,20 +1,22 @@
-//! # Figure 4 on Rock Sample: return against simulations, with the reference runs
+//! # Figure 4's planner sweeps: Rock Sample against simulations, CDAP against pedestrians
 //!
-//! `analysis/fig4-rocksample.json` defines a grid: every *series* (domain and size, planner,
-//! tree and rollout knowledge, tree reuse) at every simulation budget is a *point*, one
-//! `rademacher plan` run of `trials` episodes, written to
-//! `results/fig4-rocksample/<point>.json` after every finished trial (resumable, shardable).
-//! Points run cheapest budget first, so an interrupted sweep has its small budgets done.
+//! `analysis/NAME.json` (`fig4-rocksample`, `fig4-cdap`) defines a grid: every *series*
+//! (domain and size, planner, tree and rollout knowledge, tree reuse) at every simulation
+//! budget, and for CDAP at every pedestrian count, is a *point*: one `rademacher plan` run of
+//! `trials` episodes, written to `results/NAME/<point>.json` after every finished trial
+//! (resumable, shardable). Points run cheapest first (budget, then pedestrians), so an
+//! interrupted sweep has its small points done.
 //!
-//! After every finished point the summary record `results/fig4-rocksample.json`, the markdown
-//! table `results/fig4-rocksample.md` (the README's planner table) and the figure are rewritten
-//! from the point records. A point's reference (Silver's POMCP, mean ± SE over its runs, from
+//! After every finished point the summary record `results/NAME.json`, the markdown table
+//! `results/NAME.md` and the figure are rewritten from the point records. Rock Sample's figure
+//! has a panel per domain and size with simulations on x; CDAP's a panel per budget with
+//! pedestrians on x. A point's reference (Silver's POMCP, mean ± SE over its runs, from
 //! the definition) is matched by domain, size, rollout and budget, and compared with the
 //! combined standard error `sqrt(SE1^2 + SE2^2)`.
 
 use super::{check_name, Context};
 use crate::error::{Error, Result};
-use crate::experiment::plan::{self, PlanDomain, PlanParams, PlanRecord};
+use crate::experiment::plan::{self, CdapSpec, PlanDomain, PlanParams, PlanRecord};
 use crate::experiment::runner::RunOptions;
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
@@ -22,8 +24,12 @@ use crate::plot::{render, Fig4Figure};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-/// The figure's name, its definition's stem and its results' stem.
+/// The Rock Sample sweep's name, its definition's stem and its results' stem.
 pub const NAME: &str = "fig4-rocksample";
+/// The CDAP sweep's name.
+pub const CDAP: &str = "fig4-cdap";
+/// Both sweeps.
+pub const SWEEPS: [&str; 2] = [NAME, CDAP];
 
 /// Schema version of the summary record.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -32,10 +38,11 @@ pub const SCHEMA_VERSION: u32 = 1;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Series {
-    /// `rocksample` or `joint-rocksample`.
+    /// `rocksample`, `joint-rocksample` or `cdap`.
     pub domain: PlanDomain,
-    /// Grid side and rocks.
-    pub size: (usize, usize),
+    /// Rock Sample's grid side and rocks (absent for CDAP).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<(usize, usize)>,
     /// The planner.
     pub planner: PlannerKind,
     /// Tree knowledge.
@@ -49,10 +56,6 @@ pub struct Series {
 impl Series {
     /// `rs11-11-pomcp-legal-reuse`, and the like.
     pub fn stem(&self) -> String {
-        let d = match self.domain {
-            PlanDomain::JointRocksample => "jrs",
-            _ => "rs",
-        };
         let planner = match self.planner {
             PlannerKind::Pomcp => "pomcp",
             PlannerKind::OoPomcp => "oo-pomcp",
@@ -64,40 +67,46 @@ impl Series {
             Knowledge::Smart => k("-tree-smart"),
         };
         format!(
-            "{d}{}-{}-{planner}-{}{tree}-{}",
-            self.size.0,
-            self.size.1,
+            "{}-{planner}-{}{tree}-{}",
+            self.domain_stem(),
             rollout_name(self.rollout),
             if self.reuse { "reuse" } else { "noreuse" }
         )
     }
 
+    fn domain_stem(&self) -> String {
+        let (m, n) = self.size.unwrap_or_default();
+        match self.domain {
+            PlanDomain::JointRocksample => format!("jrs{m}-{n}"),
+            PlanDomain::Rocksample => format!("rs{m}-{n}"),
+            PlanDomain::Cdap => "cdap".into(),
+            PlanDomain::Tiger => "tiger".into(),
+        }
+    }
+
     /// A label for legends and tables.
     pub fn label(&self) -> String {
-        let d = match self.domain {
-            PlanDomain::JointRocksample => "Joint RS",
-            _ => "RS",
-        };
         let planner = match self.planner {
             PlannerKind::Pomcp => "POMCP",
             PlannerKind::OoPomcp => "OO-POMCP",
         };
         format!(
-            "{d}({},{}) {planner}, {} rollout{}",
-            self.size.0,
-            self.size.1,
+            "{} {planner}, {} rollout{}",
+            self.panel(),
             rollout_name(self.rollout),
             if self.reuse { "" } else { ", no reuse" }
         )
     }
 
-    /// The panel the series is drawn in, e.g. `RS(11,11)`.
+    /// The domain and size, e.g. `RS(11,11)`.
     pub fn panel(&self) -> String {
-        let d = match self.domain {
-            PlanDomain::JointRocksample => "Joint RS",
-            _ => "RS",
-        };
-        format!("{d}({},{})", self.size.0, self.size.1)
+        let (m, n) = self.size.unwrap_or_default();
+        match self.domain {
+            PlanDomain::JointRocksample => format!("Joint RS({m},{n})"),
+            PlanDomain::Rocksample => format!("RS({m},{n})"),
+            PlanDomain::Cdap => "CDAP".into(),
+            PlanDomain::Tiger => "Tiger".into(),
+        }
     }
 }
 
@@ -138,6 +147,9 @@ pub struct Fig4Quick {
     pub trials: usize,
     /// Budgets.
     pub sims: Vec<u64>,
+    /// CDAP: pedestrian counts.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pedestrians: Vec<usize>,
 }
 
 /// The definition, `analysis/fig4-rocksample.json`.
@@ -154,6 +166,12 @@ pub struct Fig4Def {
     pub trials: usize,
     /// Simulation budgets.
     pub sims: Vec<u64>,
+    /// CDAP: pedestrian counts (x axis); empty for Rock Sample.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pedestrians: Vec<usize>,
+    /// CDAP: sensor noise `(base, slope)` (default the standard 0.5, 0.1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<(f64, f64)>,
     /// Discount.
     pub gamma: f64,
     /// UCB1 constant (the reference's: the reward range, 20).
@@ -163,6 +181,7 @@ pub struct Fig4Def {
     /// The lines.
     pub series: Vec<Series>,
     /// The reference points.
+    #[serde(default)]
     pub reference: Vec<Reference>,
     /// The reduced scale.
     pub quick: Fig4Quick,
@@ -175,6 +194,9 @@ pub struct Fig4Point {
     pub series: usize,
     /// Simulations per step.
     pub sims: u64,
+    /// CDAP: pedestrians.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pedestrians: Option<usize>,
     /// The point's plan record, relative to the results folder.
     pub record: String,
     /// Trials finished, of `trials`.
@@ -214,7 +236,10 @@ impl Fig4Record {
     pub fn reference_of(&self, p: &Fig4Point) -> Option<&Reference> {
         let s = &self.definition.series[p.series];
         self.definition.reference.iter().find(|r| {
-            r.domain == s.domain && r.size == s.size && r.rollout == s.rollout && r.sims == p.sims
+            r.domain == s.domain
+                && Some(r.size) == s.size
+                && r.rollout == s.rollout
+                && r.sims == p.sims
         })
     }
 
@@ -229,8 +254,11 @@ impl Fig4Record {
                 .reference_of(p)
                 .map_or("-".to_string(), |r| format!("{:.2} ± {:.2}", r.mean, r.se));
             let z = p.z_vs_reference.map_or("-".into(), |z| format!("{z:+.1}"));
+            let peds = p
+                .pedestrians
+                .map_or(String::new(), |n| format!(", pedestrians = {n}"));
             out += &format!(
-                "| {} | {} | {}{} | {:.2} ± {:.2} | {reference} | {z} | {:.1} | {:.0} | {} |\n",
+                "| {}{peds} | {} | {}{} | {:.2} ± {:.2} | {reference} | {z} | {:.1} | {:.0} | {} |\n",
                 s.label(),
                 p.sims,
                 p.trials_done,
@@ -250,18 +278,28 @@ impl Fig4Record {
     }
 }
 
-/// The plan parameters of one point.
-pub fn point_params(def: &Fig4Def, s: &Series, sims: u64, trials: usize) -> PlanParams {
+/// The plan parameters of one point (`pedestrians` for CDAP).
+pub fn point_params(
+    def: &Fig4Def,
+    s: &Series,
+    (sims, pedestrians): (u64, Option<usize>),
+    trials: usize,
+) -> PlanParams {
     let mut search = SearchParams::new(Budget::Sims(sims));
     search.ucb = def.ucb;
     search.accuracy = def.accuracy;
     search.tree = s.tree;
     search.rollout = s.rollout;
     search.reuse = s.reuse;
+    let (noise_base, noise_slope) = def.noise.unwrap_or((0.5, 0.1));
     PlanParams {
         domain: s.domain,
-        size: Some(s.size),
-        cdap: None,
+        size: s.size,
+        cdap: pedestrians.map(|pedestrians| CdapSpec {
+            pedestrians,
+            noise_base,
+            noise_slope,
+        }),
         gamma: def.gamma,
         planner: s.planner,
         steps: search.depth_limit(def.gamma),
@@ -270,55 +308,94 @@ pub fn point_params(def: &Fig4Def, s: &Series, sims: u64, trials: usize) -> Plan
     }
 }
 
-fn check_def(def: &Fig4Def) -> Result<()> {
-    check_name(NAME, &def.figure)?;
+fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
+    check_name(name, &def.figure)?;
+    let file = format!("analysis/{name}.json");
     if def.series.is_empty() || def.sims.is_empty() {
         return Err(Error::invalid(
-            format!("analysis/{NAME}.json"),
+            file,
             "needs at least one series and one budget",
         ));
     }
-    if let Some(s) = def.series.iter().find(|s| s.domain == PlanDomain::Tiger) {
+    let cdap = name == CDAP;
+    for s in &def.series {
+        let ok = match s.domain {
+            PlanDomain::Rocksample | PlanDomain::JointRocksample => !cdap && s.size.is_some(),
+            PlanDomain::Cdap => cdap && s.size.is_none(),
+            PlanDomain::Tiger => false,
+        };
+        if !ok {
+            return Err(Error::invalid(
+                file,
+                format!(
+                    "series '{}' does not belong here: allowed {}",
+                    s.stem(),
+                    if cdap {
+                        "cdap series without a size"
+                    } else {
+                        "rocksample or joint-rocksample series with a size"
+                    }
+                ),
+            ));
+        }
+    }
+    if cdap == def.pedestrians.is_empty() {
         return Err(Error::invalid(
-            format!("analysis/{NAME}.json"),
-            format!(
-                "series '{}' is on tiger: allowed rocksample, joint-rocksample",
-                s.stem()
-            ),
+            file,
+            "lists pedestrian counts if and only if it is the CDAP sweep",
         ));
     }
     Ok(())
 }
 
-/// Run (or resume, or reuse) every point, cheapest budget first, rewriting the summary, the
-/// table and the figure after each; returns the figure's files, or under `--shard` the
-/// shard records written (and draws nothing).
-pub fn make(ctx: &Context) -> Result<Vec<PathBuf>> {
-    let def: Fig4Def = ctx.definition(NAME)?;
-    check_def(&def)?;
-    let (trials, budgets) = if ctx.quick {
-        (def.quick.trials, def.quick.sims.clone())
+/// A sweep's points in run order (cheapest first): `(series, (sims, pedestrians))`.
+fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, (u64, Option<usize>))>) {
+    let (trials, budgets, peds) = if quick {
+        (def.quick.trials, &def.quick.sims, &def.quick.pedestrians)
     } else {
-        (def.trials, def.sims.clone())
+        (def.trials, &def.sims, &def.pedestrians)
     };
-    let dir = ctx.results().join(NAME);
-    let mut order: Vec<(usize, u64)> = Vec::new();
-    for &sims in &budgets {
-        order.extend((0..def.series.len()).map(|i| (i, sims)));
+    let peds: Vec<Option<usize>> = if name == CDAP {
+        peds.iter().map(|&n| Some(n)).collect()
+    } else {
+        vec![None]
+    };
+    let mut out = Vec::new();
+    for &sims in budgets {
+        for &n in &peds {
+            out.extend((0..def.series.len()).map(|i| (i, (sims, n))));
+        }
     }
-    order.sort_by_key(|&(i, sims)| (sims, i));
+    (trials, out)
+}
+
+fn point_file(s: &Series, (sims, peds): (u64, Option<usize>)) -> String {
+    match peds {
+        Some(n) => format!("{}-{sims}-n{n}", s.stem()),
+        None => format!("{}-{sims}", s.stem()),
+    }
+}
+
+/// Run (or resume, or reuse) every point of sweep `name`, cheapest first, rewriting the
+/// summary, the table and the figure after each; returns the figure's files, or under
+/// `--shard` the shard records written (and draws nothing).
+pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
+    let def: Fig4Def = ctx.definition(name)?;
+    check_def(name, &def)?;
+    let dir = ctx.results().join(name);
+    let (trials, order) = points(name, &def, ctx.quick);
     let mut written = Vec::new();
-    for &(i, sims) in &order {
+    for &(i, x) in &order {
         let s = &def.series[i];
-        let params = point_params(&def, s, sims, trials);
+        let params = point_params(&def, s, x, trials);
         let file = match ctx.shard {
             Some(sh) => format!(
-                "{}-{sims}.shard-{}-of-{}.json",
-                s.stem(),
+                "{}.shard-{}-of-{}.json",
+                point_file(s, x),
                 sh.index,
                 sh.count
             ),
-            None => format!("{}-{sims}.json", s.stem()),
+            None => format!("{}.json", point_file(s, x)),
         };
         let path = dir.join(file);
         let previous = if !ctx.force && path.exists() {
@@ -330,7 +407,8 @@ pub fn make(ctx: &Context) -> Result<Vec<PathBuf>> {
         };
         if previous.as_ref().is_none_or(|r| !r.complete) {
             if !ctx.quiet {
-                eprintln!("{NAME}: {} at {sims} simulations", s.label());
+                let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
+                eprintln!("{name}: {}{peds} at {} simulations", s.label(), x.0);
             }
             plan::run(
                 &params,
@@ -345,61 +423,58 @@ pub fn make(ctx: &Context) -> Result<Vec<PathBuf>> {
         }
         written.push(path);
         if ctx.shard.is_none() {
-            redraw(ctx)?;
+            redraw(name, ctx)?;
         }
     }
     if ctx.shard.is_some() {
         return Ok(written);
     }
-    let (png, svg) = redraw(ctx)?;
+    let (png, svg) = redraw(name, ctx)?;
     Ok(vec![png, svg])
 }
 
-/// Rewrite the summary, the table and the figure from the point records present (nothing is
-/// run). A point's record is used if it was made from the current definition.
-pub fn redraw(ctx: &Context) -> Result<(PathBuf, PathBuf)> {
-    let def: Fig4Def = ctx.definition(NAME)?;
-    check_def(&def)?;
-    let (trials, budgets) = if ctx.quick {
-        (def.quick.trials, def.quick.sims.clone())
-    } else {
-        (def.trials, def.sims.clone())
-    };
-    let dir = ctx.results().join(NAME);
+/// Rewrite sweep `name`'s summary, table and figure from the point records present (nothing
+/// is run). A point's record is used if it was made from the current definition.
+pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
+    let def: Fig4Def = ctx.definition(name)?;
+    check_def(name, &def)?;
+    let dir = ctx.results().join(name);
+    let (trials, mut order) = points(name, &def, ctx.quick);
+    order.sort_by_key(|&(i, (sims, n))| (i, n, sims));
     let mut points = Vec::new();
     let mut complete = true;
-    for (i, s) in def.series.iter().enumerate() {
-        for &sims in &budgets {
-            let file = format!("{}-{sims}.json", s.stem());
-            let params = point_params(&def, s, sims, trials);
-            let rec: Option<PlanRecord> = dir
-                .join(&file)
-                .exists()
-                .then(|| plan::load_record(&dir.join(&file)).ok())
-                .flatten()
-                .filter(|r| r.params == params && r.header.seed == def.seed && r.shard.is_none());
-            let Some((rec, sum)) = rec.and_then(|r| r.summary.clone().map(|s| (r, s))) else {
-                complete = false;
-                continue;
-            };
-            complete &= rec.complete;
-            points.push(Fig4Point {
-                series: i,
-                sims,
-                record: format!("{NAME}/{file}"),
-                trials_done: rec.units_done,
-                trials,
-                mean: sum.discounted_return_mean,
-                se: sum.discounted_return_std_err,
-                steps_mean: sum.steps_mean,
-                sims_per_second_mean: sum.sims_per_second_mean,
-                deprivations_total: sum.deprivations_total,
-                z_vs_reference: None,
-            });
-        }
+    for (i, x) in order {
+        let s = &def.series[i];
+        let file = format!("{}.json", point_file(s, x));
+        let params = point_params(&def, s, x, trials);
+        let rec: Option<PlanRecord> = dir
+            .join(&file)
+            .exists()
+            .then(|| plan::load_record(&dir.join(&file)).ok())
+            .flatten()
+            .filter(|r| r.params == params && r.header.seed == def.seed && r.shard.is_none());
+        let Some((rec, sum)) = rec.and_then(|r| r.summary.clone().map(|s| (r, s))) else {
+            complete = false;
+            continue;
+        };
+        complete &= rec.complete;
+        points.push(Fig4Point {
+            series: i,
+            sims: x.0,
+            pedestrians: x.1,
+            record: format!("{name}/{file}"),
+            trials_done: rec.units_done,
+            trials,
+            mean: sum.discounted_return_mean,
+            se: sum.discounted_return_std_err,
+            steps_mean: sum.steps_mean,
+            sims_per_second_mean: sum.sims_per_second_mean,
+            deprivations_total: sum.deprivations_total,
+            z_vs_reference: None,
+        });
     }
     let mut record = Fig4Record {
-        header: Header::new(NAME, SCHEMA_VERSION, def.seed),
+        header: Header::new(name, SCHEMA_VERSION, def.seed),
         definition: def,
         complete,
         points,
@@ -415,18 +490,18 @@ pub fn redraw(ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     for (p, z) in record.points.iter_mut().zip(z) {
         p.z_vs_reference = z;
     }
-    write_json_atomic(&ctx.results().join(format!("{NAME}.json")), &record)?;
-    let table = ctx.results().join(format!("{NAME}.md"));
+    write_json_atomic(&ctx.results().join(format!("{name}.json")), &record)?;
+    let table = ctx.results().join(format!("{name}.md"));
     std::fs::write(&table, record.table()).map_err(|source| Error::Io {
         path: table.display().to_string(),
         source,
     })?;
-    render(&Fig4Figure { record: &record }, &ctx.figure_stem(NAME))
+    render(&Fig4Figure { record: &record }, &ctx.figure_stem(name))
 }
 
-/// Read a summary record, checking its kind and schema version.
-pub fn load_record(path: &std::path::Path) -> Result<Fig4Record> {
+/// Read a summary record of sweep `name`, checking its kind and schema version.
+pub fn load_record(name: &str, path: &std::path::Path) -> Result<Fig4Record> {
     let header = crate::io::read_header(path)?;
-    header.expect(path, NAME, SCHEMA_VERSION)?;
-    read_json(path, "a fig4-rocksample record")
+    header.expect(path, name, SCHEMA_VERSION)?;
+    read_json(path, &format!("a {name} record"))
 }

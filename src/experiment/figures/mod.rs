@@ -49,7 +49,7 @@ pub const FIGURES: [&str; 7] = [
 ];
 
 /// Figures that take hours and are made only by name, never by `all`.
-pub const LONG_FIGURES: [&str; 1] = [fig4::NAME];
+pub const LONG_FIGURES: [&str; 2] = fig4::SWEEPS;
 
 /// Where definitions, results and figures live, and how to run.
 #[derive(Debug, Clone)]
@@ -653,7 +653,7 @@ pub fn run_shard(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
             validate_record(ctx)?;
             Ok(vec![ctx.sweep_result("validate")])
         }
-        fig4::NAME => fig4::make(ctx),
+        n if fig4::SWEEPS.contains(&n) => fig4::make(n, ctx),
         other => Err(Error::invalid(
             "--shard",
             format!(
@@ -692,8 +692,8 @@ pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             },
             &stem,
         ),
-        fig4::NAME => {
-            let files = fig4::make(ctx)?;
+        n if fig4::SWEEPS.contains(&n) => {
+            let files = fig4::make(n, ctx)?;
             Ok((files[0].clone(), files[1].clone()))
         }
         other => Err(Error::range(
