@@ -282,7 +282,7 @@ impl Fig4Record {
 pub fn point_params(
     def: &Fig4Def,
     s: &Series,
-    (sims, pedestrians): (u64, Option<usize>),
+    (sims, pedestrians): At,
     trials: usize,
 ) -> PlanParams {
     let mut search = SearchParams::new(Budget::Sims(sims));
@@ -348,8 +348,11 @@ fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
     Ok(())
 }
 
+/// Where a point is: simulations, and pedestrians for CDAP.
+type At = (u64, Option<usize>);
+
 /// A sweep's points in run order (cheapest first): `(series, (sims, pedestrians))`.
-fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, (u64, Option<usize>))>) {
+fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, At)>) {
     let (trials, budgets, peds) = if quick {
         (def.quick.trials, &def.quick.sims, &def.quick.pedestrians)
     } else {
@@ -369,7 +372,7 @@ fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, (u64, O
     (trials, out)
 }
 
-fn point_file(s: &Series, (sims, peds): (u64, Option<usize>)) -> String {
+fn point_file(s: &Series, (sims, peds): At) -> String {
     match peds {
         Some(n) => format!("{}-{sims}-n{n}", s.stem()),
         None => format!("{}-{sims}", s.stem()),
