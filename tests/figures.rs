@@ -421,8 +421,9 @@ fn readme_planner_table_is_regenerated_from_the_committed_records() {
     );
 }
 
-/// The committed definitions of both Figure 4 sweeps run at their `--quick` scale, and their
-/// figures draw: CDAP's with a panel per budget.
+/// The committed definitions of the Figure 4 sweeps and the scaling study run at their `--quick`
+/// scale, and their figures draw: CDAP's with a panel per budget, the scaling study's with
+/// fitted slopes.
 #[test]
 fn committed_fig4_definitions_run_at_quick_scale() {
     use rademacher::experiment::figures::{fig4, make};
@@ -439,6 +440,8 @@ fn committed_fig4_definitions_run_at_quick_scale() {
         assert!(rec.complete, "{name}");
         let texts: &[&str] = if name == fig4::CDAP {
             &["20 simulations", "100 simulations", "pedestrians"]
+        } else if name == fig4::SCALING {
+            &["belief update per real step", "slope"]
         } else {
             &["RS(11,11)", "Joint RS(11,11)"]
         };
@@ -452,4 +455,16 @@ fn check_svg_texts(svg: &Path, texts: &[&str]) {
     for t in texts {
         assert!(s.contains(t), "{svg:?} lacks the text '{t}'");
     }
+}
+
+/// The fitted exponent is the least-squares slope on log-log axes: exact on a power law.
+#[test]
+fn log_log_slope_recovers_a_power_law() {
+    use rademacher::experiment::figures::fig4::log_log_slope;
+    let pts: Vec<(f64, f64)> = (1..=15)
+        .map(|n| (n as f64, 3.0 * (n as f64).powf(1.7)))
+        .collect();
+    assert!((log_log_slope(&pts).unwrap() - 1.7).abs() < 1e-12);
+    assert_eq!(log_log_slope(&pts[..1]), None);
+    assert_eq!(log_log_slope(&[(1.0, 0.0), (2.0, 1.0)]), None);
 }

@@ -107,12 +107,21 @@ fn without_timings(text: &str) -> serde_json::Value {
     let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
     for t in v["trials"].as_array_mut().unwrap() {
         let t = t.as_object_mut().unwrap();
-        for k in ["planning_seconds", "seconds_per_step", "sims_per_second"] {
+        for k in [
+            "planning_seconds",
+            "seconds_per_step",
+            "sims_per_second",
+            "update_seconds",
+        ] {
             assert!(t.remove(k).is_some(), "{k} missing");
         }
     }
     let s = v["summary"].as_object_mut().unwrap();
-    for k in ["seconds_per_step_mean", "sims_per_second_mean"] {
+    for k in [
+        "seconds_per_step_mean",
+        "sims_per_second_mean",
+        "update_seconds_per_step_mean",
+    ] {
         assert!(s.remove(k).is_some(), "{k} missing");
     }
     v

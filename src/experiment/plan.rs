@@ -4,7 +4,8 @@
 //! Sample, its environment and planner drawing from streams keyed by `(seed, trial)`
 //! ([`crate::planner::episode`]). The record keeps every trial and a summary computed from
 //! them in trial order, so a sharded run merges into the unsharded record. The wall-clock
-//! fields (`planning_seconds`, `seconds_per_step`, `sims_per_second`, and their means) are
+//! fields (`planning_seconds`, `seconds_per_step`, `sims_per_second`, `update_seconds`, and
+//! their means) are
 //! measurements: they differ between any two runs, sharded or not; every other field is
 //! bit-identical for a seed.
 
@@ -92,6 +93,12 @@ pub struct PlanSummary {
     pub deprivations_total: usize,
     /// POMCP's fallbacks over all trials.
     pub fallbacks_total: usize,
+    /// Mean belief-update time per real step (a measurement).
+    #[serde(default)]
+    pub update_seconds_per_step_mean: f64,
+    /// Mean over trials of the belief's largest memory, in bytes.
+    #[serde(default)]
+    pub belief_bytes_mean: f64,
 }
 
 /// A plan record, as written to JSON.
@@ -134,6 +141,8 @@ pub fn summarize(trials: &[TrialResult]) -> Option<PlanSummary> {
         sims_per_second_mean: mean(&|t| t.sims_per_second),
         deprivations_total: trials.iter().map(|t| t.deprivations).sum(),
         fallbacks_total: trials.iter().map(|t| t.fallbacks).sum(),
+        update_seconds_per_step_mean: mean(&|t| t.update_seconds / t.steps.max(1) as f64),
+        belief_bytes_mean: mean(&|t| t.belief_bytes as f64),
     })
 }
 

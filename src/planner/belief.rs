@@ -44,6 +44,9 @@ pub trait Belief<M: Generative>: Clone {
     /// A state of the belief, for its known part only (the same in every state of it), or
     /// `None` for an empty belief.
     fn known(&self) -> Option<&M::State>;
+    /// The memory the belief holds, in bytes: the particle buffer, or the per-object tables
+    /// and one state (heap and inline sizes; allocator overhead not counted).
+    fn memory_bytes(&self) -> usize;
 }
 
 impl<M: Generative> Belief<M> for Particles<M::State>
@@ -85,6 +88,9 @@ where
     fn known(&self) -> Option<&M::State> {
         self.states.first()
     }
+    fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<Self>() + self.states.capacity() * std::mem::size_of::<M::State>()
+    }
 }
 
 impl<M: ObjectFactored> Belief<M> for Factored<M::State>
@@ -113,6 +119,12 @@ where
     }
     fn known(&self) -> Option<&M::State> {
         Some(&self.known)
+    }
+    fn memory_bytes(&self) -> usize {
+        std::mem::size_of::<Self>()
+            + (self.marginals.iter())
+                .map(|b| std::mem::size_of::<Vec<f64>>() + b.capacity() * 8)
+                .sum::<usize>()
     }
 }
 

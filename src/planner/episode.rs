@@ -38,6 +38,12 @@ pub struct TrialResult {
     pub deprivations: usize,
     /// Steps where POMCP had to fall back to the prediction that ignores the observation.
     pub fallbacks: usize,
+    /// Seconds spent updating the belief after real steps (a measurement).
+    #[serde(default)]
+    pub update_seconds: f64,
+    /// The largest memory the belief held over the episode, in bytes ([`Belief::memory_bytes`]).
+    #[serde(default)]
+    pub belief_bytes: usize,
 }
 
 /// Play one episode of at most `max_steps` steps with the planner `kind`.
@@ -121,6 +127,8 @@ impl<'a, M: Generative> Episode<'a, M> {
         let (mut ret, mut undiscounted, mut disc) = (0.0, 0.0, 1.0);
         let (mut steps, mut sims, mut deprivations, mut fallbacks) = (0, 0, 0, 0);
         let mut planning = 0.0;
+        let mut updating = 0.0;
+        let mut bytes = agent.belief.memory_bytes();
         let gamma = m.discount();
         let mut s = self.s.clone();
         while steps < self.max_steps && !m.is_terminal(&s) {
@@ -136,7 +144,10 @@ impl<'a, M: Generative> Episode<'a, M> {
             // search stores no particle in a terminal state, so tracking would count a
             // deprivation that is not one.
             if !m.is_terminal(&step.next) {
+                let t1 = Instant::now();
                 let info = agent.observe(m, res.action, &step.obs, params, &mut self.rng);
+                updating += t1.elapsed().as_secs_f64();
+                bytes = bytes.max(agent.belief.memory_bytes());
                 deprivations += usize::from(info.deprived);
                 fallbacks += usize::from(info.fallback);
             }
@@ -158,6 +169,8 @@ impl<'a, M: Generative> Episode<'a, M> {
             },
             deprivations,
             fallbacks,
+            update_seconds: updating,
+            belief_bytes: bytes,
         }
     }
 }

@@ -11,6 +11,7 @@
 //! - [`BoundFigure`]: the bound's two terms against `n`, per `|C|`, log axes, `n*` marked.
 //! - [`ValidateFigure`]: deviation quantiles against `n` with the bound curves, a panel per `|C|`.
 //! - [`Fig4Figure`]: Figure 4 on Rock Sample, return against simulations with the reference runs.
+//! - [`ScalingFigure`]: planning time, belief-update time and belief memory against objects.
 //! - [`PlannerErrorFigure`]: POMCP's and OO-POMCP's root error against simulations, with the bounds.
 //!
 //! ## References
@@ -21,6 +22,7 @@ mod fig2a;
 mod fig4;
 mod heatmap;
 mod planner_error;
+mod scaling;
 mod validate;
 
 pub use bound::BoundFigure;
@@ -28,6 +30,7 @@ pub use fig2a::Fig2a;
 pub use fig4::Fig4Figure;
 pub use heatmap::{Heatmap, HeatmapData};
 pub use planner_error::PlannerErrorFigure;
+pub use scaling::ScalingFigure;
 pub use validate::ValidateFigure;
 
 use crate::error::{Error, Result};
@@ -167,7 +170,9 @@ pub(crate) fn axis(name: &str, (lo, hi): (f64, f64), log: bool) -> Result<(f64, 
 
 /// A compact tick label for a log axis.
 pub(crate) fn tick(v: f64) -> String {
-    if v >= 10.0 {
+    if v > 0.0 && v < 0.01 {
+        format!("{v:.0e}")
+    } else if v >= 10.0 {
         format!("{v:.0}")
     } else if v >= 1.0 {
         format!("{v:.1}")

@@ -20,7 +20,7 @@ use crate::experiment::plan::{self, CdapSpec, PlanDomain, PlanParams, PlanRecord
 use crate::experiment::runner::RunOptions;
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
-use crate::plot::{render, Fig4Figure};
+use crate::plot::{render, Fig4Figure, ScalingFigure};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -28,8 +28,15 @@ use std::path::PathBuf;
 pub const NAME: &str = "fig4-rocksample";
 /// The CDAP sweep's name.
 pub const CDAP: &str = "fig4-cdap";
-/// Both sweeps.
-pub const SWEEPS: [&str; 2] = [NAME, CDAP];
+/// The scaling study's name: CDAP against pedestrians, drawn as times and memory.
+pub const SCALING: &str = "scaling";
+/// The sweeps.
+pub const SWEEPS: [&str; 3] = [NAME, CDAP, SCALING];
+
+/// Whether a sweep's x axis is the number of pedestrians.
+fn on_pedestrians(name: &str) -> bool {
+    name == CDAP || name == SCALING
+}
 
 /// Schema version of the summary record.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -213,6 +220,15 @@ pub struct Fig4Point {
     pub sims_per_second_mean: f64,
     /// POMCP's deprivation events over all trials.
     pub deprivations_total: usize,
+    /// Mean belief-update time per real step (a measurement).
+    #[serde(default)]
+    pub update_seconds_per_step: f64,
+    /// Mean planning time per real step (a measurement).
+    #[serde(default)]
+    pub seconds_per_step: f64,
+    /// Mean of the belief's largest memory, in bytes.
+    #[serde(default)]
+    pub belief_bytes: f64,
     /// The matching reference, if any: `(mean - reference) / combined SE`.
     pub z_vs_reference: Option<f64>,
 }
@@ -317,7 +333,7 @@ fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
             "needs at least one series and one budget",
         ));
     }
-    let cdap = name == CDAP;
+    let cdap = on_pedestrians(name);
     for s in &def.series {
         let ok = match s.domain {
             PlanDomain::Rocksample | PlanDomain::JointRocksample => !cdap && s.size.is_some(),
@@ -358,7 +374,7 @@ fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, At)>) {
     } else {
         (def.trials, &def.sims, &def.pedestrians)
     };
-    let peds: Vec<Option<usize>> = if name == CDAP {
+    let peds: Vec<Option<usize>> = if on_pedestrians(name) {
         peds.iter().map(|&n| Some(n)).collect()
     } else {
         vec![None]
@@ -473,6 +489,9 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             steps_mean: sum.steps_mean,
             sims_per_second_mean: sum.sims_per_second_mean,
             deprivations_total: sum.deprivations_total,
+            update_seconds_per_step: sum.update_seconds_per_step_mean,
+            seconds_per_step: sum.seconds_per_step_mean,
+            belief_bytes: sum.belief_bytes_mean,
             z_vs_reference: None,
         });
     }
@@ -499,7 +518,29 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
         path: table.display().to_string(),
         source,
     })?;
+    if name == SCALING {
+        return render(&ScalingFigure { record: &record }, &ctx.figure_stem(name));
+    }
     render(&Fig4Figure { record: &record }, &ctx.figure_stem(name))
+}
+
+/// The least-squares slope of `ln y` on `ln x` over the points with both positive: the
+/// exponent `k` of `y ~ x^k` (`None` for fewer than two such points).
+pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
+    let logs: Vec<(f64, f64)> = (points.iter())
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0)
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    if logs.len() < 2 {
+        return None;
+    }
+    let n = logs.len() as f64;
+    let (mx, my) = logs
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
+    let sxx: f64 = logs.iter().map(|(x, _)| (x - mx) * (x - mx)).sum();
+    let sxy: f64 = logs.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
 }
 
 /// Read a summary record of sweep `name`, checking its kind and schema version.

@@ -49,7 +49,7 @@ pub const FIGURES: [&str; 7] = [
 ];
 
 /// Figures that take hours and are made only by name, never by `all`.
-pub const LONG_FIGURES: [&str; 2] = fig4::SWEEPS;
+pub const LONG_FIGURES: [&str; 3] = fig4::SWEEPS;
 
 /// Where definitions, results and figures live, and how to run.
 #[derive(Debug, Clone)]
