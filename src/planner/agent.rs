@@ -21,6 +21,8 @@ pub struct Agent<B, S, O> {
     pub tree: Tree<S, O>,
     /// The real history's summary, for smart knowledge (empty until [`Agent::new`] fills it).
     pub knowledge: Vec<i32>,
+    /// Seconds spent in belief updates so far (a measurement; the tree's rerooting excluded).
+    pub update_seconds: f64,
 }
 
 impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
@@ -35,6 +37,7 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
             belief,
             tree: Tree::new(),
             knowledge,
+            update_seconds: 0.0,
         }
     }
 
@@ -74,7 +77,9 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
         R: Rng + ?Sized,
     {
         let child = self.tree.child(a, o).map(|n| n.particles.as_slice());
+        let t0 = std::time::Instant::now();
         let info = self.belief.update(m, a, o, child, params, rng);
+        self.update_seconds += t0.elapsed().as_secs_f64();
         if params.uses_knowledge() {
             if let Some(next) = self.belief.known() {
                 m.update_knowledge(&mut self.knowledge, a, o, next);

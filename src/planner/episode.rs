@@ -38,7 +38,8 @@ pub struct TrialResult {
     pub deprivations: usize,
     /// Steps where POMCP had to fall back to the prediction that ignores the observation.
     pub fallbacks: usize,
-    /// Seconds spent updating the belief after real steps (a measurement).
+    /// Seconds spent updating the belief after real steps, the tree's rerooting excluded (a
+    /// measurement).
     #[serde(default)]
     pub update_seconds: f64,
     /// The largest memory the belief held over the episode, in bytes ([`Belief::memory_bytes`]).
@@ -127,7 +128,6 @@ impl<'a, M: Generative> Episode<'a, M> {
         let (mut ret, mut undiscounted, mut disc) = (0.0, 0.0, 1.0);
         let (mut steps, mut sims, mut deprivations, mut fallbacks) = (0, 0, 0, 0);
         let mut planning = 0.0;
-        let mut updating = 0.0;
         let mut bytes = agent.belief.memory_bytes();
         let gamma = m.discount();
         let mut s = self.s.clone();
@@ -144,9 +144,7 @@ impl<'a, M: Generative> Episode<'a, M> {
             // search stores no particle in a terminal state, so tracking would count a
             // deprivation that is not one.
             if !m.is_terminal(&step.next) {
-                let t1 = Instant::now();
                 let info = agent.observe(m, res.action, &step.obs, params, &mut self.rng);
-                updating += t1.elapsed().as_secs_f64();
                 bytes = bytes.max(agent.belief.memory_bytes());
                 deprivations += usize::from(info.deprived);
                 fallbacks += usize::from(info.fallback);
@@ -169,7 +167,7 @@ impl<'a, M: Generative> Episode<'a, M> {
             },
             deprivations,
             fallbacks,
-            update_seconds: updating,
+            update_seconds: agent.update_seconds,
             belief_bytes: bytes,
         }
     }
