@@ -72,6 +72,31 @@ fn params() -> Checked<SearchParams> {
     p.check().expect("valid search parameters")
 }
 
+/// The model steps one POMCP search from `parts` makes (counted through a wrapper).
+fn model_steps_of_a_search<M: Generative>(
+    m: &M,
+    p: &Checked<SearchParams>,
+    parts: &Particles<M::State>,
+    knowledge: &[i32],
+    rng: &mut rademacher::rng::Rng64,
+) -> u64
+where
+    M::State: Clone,
+{
+    let counting = Counting(m, AtomicU64::new(0));
+    let mut tree = Tree::new();
+    search(
+        &counting,
+        &mut tree,
+        p,
+        true,
+        |r| parts.sample(r),
+        knowledge,
+        rng,
+    );
+    counting.1.load(Ordering::Relaxed)
+}
+
 /// `steps` bare model steps along random walks from initial states.
 fn bare_steps<M: Generative>(m: &M, steps: u64, rng: &mut impl Rng) -> f64 {
     let mut legal = Vec::new();
@@ -125,18 +150,7 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
             ))
         })
     });
-    let counting = Counting(m, AtomicU64::new(0));
-    let mut tree = Tree::new();
-    search(
-        &counting,
-        &mut tree,
-        &p,
-        true,
-        |r| parts.sample(r),
-        &[],
-        &mut rng,
-    );
-    let steps = counting.1.load(Ordering::Relaxed);
+    let steps = model_steps_of_a_search(m, &p, &parts, &[], &mut rng);
     eprintln!("{name}: one 1000-simulation search makes {steps} model steps");
     g.bench_function(format!("{name}: {steps} bare model steps"), |b| {
         b.iter(|| black_box(bare_steps(m, steps, &mut rng)))
@@ -176,18 +190,7 @@ fn reference_settings(c: &mut Criterion) {
                 ))
             })
         });
-        let counting = Counting(&m, AtomicU64::new(0));
-        let mut tree = Tree::new();
-        search(
-            &counting,
-            &mut tree,
-            &p,
-            true,
-            |r| parts.sample(r),
-            &k,
-            &mut rng,
-        );
-        let steps = counting.1.load(Ordering::Relaxed);
+        let steps = model_steps_of_a_search(&m, &p, &parts, &k, &mut rng);
         eprintln!("RS(11,11) {rollout:?}: one 1024-simulation search makes {steps} model steps");
         g.bench_function(
             format!("RS(11,11) {rollout:?}: {steps} bare model steps"),
