@@ -15,7 +15,7 @@
 use rademacher::bound::calculator::{joint_rows_on, JointParams};
 use rademacher::bound::validate::{validate_row_on, ValidateParams};
 use rademacher::experiment::estimate::{estimate_unit_on, EstimateParams, SupMode};
-use rademacher::model::object::{ObjectDomain, ObjectModel};
+use rademacher::model::object::{ObjectDomain, ObjectModel, Value};
 use rademacher::model::partition::Partition;
 use rademacher::model::ActionId;
 use rademacher::params::ParamGuard;
@@ -61,7 +61,14 @@ impl ObjectDomain for Bulbs {
         vec![0.7, 0.3]
     }
     fn known_step(&self, _k: &(), _a: ActionId) {}
-    fn object_transition(&self, _k: &(), a: ActionId, j: usize, v: u8, out: &mut Vec<(u8, f64)>) {
+    fn object_transition(
+        &self,
+        _k: &(),
+        a: ActionId,
+        j: usize,
+        v: Value,
+        out: &mut Vec<(Value, f64)>,
+    ) {
         out.clear();
         match (a == self.n + j, v) {
             (true, _) => out.push((0, 1.0)),
@@ -76,7 +83,7 @@ impl ObjectDomain for Bulbs {
             0.0
         }
     }
-    fn group_reward(&self, _k: &(), a: ActionId, group: &[usize], values: &[u8]) -> f64 {
+    fn group_reward(&self, _k: &(), a: ActionId, group: &[usize], values: &[Value]) -> f64 {
         match group.iter().position(|&j| a == self.n + j) {
             Some(i) if values[i] == 1 => 10.0,
             Some(_) => -5.0,
@@ -91,7 +98,7 @@ impl ObjectDomain for Bulbs {
         _: &(),
         a: ActionId,
         group: &[usize],
-        values: &[u8],
+        values: &[Value],
         out: &mut Vec<(u8, f64)>,
     ) {
         out.clear();
@@ -116,8 +123,8 @@ impl ObjectDomain for Bulbs {
     fn no_reading(&self) -> u8 {
         NONE
     }
-    fn object_likelihood(&self, _: &(), a: ActionId, o: &u8, j: usize, v: u8) -> f64 {
-        match (self.inspected(a) == Some(j), *o == v + 1) {
+    fn object_likelihood(&self, _: &(), a: ActionId, o: &u8, j: usize, v: Value) -> f64 {
+        match (self.inspected(a) == Some(j), Value::from(*o) == v + 1) {
             (false, _) => 1.0,
             (true, true) => 0.8,
             (true, false) => 0.2,

@@ -127,7 +127,7 @@ fn pedestrians_bounce_at_the_edges() {
         pedestrian_step(pedestrian_value(2, 0, true)),
         pedestrian_value(3, 0, true)
     );
-    for v in 0..30u8 {
+    for v in 0..30u16 {
         let (row, col, _) = pedestrian_parts(v);
         let (row2, col2, _) = pedestrian_parts(pedestrian_step(v));
         assert!(row2 < ROWS && col2 == col && row.abs_diff(row2) == 1, "{v}");

@@ -73,7 +73,9 @@ fn outside_sense_matches_the_coin_formula() {
     let mut out = vec![];
     for s in all_states(f) {
         f.observations(sense(3), &s, &mut out);
-        let e: Vec<bool> = s.values().iter().map(|&x| x == *s.known()).collect();
+        let e: Vec<bool> = (s.values().iter())
+            .map(|&x| x == u16::from(*s.known()))
+            .collect();
         let total: f64 = out.iter().map(|x| x.1).sum();
         assert!((total - 1.0).abs() < 1e-12);
         for z in 0..8u16 {

@@ -31,7 +31,7 @@
 //!   object-oriented POMDPs*, ICRA (the seed paper's car-driving experiment).
 
 use crate::error::{Error, Result};
-use crate::model::object::{ObjState, ObjectDomain, ObjectModel};
+use crate::model::object::{ObjState, ObjectDomain, ObjectModel, Value};
 use crate::model::{ActionId, RewardNoise};
 use rand::{Rng, RngExt};
 use serde::Serialize;
@@ -76,18 +76,18 @@ pub struct Car {
 pub type CdapState = ObjState<Car>;
 
 /// A pedestrian's value: `(row * 3 + column in strip) * 2 + direction` (1: up, towards row 4).
-pub fn pedestrian_value(row: usize, col: usize, up: bool) -> u8 {
-    ((row * 3 + col) * 2 + usize::from(up)) as u8
+pub fn pedestrian_value(row: usize, col: usize, up: bool) -> Value {
+    ((row * 3 + col) * 2 + usize::from(up)) as Value
 }
 
 /// `(row, column in strip, up)` of a pedestrian's value.
-pub fn pedestrian_parts(v: u8) -> (usize, usize, bool) {
+pub fn pedestrian_parts(v: Value) -> (usize, usize, bool) {
     let v = v as usize;
     (v / 6, (v / 2) % 3, v % 2 == 1)
 }
 
 /// A pedestrian's value after one step (the bounce at the edges).
-pub fn pedestrian_step(v: u8) -> u8 {
+pub fn pedestrian_step(v: Value) -> Value {
     let (row, col, up) = pedestrian_parts(v);
     match (up, row) {
         (true, r) if r + 1 < ROWS => pedestrian_value(r + 1, col, true),
@@ -207,7 +207,7 @@ impl Cdap {
     }
 
     /// Whether pedestrian `j` with value `v` before the step is hit during `a`.
-    fn hits(&self, c: &Car, a: ActionId, j: usize, v: u8) -> bool {
+    fn hits(&self, c: &Car, a: ActionId, j: usize, v: Value) -> bool {
         let (row, col, _) = pedestrian_parts(pedestrian_step(v));
         let x = self.strips[j] + col;
         row == LANE && (c.col as usize..=self.drive(c, a)).contains(&x)
@@ -218,7 +218,7 @@ impl Cdap {
     }
 
     /// The probability that pedestrian `j` with value `v` gives reading field `f`.
-    fn field_likelihood(&self, c: &Car, j: usize, v: u8, f: u64) -> f64 {
+    fn field_likelihood(&self, c: &Car, j: usize, v: Value, f: u64) -> f64 {
         let (row, col, _) = pedestrian_parts(v);
         let d = self.distance(c, j, col);
         let (r, k) = ((f / 3) as usize, (f % 3) as usize);
@@ -289,7 +289,14 @@ impl ObjectDomain for Cdap {
             done: col == GOAL,
         }
     }
-    fn object_transition(&self, c: &Car, _a: ActionId, _j: usize, v: u8, out: &mut Vec<(u8, f64)>) {
+    fn object_transition(
+        &self,
+        c: &Car,
+        _a: ActionId,
+        _j: usize,
+        v: Value,
+        out: &mut Vec<(Value, f64)>,
+    ) {
         out.clear();
         out.push((if c.done { v } else { pedestrian_step(v) }, 1.0));
     }
@@ -298,7 +305,7 @@ impl ObjectDomain for Cdap {
         c: &Car,
         _a: ActionId,
         _group: &[usize],
-        values: &mut [u8],
+        values: &mut [Value],
         _rng: &mut R,
     ) {
         if !c.done {
@@ -317,7 +324,7 @@ impl ObjectDomain for Cdap {
         }
     }
     /// -100 when any of the group's pedestrians is hit.
-    fn group_reward(&self, c: &Car, a: ActionId, group: &[usize], values: &[u8]) -> f64 {
+    fn group_reward(&self, c: &Car, a: ActionId, group: &[usize], values: &[Value]) -> f64 {
         let hit = !c.done
             && group
                 .iter()
@@ -345,7 +352,7 @@ impl ObjectDomain for Cdap {
         next: &Car,
         _a: ActionId,
         group: &[usize],
-        values: &[u8],
+        values: &[Value],
         out: &mut Vec<(u64, f64)>,
     ) {
         out.clear();
@@ -367,7 +374,7 @@ impl ObjectDomain for Cdap {
         next: &Car,
         _a: ActionId,
         group: &[usize],
-        values: &[u8],
+        values: &[Value],
         rng: &mut R,
     ) -> u64 {
         let mut o = 0u64;
@@ -404,7 +411,7 @@ impl ObjectDomain for Cdap {
     fn no_reading(&self) -> u64 {
         0
     }
-    fn object_likelihood(&self, next: &Car, _a: ActionId, o: &u64, j: usize, v: u8) -> f64 {
+    fn object_likelihood(&self, next: &Car, _a: ActionId, o: &u64, j: usize, v: Value) -> f64 {
         self.field_likelihood(next, j, v, o >> (4 * j) & 15)
     }
     fn is_terminal(&self, c: &Car) -> bool {
@@ -420,7 +427,7 @@ impl ObjectDomain for Cdap {
         true
     }
     /// One pedestrian moved a row (within the grid) or turned.
-    fn perturb<R: Rng + ?Sized>(&self, values: &mut [u8], rng: &mut R) -> bool {
+    fn perturb<R: Rng + ?Sized>(&self, values: &mut [Value], rng: &mut R) -> bool {
         let j = rng.random_range(0..values.len());
         let (row, col, up) = pedestrian_parts(values[j]);
         values[j] = match rng.random_range(0..3) {

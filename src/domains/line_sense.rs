@@ -20,7 +20,7 @@
 use crate::error::{
     check_closed, check_count, check_half_open, check_nonneg, Error, Result, MAX_MAGNITUDE,
 };
-use crate::model::object::{self, ObjState, ObjectDomain};
+use crate::model::object::{self, ObjState, ObjectDomain, Value};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, RewardNoise};
 use crate::stats::TruncatedNormal;
@@ -36,7 +36,7 @@ pub const MAX_OBJECTS: usize = 14;
 /// Most cells on the line (cells are `u8`; 255 marks an object abstracted away as far).
 pub const MAX_LOCATIONS: usize = 254;
 /// Marks an object that cannot matter within the remaining horizon (see [`crate::model::Explicit::abstract_state`]).
-pub const FAR: u8 = u8::MAX;
+pub const FAR: Value = u8::MAX as Value;
 
 /// Action index of `Left`.
 pub const LEFT: ActionId = 0;
@@ -284,7 +284,7 @@ pub type ObjectToy = object::ObjectModel<Instance>;
 
 /// A state from the agent cell and the objects' cells.
 pub fn cell_state(agent: usize, cells: &[usize]) -> CellState {
-    let c: Vec<u8> = cells.iter().map(|&x| x as u8).collect();
+    let c: Vec<Value> = cells.iter().map(|&x| x as Value).collect();
     ObjState::new(agent as u8, &c)
 }
 
@@ -297,11 +297,11 @@ fn next_cell(p: u8, a: ActionId, locations: usize) -> u8 {
 }
 
 /// Bit `j` set when object `j` of `cells` is in cell `p`.
-fn here_mask(p: u8, cells: &[u8]) -> u16 {
-    cells
-        .iter()
-        .enumerate()
-        .fold(0, |m, (j, &c)| if c == p { m | (1 << j) } else { m })
+fn here_mask(p: u8, cells: &[Value]) -> u16 {
+    cells.iter().enumerate().fold(
+        0,
+        |m, (j, &c)| if c == Value::from(p) { m | (1 << j) } else { m },
+    )
 }
 
 /// `rho^j` or `(1 - rho)^j`, by repeated multiplication (as the tables of the first version).
@@ -339,11 +339,11 @@ impl ObjectDomain for Instance {
         vec![1.0 / self.locations as f64; self.locations]
     }
     /// `1 / L^|G|`, in one division.
-    fn prior_weight(&self, group: &[usize], _values: &[u8]) -> f64 {
+    fn prior_weight(&self, group: &[usize], _values: &[Value]) -> f64 {
         1.0 / self.locations.pow(group.len() as u32) as f64
     }
-    fn sample_object<R: Rng + ?Sized>(&self, _j: usize, rng: &mut R) -> u8 {
-        rng.random_range(0..self.locations) as u8
+    fn sample_object<R: Rng + ?Sized>(&self, _j: usize, rng: &mut R) -> Value {
+        rng.random_range(0..self.locations) as Value
     }
     fn known_step(&self, p: &u8, a: ActionId) -> u8 {
         next_cell(*p, a, self.locations)
@@ -354,9 +354,9 @@ impl ObjectDomain for Instance {
     fn shared_reward(&self, p: &u8, a: ActionId) -> f64 {
         self.r_s[next_cell(*p, a, self.locations) as usize]
     }
-    fn group_reward(&self, p: &u8, a: ActionId, _group: &[usize], values: &[u8]) -> f64 {
+    fn group_reward(&self, p: &u8, a: ActionId, _group: &[usize], values: &[Value]) -> f64 {
         let p2 = next_cell(*p, a, self.locations);
-        self.r_o[p2 as usize][values.iter().filter(|&&c| c == p2).count()]
+        self.r_o[p2 as usize][values.iter().filter(|&&c| c == Value::from(p2)).count()]
     }
     fn reward_bounds(&self, group: &[usize], factors: usize) -> (f64, f64) {
         table_bounds(self, factors, group.len())
@@ -376,7 +376,7 @@ impl ObjectDomain for Instance {
         p: &u8,
         a: ActionId,
         group: &[usize],
-        cells: &[u8],
+        cells: &[Value],
         out: &mut Vec<(u16, f64)>,
     ) {
         out.clear();
@@ -432,7 +432,7 @@ impl ObjectDomain for Instance {
         p: &u8,
         a: ActionId,
         group: &[usize],
-        cells: &[u8],
+        cells: &[Value],
         rng: &mut R,
     ) -> u16 {
         if a < 2 {
@@ -473,12 +473,12 @@ impl ObjectDomain for Instance {
     fn no_reading(&self) -> u16 {
         0
     }
-    fn object_likelihood(&self, p: &u8, a: ActionId, o: &u16, j: usize, v: u8) -> f64 {
+    fn object_likelihood(&self, p: &u8, a: ActionId, o: &u16, j: usize, v: Value) -> f64 {
         if a < 2 {
             return 1.0;
         }
         let t = a - 2;
-        let here = u16::from(v == *p);
+        let here = u16::from(v == Value::from(*p));
         let zj = (o >> j) & 1;
         if j == t {
             return if zj == here { 1.0 } else { 0.0 };
@@ -489,7 +489,7 @@ impl ObjectDomain for Instance {
     /// An object farther than `remaining` cells from the agent can influence neither a reward
     /// (which reads the agent's next cell) nor a reading (which reads the agent's cell) within
     /// `remaining` steps, since the agent moves at most one cell a step.
-    fn abstract_values(&self, p: &u8, _group: &[usize], cells: &mut [u8], remaining: usize) {
+    fn abstract_values(&self, p: &u8, _group: &[usize], cells: &mut [Value], remaining: usize) {
         for c in cells.iter_mut() {
             if *c != FAR && (*c as isize - *p as isize).unsigned_abs() > remaining {
                 *c = FAR;

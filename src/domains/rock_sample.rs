@@ -21,7 +21,7 @@
 //! - Silver, Veness (2010), *Monte-Carlo planning in large POMDPs* (the rock layouts).
 
 use crate::error::{Error, Result};
-use crate::model::object::{scatter_bits, ObjState, ObjectDomain, ObjectModel};
+use crate::model::object::{scatter_bits, ObjState, ObjectDomain, ObjectModel, Value};
 use crate::model::{ActionId, RewardNoise};
 use crate::rng::{stream, Purpose};
 use rand::{Rng, RngExt};
@@ -257,8 +257,8 @@ impl ObjectDomain for RockSample {
     fn object_prior(&self, _j: usize) -> Vec<f64> {
         vec![0.5, 0.5]
     }
-    fn sample_object<R: Rng + ?Sized>(&self, _j: usize, rng: &mut R) -> u8 {
-        u8::from(rng.random_bool(0.5))
+    fn sample_object<R: Rng + ?Sized>(&self, _j: usize, rng: &mut R) -> Value {
+        Value::from(rng.random_bool(0.5))
     }
     /// Moving east off the grid exits; after that nothing moves.
     fn known_step(&self, r: &Robot, a: ActionId) -> Robot {
@@ -278,7 +278,14 @@ impl ObjectDomain for RockSample {
         t
     }
     /// Sampling a rock turns it bad.
-    fn object_transition(&self, r: &Robot, a: ActionId, j: usize, v: u8, out: &mut Vec<(u8, f64)>) {
+    fn object_transition(
+        &self,
+        r: &Robot,
+        a: ActionId,
+        j: usize,
+        v: Value,
+        out: &mut Vec<(Value, f64)>,
+    ) {
         out.clear();
         let sampled = a == SAMPLE && !r.exited && self.rock_here(r) == Some(j);
         out.push((if sampled { 0 } else { v }, 1.0));
@@ -289,7 +296,7 @@ impl ObjectDomain for RockSample {
         r: &Robot,
         a: ActionId,
         group: &[usize],
-        values: &mut [u8],
+        values: &mut [Value],
         _rng: &mut R,
     ) {
         if a != SAMPLE || r.exited {
@@ -311,7 +318,7 @@ impl ObjectDomain for RockSample {
         }
     }
     /// Sampling one of the group's rocks: +10 if good, -10 if bad.
-    fn group_reward(&self, r: &Robot, a: ActionId, group: &[usize], values: &[u8]) -> f64 {
+    fn group_reward(&self, r: &Robot, a: ActionId, group: &[usize], values: &[Value]) -> f64 {
         if r.exited || a != SAMPLE {
             return 0.0;
         }
@@ -346,7 +353,7 @@ impl ObjectDomain for RockSample {
         next: &Robot,
         a: ActionId,
         group: &[usize],
-        values: &[u8],
+        values: &[Value],
         out: &mut Vec<(u64, f64)>,
     ) {
         out.clear();
@@ -373,7 +380,7 @@ impl ObjectDomain for RockSample {
         next: &Robot,
         a: ActionId,
         group: &[usize],
-        values: &[u8],
+        values: &[Value],
         rng: &mut R,
     ) -> u64 {
         if self.checked(a).is_none() || next.exited {
@@ -421,7 +428,7 @@ impl ObjectDomain for RockSample {
     fn no_reading(&self) -> u64 {
         0
     }
-    fn object_likelihood(&self, next: &Robot, a: ActionId, o: &u64, j: usize, v: u8) -> f64 {
+    fn object_likelihood(&self, next: &Robot, a: ActionId, o: &u64, j: usize, v: Value) -> f64 {
         let Some(range) = self.checked(a).filter(|_| !next.exited) else {
             return 1.0;
         };
@@ -521,7 +528,7 @@ impl ObjectDomain for RockSample {
         true
     }
     /// Flip one rock's quality.
-    fn perturb<R: Rng + ?Sized>(&self, values: &mut [u8], rng: &mut R) -> bool {
+    fn perturb<R: Rng + ?Sized>(&self, values: &mut [Value], rng: &mut R) -> bool {
         values[rng.random_range(0..values.len())] ^= 1;
         true
     }

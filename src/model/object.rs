@@ -54,20 +54,24 @@ use std::sync::Arc;
 /// Most objects a derived state holds.
 pub const MAX_OBJECTS: usize = 16;
 
+/// An object's value: an index into its domain (at most 65,536 values, so that a map cell of
+/// a large grid fits).
+pub type Value = u16;
+
 /// A state of a derived model: the known part and the values of the model's objects (in group
 /// order). Small and `Copy`, so exact computations can hold many.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct ObjState<K> {
     known: K,
     len: u8,
-    vals: [u8; MAX_OBJECTS],
+    vals: [Value; MAX_OBJECTS],
 }
 
 impl<K: Copy> ObjState<K> {
     /// A state from its known part and object values (at most [`MAX_OBJECTS`]).
-    pub fn new(known: K, values: &[u8]) -> Self {
+    pub fn new(known: K, values: &[Value]) -> Self {
         assert!(values.len() <= MAX_OBJECTS, "at most {MAX_OBJECTS} objects");
-        let mut vals = [0u8; MAX_OBJECTS];
+        let mut vals = [0; MAX_OBJECTS];
         vals[..values.len()].copy_from_slice(values);
         Self {
             known,
@@ -80,7 +84,7 @@ impl<K: Copy> ObjState<K> {
         &self.known
     }
     /// The objects' values, in group order.
-    pub fn values(&self) -> &[u8] {
+    pub fn values(&self) -> &[Value] {
         &self.vals[..self.len as usize]
     }
     /// The same objects with another known part.
@@ -89,11 +93,11 @@ impl<K: Copy> ObjState<K> {
         self
     }
     /// Object `j` (a position in the group) set to `v`.
-    pub fn with_value(mut self, j: usize, v: u8) -> Self {
+    pub fn with_value(mut self, j: usize, v: Value) -> Self {
         self.vals[j] = v;
         self
     }
-    fn values_mut(&mut self) -> &mut [u8] {
+    fn values_mut(&mut self) -> &mut [Value] {
         &mut self.vals[..self.len as usize]
     }
 }
@@ -113,7 +117,7 @@ impl<K: Serialize> Serialize for ObjState<K> {
         #[derive(Serialize)]
         struct Repr<'a, K> {
             known: &'a K,
-            values: &'a [u8],
+            values: &'a [Value],
         }
         Repr {
             known: &self.known,
@@ -162,7 +166,7 @@ pub trait ObjectDomain: Sync + Send {
 
     /// Number of objects.
     fn num_objects(&self) -> usize;
-    /// Size of object `j`'s domain (at most 255).
+    /// Size of object `j`'s domain (at most 65,536).
     fn object_domain(&self, j: usize) -> usize;
     /// Number of actions.
     fn num_actions(&self) -> usize;
@@ -178,7 +182,7 @@ pub trait ObjectDomain: Sync + Send {
     /// The prior of object `j` (independent across objects; sums to 1).
     fn object_prior(&self, j: usize) -> Vec<f64>;
     /// The prior probability of a group's values. Default: the product of the priors.
-    fn prior_weight(&self, group: &[usize], values: &[u8]) -> f64 {
+    fn prior_weight(&self, group: &[usize], values: &[Value]) -> f64 {
         group
             .iter()
             .zip(values)
@@ -186,17 +190,17 @@ pub trait ObjectDomain: Sync + Send {
             .product()
     }
     /// Draw object `j` from its prior. Default: inverse CDF with one uniform.
-    fn sample_object<R: Rng + ?Sized>(&self, j: usize, rng: &mut R) -> u8 {
+    fn sample_object<R: Rng + ?Sized>(&self, j: usize, rng: &mut R) -> Value {
         let prior = self.object_prior(j);
         let u: f64 = rng.random();
         let mut acc = 0.0;
         for (v, p) in prior.iter().enumerate() {
             acc += p;
             if u < acc {
-                return v as u8;
+                return v as Value;
             }
         }
-        (prior.len() - 1) as u8
+        (prior.len() - 1) as Value
     }
 
     /// The known part after `a`.
@@ -208,8 +212,8 @@ pub trait ObjectDomain: Sync + Send {
         _k: &Self::Known,
         _a: ActionId,
         _j: usize,
-        v: u8,
-        out: &mut Vec<(u8, f64)>,
+        v: Value,
+        out: &mut Vec<(Value, f64)>,
     ) {
         out.clear();
         out.push((v, 1.0));
@@ -223,7 +227,7 @@ pub trait ObjectDomain: Sync + Send {
         k: &Self::Known,
         a: ActionId,
         group: &[usize],
-        values: &mut [u8],
+        values: &mut [Value],
         rng: &mut R,
     ) {
         let mut t = Vec::new();
@@ -252,7 +256,7 @@ pub trait ObjectDomain: Sync + Send {
     /// The reward term that the factors split evenly (expected; given the state before `a`).
     fn shared_reward(&self, k: &Self::Known, a: ActionId) -> f64;
     /// What a group's objects earn for `a` (expected; given the state before `a`).
-    fn group_reward(&self, k: &Self::Known, a: ActionId, group: &[usize], values: &[u8]) -> f64;
+    fn group_reward(&self, k: &Self::Known, a: ActionId, group: &[usize], values: &[Value]) -> f64;
     /// The range `(min, max)` of a realised reward of a group's factor among `factors`
     /// factors (`shared / factors + group reward + noise`).
     fn reward_bounds(&self, group: &[usize], factors: usize) -> (f64, f64);
@@ -272,7 +276,7 @@ pub trait ObjectDomain: Sync + Send {
         next: &Self::Known,
         a: ActionId,
         group: &[usize],
-        values: &[u8],
+        values: &[Value],
         out: &mut Vec<(Self::Obs, f64)>,
     );
     /// Draw a group's reading. Default: inverse CDF over [`ObjectDomain::observations`].
@@ -281,7 +285,7 @@ pub trait ObjectDomain: Sync + Send {
         next: &Self::Known,
         a: ActionId,
         group: &[usize],
-        values: &[u8],
+        values: &[Value],
         rng: &mut R,
     ) -> Self::Obs {
         let mut out = Vec::new();
@@ -318,7 +322,7 @@ pub trait ObjectDomain: Sync + Send {
         a: ActionId,
         o: &Self::Obs,
         j: usize,
-        v: u8,
+        v: Value,
     ) -> f64;
 
     /// Whether the episode has ended.
@@ -336,7 +340,7 @@ pub trait ObjectDomain: Sync + Send {
     fn hidden_state_action<R: Rng + ?Sized>(
         &self,
         _k: &Self::Known,
-        _values: &[u8],
+        _values: &[Value],
         _legal: &[ActionId],
         _rng: &mut R,
     ) -> Option<ActionId> {
@@ -361,7 +365,7 @@ pub trait ObjectDomain: Sync + Send {
     }
     /// A small random change of the joint model's objects (POMCP's reinvigoration); `false`
     /// when the domain has none.
-    fn perturb<R: Rng + ?Sized>(&self, _values: &mut [u8], _rng: &mut R) -> bool {
+    fn perturb<R: Rng + ?Sized>(&self, _values: &mut [Value], _rng: &mut R) -> bool {
         false
     }
     /// Whether [`ObjectDomain::perturb`] has perturbations. Default: no.
@@ -374,7 +378,7 @@ pub trait ObjectDomain: Sync + Send {
         &self,
         _k: &Self::Known,
         _group: &[usize],
-        _values: &mut [u8],
+        _values: &mut [Value],
         _remaining: usize,
     ) {
     }
@@ -507,10 +511,10 @@ impl<D: ObjectDomain> Explicit for FactorModel<D> {
         let sizes: Vec<usize> = self.group.iter().map(|&j| d.object_domain(j)).collect();
         let total: usize = sizes.iter().product();
         let known = d.initial_known();
-        let mut vals = vec![0u8; sizes.len()];
+        let mut vals = vec![0 as Value; sizes.len()];
         for mut idx in 0..total {
             for (v, &size) in vals.iter_mut().zip(&sizes) {
-                *v = (idx % size) as u8;
+                *v = (idx % size) as Value;
                 idx /= size;
             }
             let p = d.prior_weight(&self.group, &vals);
@@ -555,7 +559,7 @@ fn sample_next<D: ObjectDomain, R: Rng + ?Sized>(
 
 impl<D: ObjectDomain> Generative for FactorModel<D> {
     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
-        let vals: Vec<u8> = self
+        let vals: Vec<Value> = self
             .group
             .iter()
             .map(|&j| self.domain.sample_object(j, rng))
@@ -990,7 +994,7 @@ impl<D: ObjectDomain> ObjectFactored for ObjectModel<D> {
         s.vals[j] as usize
     }
     fn with_object(&self, s: &Self::State, j: usize, v: usize) -> Self::State {
-        s.with_value(j, v as u8)
+        s.with_value(j, v as Value)
     }
     fn object_prior(&self, j: usize) -> Vec<f64> {
         self.model.domain.object_prior(j)
@@ -1005,7 +1009,7 @@ impl<D: ObjectDomain> ObjectFactored for ObjectModel<D> {
         let mut out = Vec::new();
         self.model
             .domain
-            .object_transition(s.known(), a, j, v as u8, &mut out);
+            .object_transition(s.known(), a, j, v as Value, &mut out);
         out.into_iter().map(|(v, p)| (v as usize, p)).collect()
     }
     fn object_likelihood(
@@ -1018,7 +1022,7 @@ impl<D: ObjectDomain> ObjectFactored for ObjectModel<D> {
     ) -> f64 {
         self.model
             .domain
-            .object_likelihood(next.known(), a, o, j, v as u8)
+            .object_likelihood(next.known(), a, o, j, v as Value)
     }
     fn known_step(&self, s: &Self::State, a: ActionId) -> Self::State {
         s.with_known(self.model.domain.known_step(s.known(), a))

@@ -63,7 +63,9 @@ impl Explicit for JointModel {
         let t = a - 2;
         let n = self.inst.objects;
         let rho = self.inst.rho;
-        let e: Vec<bool> = next.values().iter().map(|&x| x == *next.known()).collect();
+        let e: Vec<bool> = (next.values().iter())
+            .map(|&x| x == u16::from(*next.known()))
+            .collect();
         for z in 0..(1u32 << n) {
             let bit = |j: usize| (z >> j) & 1 == 1;
             if bit(t) != e[t] {
