@@ -1,12 +1,18 @@
-//! `rademacher plan`: POMCP or OO-POMCP on Tiger, Rock Sample, Joint Rock Sample or CDAP.
+//! `rademacher plan`: POMCP or OO-POMCP (or a baseline) on Tiger, Rock Sample, Joint Rock
+//! Sample, CDAP or MOS.
 
 use super::args::{count, number, seed};
 use crate::domains::cdap::Cdap;
+use crate::domains::indoor_map::Map;
+use crate::domains::mos::Mos;
 use crate::domains::rock_sample::RockSample;
 use crate::domains::tiger::Tiger;
-use crate::experiment::plan::{load_record, run as run_plan, CdapSpec, PlanDomain, PlanParams};
+use crate::experiment::plan::{
+    load_record, run as run_plan, CdapSpec, MosSpec, PlanDomain, PlanParams,
+};
 use crate::experiment::runner::RunOptions;
 use crate::model::Explicit;
+use crate::planner::episode::Baseline;
 use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
@@ -50,9 +56,25 @@ pub struct PlanArgs {
     /// CDAP's sensor noise growth per column of distance, >= 0.
     #[arg(long, default_value_t = 0.1, value_parser = number, allow_negative_numbers = true)]
     pub noise_slope: f64,
+    /// MOS's map: a shipped map's name (office, hall, apartment, wing) or a map file's path.
+    #[arg(long, default_value = "office")]
+    pub map: String,
+    /// MOS's objects, 1..=16.
+    #[arg(long, default_value_t = 3, value_parser = count, allow_negative_numbers = true)]
+    pub objects: usize,
+    /// MOS's sensor: the probability that an object in the fan is detected, in [0, 1].
+    #[arg(long, default_value_t = 1.0, value_parser = number, allow_negative_numbers = true)]
+    pub sensor_accuracy: f64,
+    /// MOS's sensor: the spread (cells) of a detection's cell around the true one, >= 0.
+    #[arg(long, default_value_t = 0.0, value_parser = number, allow_negative_numbers = true)]
+    pub sensor_sigma: f64,
     /// The planner.
     #[arg(long, value_enum)]
     pub planner: PlannerArg,
+    /// Run a baseline: known (the planner starts from the true world) or random (uniform
+    /// legal actions, no search).
+    #[arg(long, value_enum)]
+    pub baseline: Option<Baseline>,
     /// Simulations per step.
     #[arg(long, value_parser = count, allow_negative_numbers = true, conflicts_with = "time_ms")]
     pub sims: Option<usize>,
@@ -159,6 +181,16 @@ pub fn run(a: PlanArgs) -> Result<()> {
                 .reward_bounds();
             (None, hi - lo)
         }
+        PlanDomain::Mos => {
+            if a.size.is_some() {
+                bail!("--size applies to rocksample and joint-rocksample, not mos");
+            }
+            let map = Map::load(&a.map)?;
+            let (lo, hi) = Mos::new(map, a.objects, a.sensor_accuracy, a.sensor_sigma)?
+                .joint_model()
+                .reward_bounds();
+            (None, hi - lo)
+        }
         PlanDomain::Rocksample | PlanDomain::JointRocksample => {
             let (m, n) = parse_size(a.size.as_deref().unwrap_or("11,11"))?;
             let rs = RockSample::new(m, n, a.domain == PlanDomain::JointRocksample, a.seed)?;
@@ -190,6 +222,13 @@ pub fn run(a: PlanArgs) -> Result<()> {
             noise_base: a.noise_base,
             noise_slope: a.noise_slope,
         }),
+        mos: (a.domain == PlanDomain::Mos).then(|| MosSpec {
+            map: a.map.clone(),
+            objects: a.objects,
+            sensor_accuracy: a.sensor_accuracy,
+            sensor_sigma: a.sensor_sigma,
+        }),
+        baseline: a.baseline,
         gamma: a.gamma,
         planner: kind,
         search,
@@ -221,13 +260,15 @@ pub fn run(a: PlanArgs) -> Result<()> {
         bail!("no trial ran");
     };
     println!(
-        "{:?} on {:?}{}{}: discounted return {:.3} ± {:.3} over {} trials",
+        "{:?}{} on {:?}{}{}: discounted return {:.3} ± {:.3}, undiscounted {:.1}, over {} trials",
         kind,
+        a.baseline.map_or(String::new(), |b| format!(" ({b:?})")),
         a.domain,
         size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),
         a.shard.map_or(String::new(), |s| format!(", shard {s}")),
         s.discounted_return_mean,
         s.discounted_return_std_err,
+        s.undiscounted_return_mean,
         record.units_done
     );
     println!(

@@ -7,8 +7,12 @@
 //! - [`tiger`]: the Tiger problem, for tests and a micro-benchmark.
 //! - [`rock_sample`]: Rock Sample RS(m, n) and Joint Rock Sample (the paper's Figure 4).
 //! - [`cdap`]: Car Driving Among Pedestrians (the paper's Figure 4).
+//! - [`indoor_map`]: the text maps MOS runs on, and their loader.
+//! - [`mos`]: Multi-Object Search on shipped indoor maps (the paper's Figure 4).
 
 pub mod cdap;
+pub mod indoor_map;
 pub mod line_sense;
+pub mod mos;
 pub mod rock_sample;
 pub mod tiger;

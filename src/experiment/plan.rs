@@ -1,7 +1,7 @@
 //! # The plan driver behind `rademacher plan`
 //!
-//! A *unit* is one trial: an episode of POMCP or OO-POMCP on Tiger, Rock Sample or Joint Rock
-//! Sample, its environment and planner drawing from streams keyed by `(seed, trial)`
+//! A *unit* is one trial: an episode of POMCP or OO-POMCP (or a baseline) on Tiger, Rock
+//! Sample, Joint Rock Sample, CDAP or MOS, its environment and planner drawing from streams keyed by `(seed, trial)`
 //! ([`crate::planner::episode`]). The record keeps every trial and a summary computed from
 //! them in trial order, so a sharded run merges into the unsharded record. The wall-clock
 //! fields (`planning_seconds`, `seconds_per_step`, `sims_per_second`, `update_seconds`, and
@@ -10,6 +10,8 @@
 //! bit-identical for a seed.
 
 use crate::domains::cdap::Cdap;
+use crate::domains::indoor_map::Map;
+use crate::domains::mos::Mos;
 use crate::domains::rock_sample::RockSample;
 use crate::domains::tiger::Tiger;
 use crate::error::{check_half_open, Error, Result};
@@ -17,7 +19,7 @@ use crate::experiment::runner::{self, check_header, Experiment, Progress, RunOpt
 use crate::io::Header;
 use crate::model::ObjectFactored;
 use crate::params::{Checked, ParamGuard};
-use crate::planner::episode::{run_trial, TrialResult};
+use crate::planner::episode::{run_baseline_trial, run_trial, Baseline, TrialResult};
 use crate::planner::{PlannerKind, SearchParams};
 use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
@@ -37,6 +39,8 @@ pub enum PlanDomain {
     JointRocksample,
     /// Car Driving Among Pedestrians.
     Cdap,
+    /// Multi-Object Search.
+    Mos,
 }
 
 /// CDAP's settings in a plan run.
@@ -51,6 +55,20 @@ pub struct CdapSpec {
     pub noise_slope: f64,
 }
 
+/// MOS's settings in a plan run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MosSpec {
+    /// A shipped map's name or a map file's path.
+    pub map: String,
+    /// Objects, 1..=16.
+    pub objects: usize,
+    /// The probability that an object in the sensor's fan is detected, in [0, 1].
+    pub sensor_accuracy: f64,
+    /// The spread of a detection's cell around the true one (cells), >= 0.
+    pub sensor_sigma: f64,
+}
+
 /// Everything that defines a plan run (besides the seed, which also lays out Rock Sample).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -62,6 +80,13 @@ pub struct PlanParams {
     /// CDAP's pedestrians and sensor.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cdap: Option<CdapSpec>,
+    /// MOS's map, objects and sensor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mos: Option<MosSpec>,
+    /// A baseline in place of plain planning (Known: the planner starts from the true world;
+    /// Random: uniform legal actions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<Baseline>,
     /// The domain's discount `gamma`, in `[0, 1)` (the search discounts with the model's).
     pub gamma: f64,
     /// The planner.
@@ -152,6 +177,7 @@ enum Built {
     Tiger(Tiger),
     RockSample(Box<crate::model::object::ObjectModel<RockSample>>),
     Cdap(Box<crate::model::object::ObjectModel<Cdap>>),
+    Mos(Box<crate::model::object::ObjectModel<Mos>>),
 }
 
 /// A plan run as an [`Experiment`]: one unit per trial.
@@ -182,6 +208,12 @@ impl PlanRun {
                 "apply to cdap only, and cdap needs them",
             ));
         }
+        if params.mos.is_some() != (params.domain == PlanDomain::Mos) {
+            return Err(Error::invalid(
+                "objects",
+                "and the map apply to mos only, and mos needs them",
+            ));
+        }
         let model = match (params.domain, params.size) {
             (PlanDomain::Tiger, None) => Built::Tiger(Tiger {
                 gamma,
@@ -193,7 +225,16 @@ impl PlanRun {
                 d.set_gamma(gamma)?;
                 Built::Cdap(Box::new(d.joint_model()))
             }
-            (PlanDomain::Tiger | PlanDomain::Cdap, Some(_)) => return Err(not_rs()),
+            (PlanDomain::Mos, None) => {
+                let c = params.mos.as_ref().expect("checked above");
+                let map = Map::load(&c.map)?;
+                let mut d = Mos::new(map, c.objects, c.sensor_accuracy, c.sensor_sigma)?;
+                d.set_gamma(gamma)?;
+                Built::Mos(Box::new(d.joint_model()))
+            }
+            (PlanDomain::Tiger | PlanDomain::Cdap | PlanDomain::Mos, Some(_)) => {
+                return Err(not_rs())
+            }
             (d, size) => {
                 let (m, n) = size.ok_or_else(|| Error::invalid("size", "Rock Sample needs M,N"))?;
                 let mut rs = RockSample::new(m, n, d == PlanDomain::JointRocksample, seed)?;
@@ -216,7 +257,10 @@ impl PlanRun {
 
     fn trial<M: ObjectFactored>(&self, m: &M, t: usize) -> TrialResult {
         let p = &self.params;
-        run_trial(m, p.planner, &self.search, p.steps, self.seed, t)
+        match p.baseline {
+            None => run_trial(m, p.planner, &self.search, p.steps, self.seed, t),
+            Some(b) => run_baseline_trial(m, b, p.planner, &self.search, p.steps, self.seed, t),
+        }
     }
 }
 
@@ -237,6 +281,7 @@ impl Experiment for PlanRun {
             Built::Tiger(m) => self.trial(m, u),
             Built::RockSample(m) => self.trial(&**m, u),
             Built::Cdap(m) => self.trial(&**m, u),
+            Built::Mos(m) => self.trial(&**m, u),
         })
     }
     fn position(&self, t: &TrialResult) -> Option<usize> {

@@ -63,6 +63,13 @@ pub trait Generative: Pomdp {
     /// Sample a state from the model's initial belief.
     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State;
 
+    /// Sample the true state an episode starts in. Default: [`Generative::initial_state`] (the
+    /// world is drawn from the agent's prior). A domain whose world is laid out by a process
+    /// the agent's prior does not hold (MOS's clustered objects) overrides it.
+    fn true_initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
+        self.initial_state(rng)
+    }
+
     /// Sample `(s', o, r)` for taking `a` in `s`.
     fn step<R: Rng + ?Sized>(
         &self,
@@ -106,6 +113,10 @@ pub trait Generative: Pomdp {
     /// Update the summary by a step `(a, o)` that led to `next`; only `next`'s known part (what
     /// the agent knows, such as the robot's cell) may be read. Default: nothing.
     fn update_knowledge(&self, _k: &mut [i32], _a: ActionId, _o: &Self::Obs, _next: &Self::State) {}
+
+    /// Write into the summary what the Known baseline is given in advance, the true start `s`
+    /// (MOS: every object's cell). Only that baseline calls it. Default: nothing.
+    fn given_knowledge(&self, _s: &Self::State, _k: &mut [i32]) {}
 
     /// The preferred actions (smart knowledge) among `legal`, into `out` (cleared), from the
     /// summary `k` and `s`'s known part only; empty when the domain prefers none. Default: none.

@@ -329,6 +329,18 @@ pub trait ObjectDomain: Sync + Send {
     fn is_terminal(&self, _k: &Self::Known) -> bool {
         false
     }
+    /// Whether a group's state is terminal, its objects read too. Default:
+    /// [`ObjectDomain::is_terminal`]. A domain may end on hidden values only where its readings
+    /// reveal the end to the agent (MOS: FIND reports every object found).
+    fn is_terminal_state(&self, k: &Self::Known, _group: &[usize], _values: &[Value]) -> bool {
+        self.is_terminal(k)
+    }
+    /// The true world an episode starts in, every object's value into `values`, when the
+    /// world is not drawn from the agent's prior ([`Generative::true_initial_state`]); `false`
+    /// (the default): it is.
+    fn sample_world<R: Rng + ?Sized>(&self, _rng: &mut R, _values: &mut [Value]) -> bool {
+        false
+    }
     /// The actions offered (they may depend on the known part only). Default: all.
     fn legal_actions(&self, _k: &Self::Known, out: &mut Vec<ActionId>) {
         out.clear();
@@ -352,6 +364,9 @@ pub trait ObjectDomain: Sync + Send {
     }
     /// Update the summary by `(a, o)`, reading the next known part only.
     fn update_knowledge(&self, _k: &mut [i32], _a: ActionId, _o: &Self::Obs, _next: &Self::Known) {}
+    /// Write into the summary what a Known baseline is given: every object's value
+    /// ([`Generative::given_knowledge`]). Default: nothing.
+    fn given_knowledge(&self, _values: &[Value], _k: &mut [i32]) {}
     /// The preferred actions among `legal`, from the summary and the known part only, into
     /// `out` (cleared; empty: none). Offered for the joint model only.
     fn preferred_actions(
@@ -580,7 +595,8 @@ impl<D: ObjectDomain> Generative for FactorModel<D> {
         Step { next, obs, reward }
     }
     fn is_terminal(&self, s: &Self::State) -> bool {
-        self.domain.is_terminal(s.known())
+        self.domain
+            .is_terminal_state(s.known(), &self.group, s.values())
     }
     fn legal_actions(&self, s: &Self::State, out: &mut Vec<ActionId>) {
         self.domain.legal_actions(s.known(), out)
@@ -609,6 +625,11 @@ impl<D: ObjectDomain> Generative for FactorModel<D> {
     fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &D::Obs, next: &Self::State) {
         if self.is_joint() {
             self.domain.update_knowledge(k, a, o, next.known());
+        }
+    }
+    fn given_knowledge(&self, s: &Self::State, k: &mut [i32]) {
+        if self.is_joint() {
+            self.domain.given_knowledge(s.values(), k);
         }
     }
     fn preferred_actions(
@@ -900,6 +921,14 @@ impl<D: ObjectDomain> Generative for ObjectModel<D> {
     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
         self.model.initial_state(rng)
     }
+    fn true_initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
+        let mut vals = vec![0; self.model.group.len()];
+        if self.model.domain.sample_world(rng, &mut vals) {
+            ObjState::new(self.model.domain.initial_known(), &vals)
+        } else {
+            self.model.initial_state(rng)
+        }
+    }
     fn step<R: Rng + ?Sized>(
         &self,
         s: &Self::State,
@@ -927,6 +956,9 @@ impl<D: ObjectDomain> Generative for ObjectModel<D> {
     }
     fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &D::Obs, next: &Self::State) {
         self.model.update_knowledge(k, a, o, next);
+    }
+    fn given_knowledge(&self, s: &Self::State, k: &mut [i32]) {
+        self.model.given_knowledge(s, k);
     }
     fn preferred_actions(
         &self,

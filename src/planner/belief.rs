@@ -47,6 +47,8 @@ pub trait Belief<M: Generative>: Clone {
     /// The memory the belief holds, in bytes: the particle buffer, or the per-object tables
     /// and one state (heap and inline sizes; allocator overhead not counted).
     fn memory_bytes(&self) -> usize;
+    /// Put all the belief on `s` (the Known baseline: the world is given in advance).
+    fn pin(&mut self, m: &M, s: &M::State);
 }
 
 impl<M: Generative> Belief<M> for Particles<M::State>
@@ -91,6 +93,10 @@ where
     fn memory_bytes(&self) -> usize {
         std::mem::size_of::<Self>() + self.states.capacity() * std::mem::size_of::<M::State>()
     }
+    fn pin(&mut self, _m: &M, s: &M::State) {
+        let n = self.states.len().max(1);
+        self.states = vec![s.clone(); n];
+    }
 }
 
 impl<M: ObjectFactored> Belief<M> for Factored<M::State>
@@ -125,6 +131,13 @@ where
             + (self.marginals.iter())
                 .map(|b| std::mem::size_of::<Vec<f64>>() + b.capacity() * 8)
                 .sum::<usize>()
+    }
+    fn pin(&mut self, m: &M, s: &M::State) {
+        self.known = s.clone();
+        for (j, b) in self.marginals.iter_mut().enumerate() {
+            b.iter_mut().for_each(|p| *p = 0.0);
+            b[m.object_value(s, j)] = 1.0;
+        }
     }
 }
 

@@ -11,6 +11,7 @@ use crate::error::Result;
 use crate::model::{Generative, ObjectFactored};
 use crate::params::Checked;
 use crate::rng::{stream, Purpose, Rng64};
+use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -75,6 +76,33 @@ pub fn run_trial<M: ObjectFactored>(
     kind.with_prior(m, params, Episode::new(m, params, max_steps, seed, trial))
 }
 
+/// The baselines of the paper's MOS experiment, beside the planners.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Baseline {
+    /// The planner, its belief put on the true world at the start (the object cells are
+    /// known in advance).
+    Known,
+    /// Uniformly random legal actions, no search.
+    Random,
+}
+
+/// Play one episode of a baseline: `Known` plans with `kind` from the true world, `Random`
+/// draws each action uniformly among the legal ones (from the planner stream).
+pub fn run_baseline_trial<M: ObjectFactored>(
+    m: &M,
+    baseline: Baseline,
+    kind: PlannerKind,
+    params: &Checked<SearchParams>,
+    max_steps: usize,
+    seed: u64,
+    trial: usize,
+) -> TrialResult {
+    let mut episode = Episode::new(m, params, max_steps, seed, trial);
+    episode.baseline = Some(baseline);
+    kind.with_prior(m, params, episode)
+}
+
 /// Play one POMCP episode on any generative model (no object structure needed).
 pub fn run_pomcp_trial<M: Generative>(
     m: &M,
@@ -97,6 +125,7 @@ struct Episode<'a, M: Generative> {
     env: Rng64,
     rng: Rng64,
     s: M::State,
+    baseline: Option<Baseline>,
 }
 
 impl<'a, M: Generative> Episode<'a, M> {
@@ -109,7 +138,7 @@ impl<'a, M: Generative> Episode<'a, M> {
     ) -> Self {
         let mut env = stream(seed, Purpose::Planner, &[trial as u64, 0]);
         let rng = stream(seed, Purpose::Planner, &[trial as u64, 1]);
-        let s = m.initial_state(&mut env);
+        let s = m.true_initial_state(&mut env);
         Self {
             m,
             params,
@@ -118,13 +147,22 @@ impl<'a, M: Generative> Episode<'a, M> {
             env,
             rng,
             s,
+            baseline: None,
         }
     }
 
     /// Plan, act in the true environment, track, reuse the subtree, until the end.
-    fn play<B: Belief<M>>(mut self, belief: B) -> TrialResult {
+    fn play<B: Belief<M>>(mut self, mut belief: B) -> TrialResult {
         let (m, params) = (self.m, self.params);
+        if self.baseline == Some(Baseline::Known) {
+            belief.pin(m, &self.s);
+        }
+        let random = self.baseline == Some(Baseline::Random);
+        let mut legal = Vec::new();
         let mut agent = Agent::new(m, belief);
+        if self.baseline == Some(Baseline::Known) {
+            m.given_knowledge(&self.s, &mut agent.knowledge);
+        }
         let (mut ret, mut undiscounted, mut disc) = (0.0, 0.0, 1.0);
         let (mut steps, mut sims, mut deprivations, mut fallbacks) = (0, 0, 0, 0);
         let mut planning = 0.0;
@@ -132,19 +170,25 @@ impl<'a, M: Generative> Episode<'a, M> {
         let gamma = m.discount();
         let mut s = self.s.clone();
         while steps < self.max_steps && !m.is_terminal(&s) {
-            let t0 = Instant::now();
-            let res = agent.plan(m, params, &mut self.rng);
-            planning += t0.elapsed().as_secs_f64();
-            sims += res.sims;
-            let step = m.step(&s, res.action, &mut self.env);
+            let action = if random {
+                m.legal_actions(&s, &mut legal);
+                legal[self.rng.random_range(0..legal.len())]
+            } else {
+                let t0 = Instant::now();
+                let res = agent.plan(m, params, &mut self.rng);
+                planning += t0.elapsed().as_secs_f64();
+                sims += res.sims;
+                res.action
+            };
+            let step = m.step(&s, action, &mut self.env);
             ret += disc * step.reward;
             undiscounted += step.reward;
             disc *= gamma;
             // No tracking after a terminal step: there is nothing left to plan for, and the
             // search stores no particle in a terminal state, so tracking would count a
             // deprivation that is not one.
-            if !m.is_terminal(&step.next) {
-                let info = agent.observe(m, res.action, &step.obs, params, &mut self.rng);
+            if !m.is_terminal(&step.next) && !random {
+                let info = agent.observe(m, action, &step.obs, params, &mut self.rng);
                 bytes = bytes.max(agent.belief.memory_bytes());
                 deprivations += usize::from(info.deprived);
                 fallbacks += usize::from(info.fallback);

@@ -87,6 +87,7 @@ impl Series {
             PlanDomain::JointRocksample => format!("jrs{m}-{n}"),
             PlanDomain::Rocksample => format!("rs{m}-{n}"),
             PlanDomain::Cdap => "cdap".into(),
+            PlanDomain::Mos => "mos".into(),
             PlanDomain::Tiger => "tiger".into(),
         }
     }
@@ -112,6 +113,7 @@ impl Series {
             PlanDomain::JointRocksample => format!("Joint RS({m},{n})"),
             PlanDomain::Rocksample => format!("RS({m},{n})"),
             PlanDomain::Cdap => "CDAP".into(),
+            PlanDomain::Mos => "MOS".into(),
             PlanDomain::Tiger => "Tiger".into(),
         }
     }
@@ -316,6 +318,8 @@ pub fn point_params(
             noise_base,
             noise_slope,
         }),
+        mos: None,
+        baseline: None,
         gamma: def.gamma,
         planner: s.planner,
         steps: search.depth_limit(def.gamma),
@@ -338,7 +342,7 @@ fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
         let ok = match s.domain {
             PlanDomain::Rocksample | PlanDomain::JointRocksample => !cdap && s.size.is_some(),
             PlanDomain::Cdap => cdap && s.size.is_none(),
-            PlanDomain::Tiger => false,
+            PlanDomain::Tiger | PlanDomain::Mos => false,
         };
         if !ok {
             return Err(Error::invalid(
