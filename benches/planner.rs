@@ -200,6 +200,59 @@ fn reference_settings(c: &mut Criterion) {
     g.finish();
 }
 
+/// Issue 10's anchor: pomdp_py's own MOS setting (10x10 with 10 obstacles, 3 objects, depth
+/// 10, 1000 simulations, c = 1000, gamma = 0.99, uniform legal rollouts), OO-POMCP from the
+/// uniform factored belief (pomdp_py's histogram belief), a fresh tree; beside the same number
+/// of bare model steps. `bench/pomdp_py_mos.py` times pomdp_py at the same setting.
+fn pomdp_py_anchor(c: &mut Criterion) {
+    use rademacher::domains::{indoor_map::Map, mos::Mos};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/bench/mos10x10.txt");
+    let mut d = Mos::new(Map::load(path).unwrap(), 3, 1.0, 0.0).unwrap();
+    d.set_gamma(0.99).unwrap();
+    let m = d.joint_model();
+    let mut p = SearchParams::new(Budget::Sims(1000));
+    p.max_depth = Some(10);
+    p.ucb = 1000.0;
+    let p = p.check().expect("valid search parameters");
+    let mut rng = stream(1, Purpose::Planner, &[]);
+    let fact = Factored::initial(&m, &mut rng);
+    let mut g = c.benchmark_group("pomdp-py-anchor");
+    g.sample_size(30);
+    g.bench_function(
+        "MOS 10x10, 3 objects: OO-POMCP search, 1000 sims, depth 10",
+        |b| {
+            b.iter(|| {
+                let mut tree = Tree::new();
+                black_box(search(
+                    &m,
+                    &mut tree,
+                    &p,
+                    false,
+                    |r| fact.sample(&m, r),
+                    &[],
+                    &mut rng,
+                ))
+            })
+        },
+    );
+    let counting = Counting(&m, AtomicU64::new(0));
+    search(
+        &counting,
+        &mut Tree::new(),
+        &p,
+        false,
+        |r| fact.sample(&m, r),
+        &[],
+        &mut rng,
+    );
+    let steps = counting.1.load(Ordering::Relaxed);
+    eprintln!("MOS 10x10: one 1000-simulation search makes {steps} model steps");
+    g.bench_function(format!("MOS 10x10: {steps} bare model steps"), |b| {
+        b.iter(|| black_box(bare_steps(&m, steps, &mut rng)))
+    });
+    g.finish();
+}
+
 fn planners(c: &mut Criterion) {
     bench_domain(c, "Tiger", &Tiger::default());
     bench_domain(
@@ -212,6 +265,6 @@ fn planners(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();
-    targets = planners, reference_settings
+    targets = planners, reference_settings, pomdp_py_anchor
 }
 criterion_main!(benches);
