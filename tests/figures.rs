@@ -450,6 +450,58 @@ fn committed_fig4_definitions_run_at_quick_scale() {
     }
 }
 
+/// The committed MOS definition runs at its `--quick` scale: every condition at every object
+/// count, pooled over its maps; a second run reuses every point record unchanged, and
+/// `--no-run`'s redraw gives the same summary.
+#[test]
+fn committed_mos_definition_runs_at_quick_scale_and_resumes() {
+    use rademacher::experiment::figures::{fig4_mos, make};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let mut c = ctx(dir.path());
+    c.quick = true;
+    std::fs::create_dir_all(&c.analysis).unwrap();
+    std::fs::copy(
+        root.join("analysis/fig4-mos.json"),
+        c.analysis.join("fig4-mos.json"),
+    )
+    .unwrap();
+    let (png, svg) = make(fig4_mos::NAME, &c).unwrap();
+    let summary = c.analysis.join("results/quick/fig4-mos.json");
+    let rec = fig4_mos::load_record(&summary).unwrap();
+    let def = &rec.definition;
+    assert!(rec.complete);
+    assert_eq!(
+        rec.points.len(),
+        def.conditions.len() * def.quick.objects.len()
+    );
+    for p in &rec.points {
+        assert_eq!(
+            p.trials_done,
+            def.quick.trials_per_map * def.quick.maps.len()
+        );
+        assert_eq!(p.per_map.len(), def.quick.maps.len());
+        assert!(p.mean.is_finite() && p.se >= 0.0);
+    }
+    assert!(png.exists());
+    check_svg_texts(
+        &svg,
+        &["MOS: return against objects", "Known", "Random", "POMCP"],
+    );
+    let point = c
+        .analysis
+        .join("results/quick/fig4-mos/known-n1-office.json");
+    let before = std::fs::read(&point).unwrap();
+    make(fig4_mos::NAME, &c).unwrap();
+    assert_eq!(
+        std::fs::read(&point).unwrap(),
+        before,
+        "a finished point was rerun"
+    );
+    fig4_mos::redraw(&c).unwrap();
+    assert_eq!(fig4_mos::load_record(&summary).unwrap().points, rec.points);
+}
+
 fn check_svg_texts(svg: &Path, texts: &[&str]) {
     let s = std::fs::read_to_string(svg).unwrap();
     for t in texts {

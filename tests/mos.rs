@@ -417,19 +417,46 @@ fn plan_refuses_bad_mos_and_cdap_input() {
     let json = dir.path().join("out.json");
     let bad_map = bad_map.to_str().unwrap();
     let cases: [(&[&str], &str); 8] = [
-        (&["--domain", "mos", "--map", "nowhere"], "is not a shipped map"),
-        (&["--domain", "mos", "--map", bad_map], "neither '#' nor a room letter"),
+        (
+            &["--domain", "mos", "--map", "nowhere"],
+            "is not a shipped map",
+        ),
+        (
+            &["--domain", "mos", "--map", bad_map],
+            "neither '#' nor a room letter",
+        ),
         (&["--domain", "mos", "--objects", "17"], "objects = 17"),
-        (&["--domain", "mos", "--sensor-accuracy", "1.2"], "sensor accuracy = 1.2"),
-        (&["--domain", "mos", "--sensor-accuracy", "-0.5"], "sensor accuracy = -0.5"),
-        (&["--domain", "mos", "--sensor-sigma", "-1"], "sensor sigma = -1"),
-        (&["--domain", "cdap", "--pedestrians", "0"], "pedestrians = 0"),
+        (
+            &["--domain", "mos", "--sensor-accuracy", "1.2"],
+            "sensor accuracy = 1.2",
+        ),
+        (
+            &["--domain", "mos", "--sensor-accuracy", "-0.5"],
+            "sensor accuracy = -0.5",
+        ),
+        (
+            &["--domain", "mos", "--sensor-sigma", "-1"],
+            "sensor sigma = -1",
+        ),
+        (
+            &["--domain", "cdap", "--pedestrians", "0"],
+            "pedestrians = 0",
+        ),
         (&["--domain", "cdap", "--pedestrians", "16"], "1..=15"),
     ];
     for (args, needle) in cases {
         let out = assert_cmd::Command::cargo_bin("rademacher")
             .unwrap()
-            .args(["plan", "--planner", "oo-pomcp", "--sims", "5", "--trials", "1", "--quiet"])
+            .args([
+                "plan",
+                "--planner",
+                "oo-pomcp",
+                "--sims",
+                "5",
+                "--trials",
+                "1",
+                "--quiet",
+            ])
             .args(args)
             .arg("--json")
             .arg(&json)
@@ -437,7 +464,10 @@ fn plan_refuses_bad_mos_and_cdap_input() {
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{args:?} succeeded");
-        assert!(err.contains(needle) && err.trim().lines().count() == 1, "{args:?}: {err}");
+        assert!(
+            err.contains(needle) && err.trim().lines().count() == 1,
+            "{args:?}: {err}"
+        );
         assert!(!json.exists(), "{args:?} wrote a record");
     }
 }

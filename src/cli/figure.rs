@@ -11,7 +11,7 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct FigureArgs {
     /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all (those seven);
-    /// or fig4-rocksample, fig4-cdap (hours at full scale, never part of all).
+    /// or fig4-rocksample, fig4-cdap, scaling, fig4-mos (hours at full scale, never part of all).
     pub name: String,
     /// Redraw from existing result file(s) without recomputing (fig2a: sampled and/or exact).
     #[arg(long, value_name = "FILE")]
@@ -31,7 +31,7 @@ pub struct FigureArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
-    /// fig4-rocksample, fig4-cdap: redraw the summary, table and figure from the point records
+    /// fig4-rocksample, fig4-cdap, scaling, fig4-mos: redraw the summary, table and figure from the point records
     /// present, running nothing.
     #[arg(long)]
     pub no_run: bool,
@@ -95,7 +95,9 @@ pub fn run(a: FigureArgs) -> Result<()> {
     }
     for name in names {
         let t = std::time::Instant::now();
-        let (png, svg) = if a.no_run {
+        let (png, svg) = if a.no_run && name == crate::experiment::figures::fig4_mos::NAME {
+            crate::experiment::figures::fig4_mos::redraw(&ctx)?
+        } else if a.no_run {
             crate::experiment::figures::fig4::redraw(name, &ctx)?
         } else if a.from.is_empty() {
             make(name, &ctx)?

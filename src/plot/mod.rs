@@ -20,6 +20,7 @@
 mod bound;
 mod fig2a;
 mod fig4;
+mod fig4_mos;
 mod heatmap;
 mod planner_error;
 mod scaling;
@@ -28,6 +29,7 @@ mod validate;
 pub use bound::BoundFigure;
 pub use fig2a::Fig2a;
 pub use fig4::Fig4Figure;
+pub use fig4_mos::MosFigure;
 pub use heatmap::{Heatmap, HeatmapData};
 pub use planner_error::PlannerErrorFigure;
 pub use scaling::ScalingFigure;

@@ -420,30 +420,9 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
             ),
             None => format!("{}.json", point_file(s, x)),
         };
-        let path = dir.join(file);
-        let previous = if !ctx.force && path.exists() {
-            plan::load_record(&path)
-                .ok()
-                .filter(|r| r.params == params && r.header.seed == def.seed && r.shard == ctx.shard)
-        } else {
-            None
-        };
-        if previous.as_ref().is_none_or(|r| !r.complete) {
-            if !ctx.quiet {
-                let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
-                eprintln!("{name}: {}{peds} at {} simulations", s.label(), x.0);
-            }
-            plan::run(
-                &params,
-                def.seed,
-                &RunOptions {
-                    json: Some(&path),
-                    resume: previous.as_ref(),
-                    shard: ctx.shard,
-                    quiet: ctx.quiet,
-                },
-            )?;
-        }
+        let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
+        let what = format!("{name}: {}{peds} at {} simulations", s.label(), x.0);
+        let path = run_point(&params, def.seed, &dir.join(file), ctx, &what)?;
         written.push(path);
         if ctx.shard.is_none() {
             redraw(name, ctx)?;
@@ -454,6 +433,53 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
     }
     let (png, svg) = redraw(name, ctx)?;
     Ok(vec![png, svg])
+}
+
+/// Run (or resume, or reuse) one point's plan record at `path`: a finished record made from
+/// `params` and `seed` (and this shard) is kept, an unfinished one resumed, anything else
+/// rerun (always under `--force`). `what` is said before a run unless quiet.
+pub(crate) fn run_point(
+    params: &PlanParams,
+    seed: u64,
+    path: &std::path::Path,
+    ctx: &Context,
+    what: &str,
+) -> Result<PathBuf> {
+    let previous = if !ctx.force && path.exists() {
+        plan::load_record(path)
+            .ok()
+            .filter(|r| r.params == *params && r.header.seed == seed && r.shard == ctx.shard)
+    } else {
+        None
+    };
+    if previous.as_ref().is_none_or(|r| !r.complete) {
+        if !ctx.quiet {
+            eprintln!("{what}");
+        }
+        plan::run(
+            params,
+            seed,
+            &RunOptions {
+                json: Some(path),
+                resume: previous.as_ref(),
+                shard: ctx.shard,
+                quiet: ctx.quiet,
+            },
+        )?;
+    }
+    Ok(path.to_path_buf())
+}
+
+/// A whole-run point record at `path` made from `params` and `seed`, if there is one.
+pub(crate) fn load_point(
+    path: &std::path::Path,
+    params: &PlanParams,
+    seed: u64,
+) -> Option<PlanRecord> {
+    path.exists()
+        .then(|| plan::load_record(path).ok())
+        .flatten()
+        .filter(|r| r.params == *params && r.header.seed == seed && r.shard.is_none())
 }
 
 /// Rewrite sweep `name`'s summary, table and figure from the point records present (nothing
@@ -470,12 +496,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
         let s = &def.series[i];
         let file = format!("{}.json", point_file(s, x));
         let params = point_params(&def, s, x, trials);
-        let rec: Option<PlanRecord> = dir
-            .join(&file)
-            .exists()
-            .then(|| plan::load_record(&dir.join(&file)).ok())
-            .flatten()
-            .filter(|r| r.params == params && r.header.seed == def.seed && r.shard.is_none());
+        let rec = load_point(&dir.join(&file), &params, def.seed);
         let Some((rec, sum)) = rec.and_then(|r| r.summary.clone().map(|s| (r, s))) else {
             complete = false;
             continue;

@@ -10,6 +10,7 @@
 //!   `figures/quick/`, so a preview never overwrites the full-scale results.
 
 pub mod fig4;
+pub mod fig4_mos;
 mod heatmap;
 
 pub use heatmap::heatmap_data;
@@ -49,7 +50,7 @@ pub const FIGURES: [&str; 7] = [
 ];
 
 /// Figures that take hours and are made only by name, never by `all`.
-pub const LONG_FIGURES: [&str; 3] = fig4::SWEEPS;
+pub const LONG_FIGURES: [&str; 4] = [fig4::NAME, fig4::CDAP, fig4::SCALING, fig4_mos::NAME];
 
 /// Where definitions, results and figures live, and how to run.
 #[derive(Debug, Clone)]
@@ -654,6 +655,7 @@ pub fn run_shard(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
             Ok(vec![ctx.sweep_result("validate")])
         }
         n if fig4::SWEEPS.contains(&n) => fig4::make(n, ctx),
+        fig4_mos::NAME => fig4_mos::make(ctx),
         other => Err(Error::invalid(
             "--shard",
             format!(
@@ -694,6 +696,10 @@ pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
         ),
         n if fig4::SWEEPS.contains(&n) => {
             let files = fig4::make(n, ctx)?;
+            Ok((files[0].clone(), files[1].clone()))
+        }
+        fig4_mos::NAME => {
+            let files = fig4_mos::make(ctx)?;
             Ok((files[0].clone(), files[1].clone()))
         }
         other => Err(Error::range(

@@ -1,0 +1,347 @@
+//! # Figure 4 on Multi-Object Search: return against the number of objects
+//!
+//! `analysis/fig4-mos.json` defines the conditions (OO-POMCP, POMCP with extra particles per
+//! planning cycle, OO-POMCP with each noisy sensor, Known and Random), the object counts and
+//! the maps. A *point* is one condition at one object count on one map: one `rademacher plan`
+//! run of `trials_per_map` episodes, written to `results/fig4-mos/<point>.json` after every
+//! trial (resumable, shardable). Points run fewest objects first.
+//!
+//! The score is the undiscounted cumulative reward, as in the paper. A condition's value at
+//! an object count pools the trials of every map (mean ± SE over all of them), so each point
+//! of the figure is `trials_per_map x maps` episodes. After every point the summary
+//! `results/fig4-mos.json`, the table `results/fig4-mos.md` and the figure are rewritten.
+
+use super::fig4::{load_point, run_point};
+use super::{check_name, Context};
+use crate::error::{Error, Result};
+use crate::experiment::plan::{MosSpec, PlanDomain, PlanParams};
+use crate::io::{read_json, write_json_atomic, Header};
+use crate::planner::episode::Baseline;
+use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
+use crate::plot::{render, MosFigure};
+use crate::stats::mean_se;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// The sweep's name.
+pub const NAME: &str = "fig4-mos";
+/// Schema version of the summary record.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// One line of the figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MosCondition {
+    /// The legend's label.
+    pub label: String,
+    /// A short name for file names.
+    pub stem: String,
+    /// The planner (for Random: unused).
+    pub planner: PlannerKind,
+    /// Known or Random, if a baseline.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<Baseline>,
+    /// The sensor `(accuracy, sigma)`.
+    pub sensor: (f64, f64),
+    /// POMCP: perturbed particles added per planning cycle (default: the reference's sims/16).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transforms: Option<usize>,
+}
+
+/// The reduced scale for `--quick`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MosQuick {
+    /// Trials per map and point.
+    pub trials_per_map: usize,
+    /// Object counts.
+    pub objects: Vec<usize>,
+    /// Maps.
+    pub maps: Vec<String>,
+    /// Simulations per step.
+    pub sims: u64,
+    /// Most steps per episode.
+    pub steps: usize,
+}
+
+/// The definition, `analysis/fig4-mos.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MosDef {
+    /// Always `fig4-mos`.
+    pub figure: String,
+    /// What the figure shows.
+    pub description: String,
+    /// The master seed.
+    pub seed: u64,
+    /// Trials per map and point.
+    pub trials_per_map: usize,
+    /// Shipped map names or map files.
+    pub maps: Vec<String>,
+    /// Object counts (x axis).
+    pub objects: Vec<usize>,
+    /// Simulations per step.
+    pub sims: u64,
+    /// Most steps per episode.
+    pub steps: usize,
+    /// Planning discount.
+    pub gamma: f64,
+    /// UCB1 constant.
+    pub ucb: f64,
+    /// Simulation depth.
+    pub max_depth: usize,
+    /// Tree knowledge.
+    pub tree: Knowledge,
+    /// Rollout knowledge.
+    pub rollout: Rollout,
+    /// The lines.
+    pub conditions: Vec<MosCondition>,
+    /// The reduced scale.
+    pub quick: MosQuick,
+}
+
+/// One point of the summary: a condition at an object count, pooled over the maps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MosPoint {
+    /// The condition (an index into the definition's).
+    pub condition: usize,
+    /// Objects.
+    pub objects: usize,
+    /// Trials finished over all maps, of `trials`.
+    pub trials_done: usize,
+    /// Trials wanted (per map times maps).
+    pub trials: usize,
+    /// Mean undiscounted return over the finished trials.
+    pub mean: f64,
+    /// Its standard error.
+    pub se: f64,
+    /// Mean episode length.
+    pub steps_mean: f64,
+    /// Mean planning time per step (a measurement).
+    pub seconds_per_step: f64,
+    /// Per map: `(map, mean, se, trials)`.
+    pub per_map: Vec<(String, f64, f64, usize)>,
+}
+
+/// The summary record, `results/fig4-mos.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MosRecord {
+    /// Version, kind, crate version, RNG, seed.
+    #[serde(flatten)]
+    pub header: Header,
+    /// The definition it was made from.
+    pub definition: MosDef,
+    /// Whether every point has all its trials.
+    pub complete: bool,
+    /// The points with at least one trial, by condition then objects.
+    pub points: Vec<MosPoint>,
+}
+
+impl MosRecord {
+    /// The markdown table, a row per point.
+    pub fn table(&self) -> String {
+        let mut out = String::from("| condition | objects | trials | return (undiscounted) | steps | per map |\n|---|---|---|---|---|---|\n");
+        for p in &self.points {
+            let maps: Vec<String> = (p.per_map.iter())
+                .map(|(m, mean, se, _)| format!("{m} {mean:.0} ± {se:.0}"))
+                .collect();
+            out += &format!(
+                "| {} | {} | {}{} | {:.0} ± {:.0} | {:.1} | {} |\n",
+                self.definition.conditions[p.condition].label,
+                p.objects,
+                p.trials_done,
+                if p.trials_done < p.trials {
+                    format!(" of {}", p.trials)
+                } else {
+                    String::new()
+                },
+                p.mean,
+                p.se,
+                p.steps_mean,
+                maps.join("; ")
+            );
+        }
+        out
+    }
+}
+
+/// The scale in use: `(trials per map, objects, maps, sims, steps)`.
+fn scale(def: &MosDef, quick: bool) -> (usize, &[usize], &[String], u64, usize) {
+    if quick {
+        let q = &def.quick;
+        (q.trials_per_map, &q.objects, &q.maps, q.sims, q.steps)
+    } else {
+        (
+            def.trials_per_map,
+            &def.objects,
+            &def.maps,
+            def.sims,
+            def.steps,
+        )
+    }
+}
+
+/// The plan parameters of one point.
+pub fn point_params(
+    def: &MosDef,
+    c: &MosCondition,
+    objects: usize,
+    map: &str,
+    quick: bool,
+) -> PlanParams {
+    let (trials, _, _, sims, steps) = scale(def, quick);
+    let mut search = SearchParams::new(Budget::Sims(sims));
+    search.ucb = def.ucb;
+    search.max_depth = Some(def.max_depth);
+    search.tree = def.tree;
+    search.rollout = def.rollout;
+    search.transforms = c.transforms;
+    PlanParams {
+        domain: PlanDomain::Mos,
+        size: None,
+        cdap: None,
+        mos: Some(MosSpec {
+            map: map.to_string(),
+            objects,
+            sensor_accuracy: c.sensor.0,
+            sensor_sigma: c.sensor.1,
+        }),
+        baseline: c.baseline,
+        gamma: def.gamma,
+        planner: c.planner,
+        search,
+        steps,
+        trials,
+    }
+}
+
+fn check_def(def: &MosDef) -> Result<()> {
+    check_name(NAME, &def.figure)?;
+    let bad = |d: &str| Err(Error::invalid("analysis/fig4-mos.json", d.to_string()));
+    if def.conditions.is_empty() || def.objects.is_empty() || def.maps.is_empty() {
+        return bad("needs at least one condition, object count and map");
+    }
+    let mut stems: Vec<&str> = def.conditions.iter().map(|c| c.stem.as_str()).collect();
+    stems.sort_unstable();
+    stems.dedup();
+    if stems.len() < def.conditions.len()
+        || stems.iter().any(|s| s.is_empty() || s.contains(['/', '.']))
+    {
+        return bad("condition stems must be distinct, non-empty, without '/' or '.'");
+    }
+    Ok(())
+}
+
+fn map_stem(map: &str) -> String {
+    let name = std::path::Path::new(map)
+        .file_stem()
+        .map_or(map.into(), |s| s.to_string_lossy().into_owned());
+    name.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_")
+}
+
+fn point_file(c: &MosCondition, objects: usize, map: &str) -> String {
+    format!("{}-n{objects}-{}", c.stem, map_stem(map))
+}
+
+/// Run (or resume, or reuse) every point, fewest objects first, rewriting the summary, table
+/// and figure after each; returns the figure's files, or under `--shard` the shard records.
+pub fn make(ctx: &Context) -> Result<Vec<PathBuf>> {
+    let def: MosDef = ctx.definition(NAME)?;
+    check_def(&def)?;
+    let dir = ctx.results().join(NAME);
+    let (_, objects, maps, _, _) = scale(&def, ctx.quick);
+    let mut written = Vec::new();
+    for &n in objects {
+        for c in &def.conditions {
+            for map in maps {
+                let params = point_params(&def, c, n, map, ctx.quick);
+                let file = match ctx.shard {
+                    Some(sh) => format!(
+                        "{}.shard-{}-of-{}.json",
+                        point_file(c, n, map),
+                        sh.index,
+                        sh.count
+                    ),
+                    None => format!("{}.json", point_file(c, n, map)),
+                };
+                let what = format!("{NAME}: {} with {n} objects on {map}", c.label);
+                written.push(run_point(&params, def.seed, &dir.join(file), ctx, &what)?);
+                if ctx.shard.is_none() {
+                    redraw(ctx)?;
+                }
+            }
+        }
+    }
+    if ctx.shard.is_some() {
+        return Ok(written);
+    }
+    let (png, svg) = redraw(ctx)?;
+    Ok(vec![png, svg])
+}
+
+/// Rewrite the summary, table and figure from the point records present (nothing is run).
+pub fn redraw(ctx: &Context) -> Result<(PathBuf, PathBuf)> {
+    let def: MosDef = ctx.definition(NAME)?;
+    check_def(&def)?;
+    let dir = ctx.results().join(NAME);
+    let (per_map, objects, maps, _, _) = scale(&def, ctx.quick);
+    let mut points = Vec::new();
+    let mut complete = true;
+    for (ci, c) in def.conditions.iter().enumerate() {
+        for &n in objects {
+            let (mut all, mut steps, mut secs, mut rows) = (Vec::new(), 0.0, 0.0, Vec::new());
+            for map in maps {
+                let params = point_params(&def, c, n, map, ctx.quick);
+                let file = dir.join(format!("{}.json", point_file(c, n, map)));
+                let Some(rec) = load_point(&file, &params, def.seed) else {
+                    complete = false;
+                    continue;
+                };
+                complete &= rec.complete;
+                let (m, se) = mean_se(rec.trials.iter().map(|t| t.undiscounted_return));
+                if !rec.trials.is_empty() {
+                    rows.push((map.clone(), m, se, rec.trials.len()));
+                }
+                all.extend(rec.trials.iter().map(|t| t.undiscounted_return));
+                steps += rec.trials.iter().map(|t| t.steps as f64).sum::<f64>();
+                secs += rec.trials.iter().map(|t| t.seconds_per_step).sum::<f64>();
+            }
+            if all.is_empty() {
+                continue;
+            }
+            let (mean, se) = mean_se(all.iter().copied());
+            let k = all.len() as f64;
+            points.push(MosPoint {
+                condition: ci,
+                objects: n,
+                trials_done: all.len(),
+                trials: per_map * maps.len(),
+                mean,
+                se,
+                steps_mean: steps / k,
+                seconds_per_step: secs / k,
+                per_map: rows,
+            });
+        }
+    }
+    let record = MosRecord {
+        header: Header::new(NAME, SCHEMA_VERSION, def.seed),
+        definition: def,
+        complete,
+        points,
+    };
+    write_json_atomic(&ctx.results().join(format!("{NAME}.json")), &record)?;
+    let table = ctx.results().join(format!("{NAME}.md"));
+    std::fs::write(&table, record.table()).map_err(|source| Error::Io {
+        path: table.display().to_string(),
+        source,
+    })?;
+    render(&MosFigure { record: &record }, &ctx.figure_stem(NAME))
+}
+
+/// Read a summary record, checking its kind and schema version.
+pub fn load_record(path: &std::path::Path) -> Result<MosRecord> {
+    let header = crate::io::read_header(path)?;
+    header.expect(path, NAME, SCHEMA_VERSION)?;
+    read_json(path, "a fig4-mos record")
+}
