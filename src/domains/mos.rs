@@ -1,7 +1,7 @@
 //! # Multi-Object Search (MOS)
 //!
 //! A robot searches an indoor map for `n <= 16` objects that do not move (Wandzel et al. 2019).
-//! - **Maps**: [`super::indoor_map`] (four shipped, each about 500 free cells in 9 to 12 rooms).
+//! - **Maps**: [`super::indoor_map`] (four shipped, each about 500 free cells in 6 to 10 rooms).
 //! - **Objects.** Object `j`'s value is `cell * 2 + found`. The agent's prior is uniform over
 //!   the free cells, not found. The true world is laid out in clusters ([`Mos::sample_world`]):
 //!   three cluster centres drawn uniformly among the free cells, with spreads 1, 2 and 4 cells;
