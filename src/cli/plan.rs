@@ -119,6 +119,9 @@ pub struct PlanArgs {
     /// at least 1, the reference's].
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub transforms: Option<usize>,
+    /// POMCP's tries per wanted transform before giving up [default: 1000, the reference's].
+    #[arg(long, value_parser = count, allow_negative_numbers = true, conflicts_with = "fill_to")]
+    pub transform_attempts: Option<usize>,
     /// POMCP, ours: refill the belief to N particles after each real step by rejection
     /// sampling, then perturbations, in place of the reference's fixed transforms.
     #[arg(long, value_name = "N", value_parser = count, allow_negative_numbers = true, conflicts_with = "transforms")]
@@ -209,6 +212,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     search.particles = a.particles;
     search.transforms = a.transforms;
     search.fill_to = a.fill_to;
+    search.transform_attempts = a.transform_attempts;
     search.reuse = !a.no_reuse;
     let steps = a.steps.unwrap_or_else(|| search.depth_limit(a.gamma));
     if steps == 0 {

@@ -174,7 +174,7 @@ impl<S: Clone> Particles<S> {
     /// 3. add [`SearchParams::transform_count`] transforms: a previous particle propagated
     ///    through `a`, then changed by the domain's perturbation, which keeps a change only as
     ///    often as it reproduces `o` ([`Generative::perturb`]); at most
-    ///    [`super::TRANSFORM_ATTEMPTS`] tries per transform, as the reference.
+    ///    [`SearchParams::transform_attempts`] tries per transform (the reference's 1000).
     ///
     /// With `fill_to = Some(n)` (ours): the child's particles are filled up to `n` by rejection
     /// sampling, then the fallback if none, then perturbations of the filtered particles up to
@@ -226,7 +226,7 @@ impl<S: Clone> Particles<S> {
             None if m.can_perturb() && !previous.is_empty() => {
                 let want = p.transform_count();
                 let (mut added, mut attempts) = (0, 0);
-                while added < want && attempts < super::TRANSFORM_ATTEMPTS * want {
+                while added < want && attempts < p.transform_attempts() * want {
                     attempts += 1;
                     let s = &previous[rng.random_range(0..previous.len())];
                     let moved = m.step(s, a, rng).next;

@@ -152,6 +152,10 @@ pub struct SearchParams {
     pub fill_to: Option<usize>,
     /// POMCP: tries of rejection sampling when no particle matches the observation.
     pub rejection_tries: usize,
+    /// POMCP: tries per wanted transform before giving up; `None`: the reference's
+    /// [`TRANSFORM_ATTEMPTS`] ([`Self::transform_attempts`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transform_attempts: Option<usize>,
 }
 
 /// Tries per wanted transform before giving up (the reference's `TransformAttempts`).
@@ -180,6 +184,7 @@ impl SearchParams {
             transforms: None,
             fill_to: None,
             rejection_tries: 20_000,
+            transform_attempts: None,
         }
     }
 
@@ -197,6 +202,11 @@ impl SearchParams {
     pub fn transform_count(&self) -> usize {
         self.transforms
             .unwrap_or_else(|| (self.particle_count() / 16).max(1))
+    }
+
+    /// Tries per wanted transform: `transform_attempts`, else [`TRANSFORM_ATTEMPTS`].
+    pub fn transform_attempts(&self) -> usize {
+        self.transform_attempts.unwrap_or(TRANSFORM_ATTEMPTS)
     }
 
     /// The depth at which a simulation with discount `gamma` stops (tree and rollout steps
@@ -243,6 +253,9 @@ impl ParamGuard for SearchParams {
         }
         if self.fill_to == Some(0) {
             return Err(Error::range("fill_to", 0, "at least 1"));
+        }
+        if self.transform_attempts == Some(0) {
+            return Err(Error::range("transform_attempts", 0, "at least 1"));
         }
         Ok(())
     }

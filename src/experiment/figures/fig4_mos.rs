@@ -46,6 +46,9 @@ pub struct MosCondition {
     /// POMCP: perturbed particles added per planning cycle (default: the reference's sims/16).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transforms: Option<usize>,
+    /// POMCP: tries per wanted transform (default: the reference's 1000).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transform_attempts: Option<usize>,
 }
 
 /// The reduced scale for `--quick`.
@@ -196,6 +199,7 @@ pub fn point_params(
     search.tree = def.tree;
     search.rollout = def.rollout;
     search.transforms = c.transforms;
+    search.transform_attempts = c.transform_attempts;
     PlanParams {
         domain: PlanDomain::Mos,
         size: None,
