@@ -1,23 +1,19 @@
 //! Car Driving Among Pedestrians: the model checker, the factored update against the joint
 //! Bayes filter, the edge dynamics, collisions on a two-cell move, bad input, and both planners.
 
+mod common;
+
 use rademacher::domains::cdap::{
     pedestrian_parts, pedestrian_step, pedestrian_value, Car, Cdap, CdapState, LANE, ONE_STEP,
     ROWS, STAY, TWO_STEP,
 };
 use rademacher::model::check::{check_model, CheckConfig};
-use rademacher::model::object::{
-    Factorisation, ObjState, ObjectDomain, ObjectModel, ProductModel, RewardScale,
-};
-use rademacher::model::partition::Partition;
-use rademacher::model::{Explicit, Factored as _, Generative, ObjectFactored};
+use rademacher::model::object::{ObjState, ObjectDomain, ObjectModel};
+use rademacher::model::{Explicit, Generative};
 use rademacher::params::ParamGuard;
-use rademacher::planner::belief::Factored;
 use rademacher::planner::episode::run_trials;
 use rademacher::planner::{Budget, PlannerKind, SearchParams};
 use rademacher::rng::{stream, Purpose};
-use rand::RngExt;
-use std::collections::BTreeMap;
 use std::sync::Arc;
 
 fn cdap(n: usize) -> ObjectModel<Cdap> {
@@ -49,67 +45,14 @@ fn joint_factor_and_product_models_pass_the_model_checker() {
         );
         assert!(r.comparisons > 20, "only {} comparisons", r.comparisons);
     }
-    let d = Arc::new(Cdap::standard(2).unwrap());
-    let fm =
-        Factorisation::new(d, &Partition::canonical(2, 2).unwrap(), RewardScale::Split).unwrap();
-    for (i, f) in fm.factors().iter().enumerate() {
-        let r = check_model(f, &cfg(), &mut stream(2, Purpose::Validation, &[i as u64])).unwrap();
-        assert!(
-            r.passed(),
-            "factor {i}: {:?}",
-            &r.failures[..r.failures.len().min(3)]
-        );
-    }
-    let p = ProductModel::new(&fm);
-    let r = check_model(&p, &cfg(), &mut stream(3, Purpose::Validation, &[])).unwrap();
-    assert!(
-        r.passed(),
-        "product: {:?}",
-        &r.failures[..r.failures.len().min(3)]
-    );
+    common::checks_factor_and_product(Arc::new(Cdap::standard(2).unwrap()), &cfg(), 2);
 }
 
 /// OO-POMCP's per-pedestrian update equals the joint Bayes update over all 30^2 pedestrian
 /// configurations, along random episodes.
 #[test]
 fn factored_update_equals_joint_bayes_with_two_pedestrians() {
-    let m = cdap(2);
-    for episode in 0..3u64 {
-        let mut rng = stream(4, Purpose::Validation, &[episode]);
-        let mut belief = Vec::new();
-        m.initial_distribution(&mut belief);
-        let mut fact = Factored::initial(&m, &mut rng);
-        let mut truth = m.initial_state(&mut rng);
-        let (mut trans, mut obs) = (Vec::new(), Vec::new());
-        while !m.is_terminal(&truth) {
-            let a = rng.random_range(0..3);
-            let step = m.step(&truth, a, &mut rng);
-            // Two pedestrian values can step to the same one (a bounce), so states are merged.
-            let mut next: BTreeMap<CdapState, f64> = BTreeMap::new();
-            for (s, p) in &belief {
-                m.transitions(s, a, &mut trans);
-                for (s2, pt) in &trans {
-                    m.observations(a, s2, &mut obs);
-                    let po = obs.iter().find(|x| x.0 == step.obs).map_or(0.0, |x| x.1);
-                    *next.entry(*s2).or_insert(0.0) += p * pt * po;
-                }
-            }
-            let z: f64 = next.iter().map(|x| x.1).sum();
-            assert!(z > 0.0, "the real reading has probability 0");
-            belief = next
-                .into_iter()
-                .map(|(s, p)| (s, p / z))
-                .collect::<Vec<_>>();
-            fact.track(&m, a, &step.obs);
-            truth = step.next;
-            for (s, p) in &belief {
-                let q: f64 = (0..2)
-                    .map(|j| fact.marginals[j][m.object_value(s, j)])
-                    .product();
-                assert!((p - q).abs() < 1e-12, "{p} vs {q} at {s:?}");
-            }
-        }
-    }
+    common::factored_update_equals_joint_bayes(&cdap(2), 3, 30, 4);
 }
 
 /// Pedestrians bounce at the top and bottom edges, keep their column, and never leave the grid.

@@ -2,21 +2,17 @@
 //! checker, the factored update against the joint Bayes filter, the clustered world, the
 //! history-only knowledge, and the planners against the baselines.
 
+mod common;
+
 use rademacher::domains::indoor_map::{Map, MAPS};
 use rademacher::domains::mos::{Mos, MosObs, Robot, FIND, LOOK, RANGE, ROOM_MOVES};
 use rademacher::model::check::{check_model, CheckConfig};
-use rademacher::model::object::{
-    Factorisation, ObjState, ObjectDomain, ObjectModel, ProductModel, RewardScale,
-};
-use rademacher::model::partition::Partition;
-use rademacher::model::{Explicit, Factored as _, Generative, ObjectFactored};
+use rademacher::model::object::{ObjState, ObjectDomain};
+use rademacher::model::Generative;
 use rademacher::params::ParamGuard;
-use rademacher::planner::belief::Factored;
 use rademacher::planner::episode::{run_baseline_trial, run_trial, Baseline};
 use rademacher::planner::{Budget, PlannerKind, Rollout, SearchParams};
 use rademacher::rng::{stream, Purpose};
-use rand::RngExt;
-use std::collections::BTreeMap;
 use std::sync::Arc;
 
 /// Two rooms joined by a doorway: 16 free cells.
@@ -224,67 +220,14 @@ fn joint_factor_and_product_models_pass_the_model_checker() {
         );
         assert!(r.comparisons > 20, "only {} comparisons", r.comparisons);
     }
-    let d = Arc::new(small(2, 0.9, 1.0));
-    let fm =
-        Factorisation::new(d, &Partition::canonical(2, 2).unwrap(), RewardScale::Split).unwrap();
-    for (i, f) in fm.factors().iter().enumerate() {
-        let r = check_model(f, &cfg(), &mut stream(3, Purpose::Validation, &[i as u64])).unwrap();
-        assert!(
-            r.passed(),
-            "factor {i}: {:?}",
-            &r.failures[..r.failures.len().min(3)]
-        );
-    }
-    let p = ProductModel::new(&fm);
-    let r = check_model(&p, &cfg(), &mut stream(4, Purpose::Validation, &[])).unwrap();
-    assert!(
-        r.passed(),
-        "product: {:?}",
-        &r.failures[..r.failures.len().min(3)]
-    );
+    common::checks_factor_and_product(Arc::new(small(2, 0.9, 1.0)), &cfg(), 3);
 }
 
 /// OO-POMCP's per-object update equals the joint Bayes update over all 32^2 values of
 /// two objects on the small map, along random episodes with a noisy sensor.
 #[test]
 fn factored_update_equals_joint_bayes_with_two_objects() {
-    let m: ObjectModel<Mos> = small(2, 0.9, 1.0).joint_model();
-    for episode in 0..4u64 {
-        let mut rng = stream(5, Purpose::Validation, &[episode]);
-        let mut belief = Vec::new();
-        m.initial_distribution(&mut belief);
-        let mut fact = Factored::initial(&m, &mut rng);
-        let mut truth = m.true_initial_state(&mut rng);
-        let (mut trans, mut obs, mut legal) = (Vec::new(), Vec::new(), Vec::new());
-        for _ in 0..25 {
-            if m.is_terminal(&truth) {
-                break;
-            }
-            m.legal_actions(&truth, &mut legal);
-            let a = legal[rng.random_range(0..legal.len())];
-            let step = m.step(&truth, a, &mut rng);
-            let mut next: BTreeMap<_, f64> = BTreeMap::new();
-            for (s, p) in &belief {
-                m.transitions(s, a, &mut trans);
-                for (s2, pt) in &trans {
-                    m.observations(a, s2, &mut obs);
-                    let po = obs.iter().find(|x| x.0 == step.obs).map_or(0.0, |x| x.1);
-                    *next.entry(*s2).or_insert(0.0) += p * pt * po;
-                }
-            }
-            let z: f64 = next.values().sum();
-            assert!(z > 0.0, "the real reading has probability 0");
-            belief = next.into_iter().map(|(s, p)| (s, p / z)).collect();
-            fact.track(&m, a, &step.obs);
-            truth = step.next;
-            for (s, p) in &belief {
-                let q: f64 = (0..2)
-                    .map(|j| fact.marginals[j][m.object_value(s, j)])
-                    .product();
-                assert!((p - q).abs() < 1e-12, "{p} vs {q} at {s:?}");
-            }
-        }
-    }
+    common::factored_update_equals_joint_bayes(&small(2, 0.9, 1.0).joint_model(), 4, 25, 5);
 }
 
 /// Clustered worlds put objects closer together than the uniform prior does: the mean
@@ -445,29 +388,16 @@ fn plan_refuses_bad_mos_and_cdap_input() {
         (&["--domain", "cdap", "--pedestrians", "16"], "1..=15"),
     ];
     for (args, needle) in cases {
-        let out = assert_cmd::Command::cargo_bin("rademacher")
-            .unwrap()
-            .args([
-                "plan",
-                "--planner",
-                "oo-pomcp",
-                "--sims",
-                "5",
-                "--trials",
-                "1",
-                "--quiet",
-            ])
-            .args(args)
-            .arg("--json")
-            .arg(&json)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{args:?} succeeded");
-        assert!(
-            err.contains(needle) && err.trim().lines().count() == 1,
-            "{args:?}: {err}"
-        );
-        assert!(!json.exists(), "{args:?} wrote a record");
+        let mut all = vec![
+            "plan",
+            "--planner",
+            "oo-pomcp",
+            "--sims",
+            "5",
+            "--trials",
+            "1",
+        ];
+        all.extend_from_slice(args);
+        common::rejects(&all, &[needle], Some(&json));
     }
 }

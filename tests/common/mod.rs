@@ -122,3 +122,78 @@ pub fn brute_deviation<M: rademacher::model::Explicit>(
 }
 
 pub mod toy_oracle;
+
+/// The model checker passes on a domain's joint model (built by the caller), on each factor of
+/// the canonical two-group split of its objects, and on their product.
+pub fn checks_factor_and_product<D: rademacher::model::object::ObjectDomain>(
+    d: Arc<D>,
+    cfg: &rademacher::model::check::CheckConfig,
+    seed: u64,
+) {
+    use rademacher::model::check::check_model;
+    use rademacher::model::object::{Factorisation, ProductModel, RewardScale};
+    use rademacher::model::Factored as _;
+    let n = d.num_objects();
+    let fm =
+        Factorisation::new(d, &Partition::canonical(n, 2).unwrap(), RewardScale::Split).unwrap();
+    for (i, f) in fm.factors().iter().enumerate() {
+        let r = check_model(f, cfg, &mut stream(seed, Purpose::Validation, &[i as u64])).unwrap();
+        let shown = &r.failures[..r.failures.len().min(3)];
+        assert!(r.passed(), "factor {i}: {shown:?}");
+    }
+    let p = ProductModel::new(&fm);
+    let r = check_model(&p, cfg, &mut stream(seed, Purpose::Validation, &[99])).unwrap();
+    let shown = &r.failures[..r.failures.len().min(3)];
+    assert!(r.passed(), "product: {shown:?}");
+}
+
+/// OO-POMCP's per-object update equals the exact joint Bayes update over every state of a
+/// small joint model, along `episodes` episodes of at most `steps` uniformly random legal
+/// actions from the true start (states that two predecessors reach are merged).
+pub fn factored_update_equals_joint_bayes<D: rademacher::model::object::ObjectDomain>(
+    m: &rademacher::model::object::ObjectModel<D>,
+    episodes: u64,
+    steps: usize,
+    seed: u64,
+) {
+    use rademacher::model::{Explicit, Generative, ObjectFactored};
+    use rademacher::planner::belief::Factored;
+    use rand::RngExt;
+    let n = m.num_objects();
+    for episode in 0..episodes {
+        let mut rng = stream(seed, Purpose::Validation, &[episode]);
+        let mut belief = Vec::new();
+        m.initial_distribution(&mut belief);
+        let mut fact = Factored::initial(m, &mut rng);
+        let mut truth = m.true_initial_state(&mut rng);
+        let (mut trans, mut obs, mut legal) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..steps {
+            if m.is_terminal(&truth) {
+                break;
+            }
+            m.legal_actions(&truth, &mut legal);
+            let a = legal[rng.random_range(0..legal.len())];
+            let step = m.step(&truth, a, &mut rng);
+            let mut next = std::collections::BTreeMap::new();
+            for (s, p) in &belief {
+                m.transitions(s, a, &mut trans);
+                for (s2, pt) in &trans {
+                    m.observations(a, s2, &mut obs);
+                    let po = obs.iter().find(|x| x.0 == step.obs).map_or(0.0, |x| x.1);
+                    *next.entry(*s2).or_insert(0.0) += p * pt * po;
+                }
+            }
+            let z: f64 = next.values().sum();
+            assert!(z > 0.0, "the real reading has probability 0");
+            belief = next.into_iter().map(|(s, p)| (s, p / z)).collect();
+            fact.track(m, a, &step.obs);
+            truth = step.next;
+            for (s, p) in &belief {
+                let q: f64 = (0..n)
+                    .map(|j| fact.marginals[j][m.object_value(s, j)])
+                    .product();
+                assert!((p - q).abs() < 1e-12, "{p} vs {q} at {s:?}");
+            }
+        }
+    }
+}
