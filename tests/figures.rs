@@ -468,7 +468,7 @@ fn committed_mos_definition_runs_at_quick_scale_and_resumes() {
     .unwrap();
     let (png, svg) = make(fig4_mos::NAME, &c).unwrap();
     let summary = c.analysis.join("results/quick/fig4-mos.json");
-    let rec = fig4_mos::load_record(&summary).unwrap();
+    let rec = fig4_mos::load_record(fig4_mos::NAME, &summary).unwrap();
     let def = &rec.definition;
     assert!(rec.complete);
     assert_eq!(
@@ -498,8 +498,35 @@ fn committed_mos_definition_runs_at_quick_scale_and_resumes() {
         before,
         "a finished point was rerun"
     );
-    fig4_mos::redraw(&c).unwrap();
-    assert_eq!(fig4_mos::load_record(&summary).unwrap().points, rec.points);
+    fig4_mos::redraw(fig4_mos::NAME, &c).unwrap();
+    let again = fig4_mos::load_record(fig4_mos::NAME, &summary).unwrap();
+    assert_eq!(again.points, rec.points);
+}
+
+/// The committed MOS scaling study runs at its `--quick` scale and draws its three log-log
+/// panels with fitted slopes.
+#[test]
+fn committed_mos_scaling_definition_runs_at_quick_scale() {
+    use rademacher::experiment::figures::{fig4_mos, make};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let mut c = ctx(dir.path());
+    c.quick = true;
+    std::fs::create_dir_all(&c.analysis).unwrap();
+    let def = "scaling-mos.json";
+    std::fs::copy(root.join("analysis").join(def), c.analysis.join(def)).unwrap();
+    let (_, svg) = make(fig4_mos::SCALING, &c).unwrap();
+    let rec = fig4_mos::load_record(
+        fig4_mos::SCALING,
+        &c.analysis.join("results/quick").join(def),
+    )
+    .unwrap();
+    assert!(rec.complete && rec.points.len() == 6);
+    assert!(rec
+        .points
+        .iter()
+        .all(|p| p.belief_bytes > 0.0 && p.seconds_per_step > 0.0));
+    check_svg_texts(&svg, &["belief update per real step", "slope", "objects"]);
 }
 
 fn check_svg_texts(svg: &Path, texts: &[&str]) {

@@ -1,7 +1,7 @@
 //! `rademacher figure`: run a figure's experiment from its definition and draw it.
 
 use crate::experiment::figures::{
-    make, redraw, run_shard, Context, FIGURES, LONG_FIGURES, SHARDED,
+    fig4_mos, make, redraw, run_shard, Context, FIGURES, LONG_FIGURES, SHARDED,
 };
 use anyhow::{bail, Result};
 use clap::Args;
@@ -11,7 +11,8 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct FigureArgs {
     /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all (those seven);
-    /// or fig4-rocksample, fig4-cdap, scaling, fig4-mos (hours at full scale, never part of all).
+    /// or fig4-rocksample, fig4-cdap, scaling, fig4-mos, scaling-mos (hours at full scale, never
+    /// part of all).
     pub name: String,
     /// Redraw from existing result file(s) without recomputing (fig2a: sampled and/or exact).
     #[arg(long, value_name = "FILE")]
@@ -31,7 +32,7 @@ pub struct FigureArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
-    /// fig4-rocksample, fig4-cdap, scaling, fig4-mos: redraw the summary, table and figure from the point records
+    /// fig4-rocksample, fig4-cdap, scaling, fig4-mos, scaling-mos: redraw the summary, table and figure from the point records
     /// present, running nothing.
     #[arg(long)]
     pub no_run: bool,
@@ -95,8 +96,8 @@ pub fn run(a: FigureArgs) -> Result<()> {
     }
     for name in names {
         let t = std::time::Instant::now();
-        let (png, svg) = if a.no_run && name == crate::experiment::figures::fig4_mos::NAME {
-            crate::experiment::figures::fig4_mos::redraw(&ctx)?
+        let (png, svg) = if a.no_run && fig4_mos::SWEEPS.contains(&name) {
+            fig4_mos::redraw(name, &ctx)?
         } else if a.no_run {
             crate::experiment::figures::fig4::redraw(name, &ctx)?
         } else if a.from.is_empty() {

@@ -32,7 +32,7 @@ pub use fig4::Fig4Figure;
 pub use fig4_mos::MosFigure;
 pub use heatmap::{Heatmap, HeatmapData};
 pub use planner_error::PlannerErrorFigure;
-pub use scaling::ScalingFigure;
+pub use scaling::{ScalingFigure, ScalingPoint};
 pub use validate::ValidateFigure;
 
 use crate::error::{Error, Result};

@@ -20,7 +20,7 @@ use crate::experiment::plan::{self, CdapSpec, PlanDomain, PlanParams, PlanRecord
 use crate::experiment::runner::RunOptions;
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
-use crate::plot::{render, Fig4Figure, ScalingFigure};
+use crate::plot::{render, Fig4Figure, ScalingFigure, ScalingPoint};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -544,9 +544,40 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
         source,
     })?;
     if name == SCALING {
-        return render(&ScalingFigure { record: &record }, &ctx.figure_stem(name));
+        return render(&scaling_figure(&record), &ctx.figure_stem(name));
     }
     render(&Fig4Figure { record: &record }, &ctx.figure_stem(name))
+}
+
+/// The scaling study's figure from a CDAP sweep's summary: a line per series.
+fn scaling_figure(record: &Fig4Record) -> ScalingFigure {
+    let first = record.points.first();
+    let title = format!(
+        "Scaling with the number of pedestrians (CDAP, {} simulations per step, {} trials per point; slopes: fitted exponents)",
+        first.map_or(0, |p| p.sims),
+        first.map_or(0, |p| p.trials)
+    );
+    let lines = (record.definition.series.iter().enumerate())
+        .map(|(i, s)| {
+            let pts = (record.points.iter())
+                .filter(|p| p.series == i)
+                .filter_map(|p| {
+                    p.pedestrians.map(|n| ScalingPoint {
+                        objects: n,
+                        seconds_per_step: p.seconds_per_step,
+                        update_seconds_per_step: p.update_seconds_per_step,
+                        belief_bytes: p.belief_bytes,
+                    })
+                })
+                .collect();
+            (s.label(), pts)
+        })
+        .collect();
+    ScalingFigure {
+        title,
+        x_desc: "pedestrians".into(),
+        lines,
+    }
 }
 
 /// The least-squares slope of `ln y` on `ln x` over the points with both positive: the

@@ -18,13 +18,17 @@ use crate::experiment::plan::{MosSpec, PlanDomain, PlanParams};
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::planner::episode::Baseline;
 use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
-use crate::plot::{render, MosFigure};
+use crate::plot::{render, MosFigure, ScalingFigure, ScalingPoint};
 use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// The sweep's name.
 pub const NAME: &str = "fig4-mos";
+/// The MOS scaling study's name (ours): the same machinery, drawn as times and memory.
+pub const SCALING: &str = "scaling-mos";
+/// The sweeps.
+pub const SWEEPS: [&str; 2] = [NAME, SCALING];
 /// Schema version of the summary record.
 pub const SCHEMA_VERSION: u32 = 1;
 
@@ -67,11 +71,11 @@ pub struct MosQuick {
     pub steps: usize,
 }
 
-/// The definition, `analysis/fig4-mos.json`.
+/// The definition, `analysis/fig4-mos.json` (or `analysis/scaling-mos.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MosDef {
-    /// Always `fig4-mos`.
+    /// `fig4-mos` or `scaling-mos`.
     pub figure: String,
     /// What the figure shows.
     pub description: String,
@@ -122,6 +126,12 @@ pub struct MosPoint {
     pub steps_mean: f64,
     /// Mean planning time per step (a measurement).
     pub seconds_per_step: f64,
+    /// Mean belief-update time per real step (a measurement).
+    #[serde(default)]
+    pub update_seconds_per_step: f64,
+    /// Mean of the belief's largest memory, in bytes.
+    #[serde(default)]
+    pub belief_bytes: f64,
     /// Per map: `(map, mean, se, trials)`.
     pub per_map: Vec<(String, f64, f64, usize)>,
 }
@@ -219,9 +229,14 @@ pub fn point_params(
     }
 }
 
-fn check_def(def: &MosDef) -> Result<()> {
-    check_name(NAME, &def.figure)?;
-    let bad = |d: &str| Err(Error::invalid("analysis/fig4-mos.json", d.to_string()));
+fn check_def(name: &str, def: &MosDef) -> Result<()> {
+    check_name(name, &def.figure)?;
+    let bad = |d: &str| {
+        Err(Error::invalid(
+            format!("analysis/{name}.json"),
+            d.to_string(),
+        ))
+    };
     if def.conditions.is_empty() || def.objects.is_empty() || def.maps.is_empty() {
         return bad("needs at least one condition, object count and map");
     }
@@ -249,10 +264,10 @@ fn point_file(c: &MosCondition, objects: usize, map: &str) -> String {
 
 /// Run (or resume, or reuse) every point, fewest objects first, rewriting the summary, table
 /// and figure after each; returns the figure's files, or under `--shard` the shard records.
-pub fn make(ctx: &Context) -> Result<Vec<PathBuf>> {
-    let def: MosDef = ctx.definition(NAME)?;
-    check_def(&def)?;
-    let dir = ctx.results().join(NAME);
+pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
+    let def: MosDef = ctx.definition(name)?;
+    check_def(name, &def)?;
+    let dir = ctx.results().join(name);
     let (_, objects, maps, _, _) = scale(&def, ctx.quick);
     let mut written = Vec::new();
     for &n in objects {
@@ -268,10 +283,10 @@ pub fn make(ctx: &Context) -> Result<Vec<PathBuf>> {
                     ),
                     None => format!("{}.json", point_file(c, n, map)),
                 };
-                let what = format!("{NAME}: {} with {n} objects on {map}", c.label);
+                let what = format!("{name}: {} with {n} objects on {map}", c.label);
                 written.push(run_point(&params, def.seed, &dir.join(file), ctx, &what)?);
                 if ctx.shard.is_none() {
-                    redraw(ctx)?;
+                    redraw(name, ctx)?;
                 }
             }
         }
@@ -279,21 +294,22 @@ pub fn make(ctx: &Context) -> Result<Vec<PathBuf>> {
     if ctx.shard.is_some() {
         return Ok(written);
     }
-    let (png, svg) = redraw(ctx)?;
+    let (png, svg) = redraw(name, ctx)?;
     Ok(vec![png, svg])
 }
 
 /// Rewrite the summary, table and figure from the point records present (nothing is run).
-pub fn redraw(ctx: &Context) -> Result<(PathBuf, PathBuf)> {
-    let def: MosDef = ctx.definition(NAME)?;
-    check_def(&def)?;
-    let dir = ctx.results().join(NAME);
+pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
+    let def: MosDef = ctx.definition(name)?;
+    check_def(name, &def)?;
+    let dir = ctx.results().join(name);
     let (per_map, objects, maps, _, _) = scale(&def, ctx.quick);
     let mut points = Vec::new();
     let mut complete = true;
     for (ci, c) in def.conditions.iter().enumerate() {
         for &n in objects {
-            let (mut all, mut steps, mut secs, mut rows) = (Vec::new(), 0.0, 0.0, Vec::new());
+            let (mut all, mut rows) = (Vec::new(), Vec::new());
+            let (mut steps, mut secs, mut update, mut bytes) = (0.0, 0.0, 0.0, 0.0);
             for map in maps {
                 let params = point_params(&def, c, n, map, ctx.quick);
                 let file = dir.join(format!("{}.json", point_file(c, n, map)));
@@ -309,6 +325,14 @@ pub fn redraw(ctx: &Context) -> Result<(PathBuf, PathBuf)> {
                 all.extend(rec.trials.iter().map(|t| t.undiscounted_return));
                 steps += rec.trials.iter().map(|t| t.steps as f64).sum::<f64>();
                 secs += rec.trials.iter().map(|t| t.seconds_per_step).sum::<f64>();
+                update += (rec.trials.iter())
+                    .map(|t| t.update_seconds / t.steps.max(1) as f64)
+                    .sum::<f64>();
+                bytes += rec
+                    .trials
+                    .iter()
+                    .map(|t| t.belief_bytes as f64)
+                    .sum::<f64>();
             }
             if all.is_empty() {
                 continue;
@@ -324,28 +348,61 @@ pub fn redraw(ctx: &Context) -> Result<(PathBuf, PathBuf)> {
                 se,
                 steps_mean: steps / k,
                 seconds_per_step: secs / k,
+                update_seconds_per_step: update / k,
+                belief_bytes: bytes / k,
                 per_map: rows,
             });
         }
     }
     let record = MosRecord {
-        header: Header::new(NAME, SCHEMA_VERSION, def.seed),
+        header: Header::new(name, SCHEMA_VERSION, def.seed),
         definition: def,
         complete,
         points,
     };
-    write_json_atomic(&ctx.results().join(format!("{NAME}.json")), &record)?;
-    let table = ctx.results().join(format!("{NAME}.md"));
+    write_json_atomic(&ctx.results().join(format!("{name}.json")), &record)?;
+    let table = ctx.results().join(format!("{name}.md"));
     std::fs::write(&table, record.table()).map_err(|source| Error::Io {
         path: table.display().to_string(),
         source,
     })?;
-    render(&MosFigure { record: &record }, &ctx.figure_stem(NAME))
+    if name == SCALING {
+        return render(&scaling_figure(&record), &ctx.figure_stem(name));
+    }
+    render(&MosFigure { record: &record }, &ctx.figure_stem(name))
+}
+
+/// The MOS scaling study's figure: a line per condition.
+fn scaling_figure(record: &MosRecord) -> ScalingFigure {
+    let first = record.points.first();
+    let title = format!(
+        "Scaling with the number of objects (MOS, {} simulations per step, {} trials per point; slopes: fitted exponents)",
+        record.definition.sims,
+        first.map_or(0, |p| p.trials)
+    );
+    let lines = (record.definition.conditions.iter().enumerate())
+        .map(|(i, c)| {
+            let pts = (record.points.iter().filter(|p| p.condition == i))
+                .map(|p| ScalingPoint {
+                    objects: p.objects,
+                    seconds_per_step: p.seconds_per_step,
+                    update_seconds_per_step: p.update_seconds_per_step,
+                    belief_bytes: p.belief_bytes,
+                })
+                .collect();
+            (c.label.clone(), pts)
+        })
+        .collect();
+    ScalingFigure {
+        title,
+        x_desc: "objects".into(),
+        lines,
+    }
 }
 
 /// Read a summary record, checking its kind and schema version.
-pub fn load_record(path: &std::path::Path) -> Result<MosRecord> {
+pub fn load_record(name: &str, path: &std::path::Path) -> Result<MosRecord> {
     let header = crate::io::read_header(path)?;
-    header.expect(path, NAME, SCHEMA_VERSION)?;
-    read_json(path, "a fig4-mos record")
+    header.expect(path, name, SCHEMA_VERSION)?;
+    read_json(path, &format!("a {name} record"))
 }

@@ -50,7 +50,13 @@ pub const FIGURES: [&str; 7] = [
 ];
 
 /// Figures that take hours and are made only by name, never by `all`.
-pub const LONG_FIGURES: [&str; 4] = [fig4::NAME, fig4::CDAP, fig4::SCALING, fig4_mos::NAME];
+pub const LONG_FIGURES: [&str; 5] = [
+    fig4::NAME,
+    fig4::CDAP,
+    fig4::SCALING,
+    fig4_mos::NAME,
+    fig4_mos::SCALING,
+];
 
 /// Where definitions, results and figures live, and how to run.
 #[derive(Debug, Clone)]
@@ -655,7 +661,7 @@ pub fn run_shard(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
             Ok(vec![ctx.sweep_result("validate")])
         }
         n if fig4::SWEEPS.contains(&n) => fig4::make(n, ctx),
-        fig4_mos::NAME => fig4_mos::make(ctx),
+        n if fig4_mos::SWEEPS.contains(&n) => fig4_mos::make(n, ctx),
         other => Err(Error::invalid(
             "--shard",
             format!(
@@ -698,8 +704,8 @@ pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             let files = fig4::make(n, ctx)?;
             Ok((files[0].clone(), files[1].clone()))
         }
-        fig4_mos::NAME => {
-            let files = fig4_mos::make(ctx)?;
+        n if fig4_mos::SWEEPS.contains(&n) => {
+            let files = fig4_mos::make(n, ctx)?;
             Ok((files[0].clone(), files[1].clone()))
         }
         other => Err(Error::range(
