@@ -537,16 +537,27 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     for (p, z) in record.points.iter_mut().zip(z) {
         p.z_vs_reference = z;
     }
-    write_json_atomic(&ctx.results().join(format!("{name}.json")), &record)?;
-    let table = ctx.results().join(format!("{name}.md"));
-    std::fs::write(&table, record.table()).map_err(|source| Error::Io {
-        path: table.display().to_string(),
-        source,
-    })?;
+    write_summary(ctx, name, &record, &record.table())?;
     if name == SCALING {
         return render(&scaling_figure(&record), &ctx.figure_stem(name));
     }
     render(&Fig4Figure { record: &record }, &ctx.figure_stem(name))
+}
+
+/// Write a sweep's summary record `results/NAME.json` (atomically) and its markdown table
+/// `results/NAME.md`.
+pub(crate) fn write_summary<R: Serialize + serde::de::DeserializeOwned>(
+    ctx: &Context,
+    name: &str,
+    record: &R,
+    table: &str,
+) -> Result<()> {
+    write_json_atomic(&ctx.results().join(format!("{name}.json")), record)?;
+    let path = ctx.results().join(format!("{name}.md"));
+    std::fs::write(&path, table).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })
 }
 
 /// The scaling study's figure from a CDAP sweep's summary: a line per series.

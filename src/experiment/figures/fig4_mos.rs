@@ -11,11 +11,11 @@
 //! of the figure is `trials_per_map x maps` episodes. After every point the summary
 //! `results/fig4-mos.json`, the table `results/fig4-mos.md` and the figure are rewritten.
 
-use super::fig4::{load_point, run_point};
+use super::fig4::{load_point, run_point, write_summary};
 use super::{check_name, Context};
 use crate::error::{Error, Result};
 use crate::experiment::plan::{MosSpec, PlanDomain, PlanParams};
-use crate::io::{read_json, write_json_atomic, Header};
+use crate::io::{read_json, Header};
 use crate::planner::episode::Baseline;
 use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
 use crate::plot::{render, MosFigure, ScalingFigure, ScalingPoint};
@@ -360,12 +360,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
         complete,
         points,
     };
-    write_json_atomic(&ctx.results().join(format!("{name}.json")), &record)?;
-    let table = ctx.results().join(format!("{name}.md"));
-    std::fs::write(&table, record.table()).map_err(|source| Error::Io {
-        path: table.display().to_string(),
-        source,
-    })?;
+    write_summary(ctx, name, &record, &record.table())?;
     if name == SCALING {
         return render(&scaling_figure(&record), &ctx.figure_stem(name));
     }
