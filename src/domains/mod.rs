@@ -5,6 +5,7 @@
 //!
 //! - [`line_sense`]: the Appendix B toy OO-POMDP behind the paper's Figure 2.
 //! - [`tiger`]: the Tiger problem, for tests and a micro-benchmark.
+//! - [`rock_layout`]: Rock Sample's layouts and check accuracies.
 //! - [`rock_sample`]: Rock Sample RS(m, n) and Joint Rock Sample (the paper's Figure 4).
 //! - [`cdap`]: Car Driving Among Pedestrians (the paper's Figure 4).
 //! - [`indoor_map`]: the text maps MOS runs on, and their loader.
@@ -14,5 +15,6 @@ pub mod cdap;
 pub mod indoor_map;
 pub mod line_sense;
 pub mod mos;
+pub mod rock_layout;
 pub mod rock_sample;
 pub mod tiger;

@@ -23,17 +23,9 @@
 use crate::error::{Error, Result};
 use crate::model::object::{scatter_bits, ObjState, ObjectDomain, ObjectModel, Value};
 use crate::model::{ActionId, RewardNoise};
-use crate::rng::{stream, Purpose};
 use rand::{Rng, RngExt};
 use serde::Serialize;
 use std::sync::Arc;
-
-/// The standard layouts (Silver and Veness 2010): RS(7,8) starts at (0, 3), RS(11,11) at (0, 5).
-#[rustfmt::skip]
-const RS78: [(u8, u8); 8] = [(2, 0), (0, 1), (3, 1), (6, 3), (2, 4), (3, 4), (5, 5), (1, 6)];
-#[rustfmt::skip]
-const RS1111: [(u8, u8); 11] =
-    [(0, 3), (0, 7), (1, 8), (2, 4), (3, 3), (3, 8), (4, 3), (5, 8), (6, 1), (9, 3), (9, 9)];
 
 /// Most rocks (the rock qualities are a `u32` bit set; a joint reading is a `2^n` vector).
 pub const MAX_ROCKS: usize = 16;
@@ -99,40 +91,9 @@ impl RockSample {
                 ),
             ));
         }
-        let (start, layout): ((u8, u8), Vec<(u8, u8)>) = match (size, rocks) {
-            (7, 8) => ((0, 3), RS78.to_vec()),
-            (11, 11) => ((0, 5), RS1111.to_vec()),
-            _ => {
-                let start = (0u8, (size / 2) as u8);
-                let key = [size as u64, rocks as u64, 0x50C5];
-                let mut rng = stream(layout_seed, Purpose::Instance, &key);
-                let mut cells: Vec<(u8, u8)> = Vec::new();
-                while cells.len() < rocks {
-                    let mut draw = || rng.random_range(0..size) as u8;
-                    let c = (draw(), draw());
-                    if c != start && !cells.contains(&c) {
-                        cells.push(c);
-                    }
-                }
-                (start, cells)
-            }
-        };
-        let mut rock_at = vec![None; size * size];
-        for (i, &(x, y)) in layout.iter().enumerate() {
-            rock_at[y as usize * size + x as usize] = Some(i as u8);
-        }
-        let accuracy = (0..size * size)
-            .map(|cell| {
-                let (x, y) = ((cell % size) as f64, (cell / size) as f64);
-                layout
-                    .iter()
-                    .map(|&(rx, ry)| {
-                        let d = ((x - rx as f64).powi(2) + (y - ry as f64).powi(2)).sqrt();
-                        (1.0 + 2f64.powf(-d / 20.0)) / 2.0
-                    })
-                    .collect()
-            })
-            .collect();
+        let (start, layout) = super::rock_layout::layout(size, rocks, layout_seed);
+        let rock_at = super::rock_layout::rock_index(size, &layout);
+        let accuracy = super::rock_layout::check_accuracy(size, &layout);
         Ok(Self {
             size,
             rocks: layout,
