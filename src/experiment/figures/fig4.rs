@@ -411,15 +411,7 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
     for &(i, x) in &order {
         let s = &def.series[i];
         let params = point_params(&def, s, x, trials);
-        let file = match ctx.shard {
-            Some(sh) => format!(
-                "{}.shard-{}-of-{}.json",
-                point_file(s, x),
-                sh.index,
-                sh.count
-            ),
-            None => format!("{}.json", point_file(s, x)),
-        };
+        let file = point_record_name(&point_file(s, x), ctx);
         let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
         let what = format!("{name}: {}{peds} at {} simulations", s.label(), x.0);
         let path = run_point(&params, def.seed, &dir.join(file), ctx, &what)?;
@@ -433,6 +425,14 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
     }
     let (png, svg) = redraw(name, ctx)?;
     Ok(vec![png, svg])
+}
+
+/// A point record's file name: `STEM.json`, or `STEM.shard-I-of-N.json` under `--shard`.
+pub(crate) fn point_record_name(stem: &str, ctx: &Context) -> String {
+    match ctx.shard {
+        Some(sh) => format!("{stem}.shard-{}-of-{}.json", sh.index, sh.count),
+        None => format!("{stem}.json"),
+    }
 }
 
 /// Run (or resume, or reuse) one point's plan record at `path`: a finished record made from

@@ -11,7 +11,7 @@
 //! of the figure is `trials_per_map x maps` episodes. After every point the summary
 //! `results/fig4-mos.json`, the table `results/fig4-mos.md` and the figure are rewritten.
 
-use super::fig4::{load_point, run_point, write_summary};
+use super::fig4::{load_point, point_record_name, run_point, write_summary};
 use super::{check_name, Context};
 use crate::error::{Error, Result};
 use crate::experiment::plan::{MosSpec, PlanDomain, PlanParams};
@@ -274,15 +274,7 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
         for c in &def.conditions {
             for map in maps {
                 let params = point_params(&def, c, n, map, ctx.quick);
-                let file = match ctx.shard {
-                    Some(sh) => format!(
-                        "{}.shard-{}-of-{}.json",
-                        point_file(c, n, map),
-                        sh.index,
-                        sh.count
-                    ),
-                    None => format!("{}.json", point_file(c, n, map)),
-                };
+                let file = point_record_name(&point_file(c, n, map), ctx);
                 let what = format!("{name}: {} with {n} objects on {map}", c.label);
                 written.push(run_point(&params, def.seed, &dir.join(file), ctx, &what)?);
                 if ctx.shard.is_none() {
