@@ -6,6 +6,7 @@
 //! - [`line_sense`]: the Appendix B toy OO-POMDP behind the paper's Figure 2.
 //! - [`tiger`]: the Tiger problem, for tests and a micro-benchmark.
 //! - [`rock_layout`]: Rock Sample's layouts and check accuracies.
+//! - [`rock_ceiling`]: Rock Sample's full-information ceiling (exact, an upper bound).
 //! - [`rock_sample`]: Rock Sample RS(m, n) and Joint Rock Sample (the paper's Figure 4).
 //! - [`cdap`]: Car Driving Among Pedestrians (the paper's Figure 4).
 //! - [`indoor_map`]: the text maps MOS runs on, and their loader.
@@ -15,6 +16,7 @@ pub mod cdap;
 pub mod indoor_map;
 pub mod line_sense;
 pub mod mos;
+pub mod rock_ceiling;
 pub mod rock_layout;
 pub mod rock_sample;
 pub mod tiger;

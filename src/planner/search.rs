@@ -85,6 +85,17 @@ impl<S: Clone, O: Copy + Eq + std::hash::Hash> Tree<S, O> {
         e.children.get(o).map(|&i| &self.nodes[i])
     }
 
+    /// The visit counts of the root's children under action `a`, one per distinct observation
+    /// simulated (empty if `a` was never tried), most visited first.
+    pub fn child_visits(&self, a: ActionId) -> Vec<u64> {
+        let Some(e) = self.nodes[0].edges.iter().find(|e| e.action == a) else {
+            return Vec::new();
+        };
+        let mut v: Vec<u64> = e.children.values().map(|&i| self.nodes[i].visits).collect();
+        v.sort_unstable_by(|a, b| b.cmp(a));
+        v
+    }
+
     /// Keep only the subtree below `(a, o)`, as a new tree (or an empty one if it was never
     /// simulated). Copying the reachable nodes keeps memory proportional to what is reused.
     pub fn reroot(&mut self, a: ActionId, o: &O) {

@@ -1,6 +1,6 @@
 //! Figure 4's planner sweeps: Rock Sample's discounted return against simulations (log2 axis),
 //! a panel per domain and size, with the reference runs as black triangles and their ± 1 SE
-//! bars; CDAP's against pedestrians, a panel per budget. A line per series, ± 1 SE bars.
+//! bars and each panel's full-information ceiling dotted; CDAP's against pedestrians, a panel per budget. A line per series, ± 1 SE bars.
 
 use super::{axis, draw_err, font, legend_strip, series_color, Figure, LegendEntry};
 use crate::error::{Error, Result};
@@ -16,6 +16,8 @@ pub struct Fig4Figure<'a> {
 
 const PANEL_W: u32 = 620;
 const LEGEND_ROW: u32 = 26;
+/// The ceiling's grey.
+const CEILING: RGBColor = RGBColor(110, 110, 110);
 
 impl Fig4Figure<'_> {
     fn cdap(&self) -> bool {
@@ -110,6 +112,7 @@ impl Figure for Fig4Figure<'_> {
                     .iter()
                     .flat_map(|q| [q.mean - q.se, q.mean + q.se]),
             )
+            .chain(r.ceilings.iter().map(|c| c.value))
             .collect();
         let y_lo = ys.iter().cloned().fold(f64::INFINITY, f64::min).min(0.0);
         let y_hi = ys.iter().cloned().fold(1.0, f64::max) * 1.08;
@@ -186,6 +189,16 @@ impl Figure for Fig4Figure<'_> {
                     entries.push((s.label(), color, if dashed { 2 } else { 3 }, dashed));
                 }
             }
+            for c in r.ceilings.iter().filter(|c| c.panel == *name) {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        [(x_lo, c.value), (x_hi, c.value)],
+                        3,
+                        4,
+                        CEILING.stroke_width(2),
+                    ))
+                    .map_err(draw_err)?;
+            }
             let refs: Vec<_> = (def.reference.iter())
                 .filter(|q| {
                     def.series.iter().any(|s| {
@@ -219,6 +232,14 @@ impl Figure for Fig4Figure<'_> {
                 BLACK,
                 2,
                 false,
+            ));
+        }
+        if !r.ceilings.is_empty() {
+            entries.push((
+                "full-information ceiling (exact; no policy beats it)".into(),
+                CEILING,
+                2,
+                true,
             ));
         }
         legend_strip(&legend, &entries, 2)

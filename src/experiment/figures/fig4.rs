@@ -15,6 +15,8 @@
 //! combined standard error `sqrt(SE1^2 + SE2^2)`.
 
 use super::{check_name, Context};
+use crate::domains::rock_ceiling::full_information_ceiling;
+use crate::domains::rock_sample::RockSample;
 use crate::error::{Error, Result};
 use crate::experiment::plan::{self, CdapSpec, PlanDomain, PlanParams, PlanRecord};
 use crate::experiment::runner::RunOptions;
@@ -247,6 +249,45 @@ pub struct Fig4Record {
     pub complete: bool,
     /// The points run so far (at least one trial), in series then budget order.
     pub points: Vec<Fig4Point>,
+    /// Rock Sample: each panel's full-information ceiling (exact; no policy beats it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ceilings: Vec<Ceiling>,
+}
+
+/// A Rock Sample panel's full-information ceiling: the best expected discounted return of an
+/// agent told the rocks, over the episode length ([`crate::domains::rock_ceiling`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Ceiling {
+    /// The panel, e.g. `Joint RS(11,11)`.
+    pub panel: String,
+    /// Steps per episode it is computed over.
+    pub horizon: usize,
+    /// The ceiling.
+    pub value: f64,
+}
+
+/// The ceilings of the definition's Rock Sample panels, in panel order.
+fn ceilings(def: &Fig4Def) -> Result<Vec<Ceiling>> {
+    let mut out: Vec<Ceiling> = Vec::new();
+    for s in &def.series {
+        let joint = match s.domain {
+            PlanDomain::Rocksample => false,
+            PlanDomain::JointRocksample => true,
+            _ => continue,
+        };
+        let (Some((m, n)), false) = (s.size, out.iter().any(|c| c.panel == s.panel())) else {
+            continue;
+        };
+        let mut rs = RockSample::new(m, n, joint, def.seed)?;
+        rs.set_gamma(def.gamma)?;
+        let horizon = point_params(def, s, (1, None), 1).steps;
+        out.push(Ceiling {
+            panel: s.panel(),
+            horizon,
+            value: full_information_ceiling(&rs, horizon)?,
+        });
+    }
+    Ok(out)
 }
 
 impl Fig4Record {
@@ -290,6 +331,15 @@ impl Fig4Record {
                 p.steps_mean,
                 p.sims_per_second_mean,
                 p.deprivations_total
+            );
+        }
+        if !self.ceilings.is_empty() {
+            let each: Vec<String> = (self.ceilings.iter())
+                .map(|c| format!("{} {:.2} ({} steps)", c.panel, c.value, c.horizon))
+                .collect();
+            out += &format!(
+                "\nFull-information ceilings (exact expected return of an agent told the rocks; no policy beats them): {}.\n",
+                each.join(", ")
             );
         }
         out
@@ -520,11 +570,13 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             z_vs_reference: None,
         });
     }
+    let ceilings = ceilings(&def)?;
     let mut record = Fig4Record {
         header: Header::new(name, SCHEMA_VERSION, def.seed),
         definition: def,
         complete,
         points,
+        ceilings,
     };
     let z: Vec<Option<f64>> = (record.points.iter())
         .map(|p| {
