@@ -443,8 +443,19 @@ fn committed_fig4_definitions_run_at_quick_scale() {
         } else if name == fig4::SCALING {
             &["belief update per real step", "slope"]
         } else {
-            &["RS(11,11)", "Joint RS(11,11)"]
+            &["RS(11,11)", "Joint RS(11,11)", "full-information ceiling"]
         };
+        if name == fig4::NAME {
+            // A ceiling per Rock Sample panel, above every point (no policy beats it).
+            let panels: Vec<String> = rec.definition.series.iter().map(|s| s.panel()).collect();
+            assert_eq!(rec.ceilings.len(), 3, "{:?}", rec.ceilings);
+            for c in &rec.ceilings {
+                assert!(panels.contains(&c.panel) && c.horizon == 90, "{c:?}");
+                for p in rec.points.iter().filter(|p| panels[p.series] == c.panel) {
+                    assert!(p.mean < c.value, "{c:?} below a point {}", p.mean);
+                }
+            }
+        }
         assert!(png.exists());
         check_svg_texts(&svg, texts);
     }
