@@ -20,7 +20,7 @@ fn main() {
         p.rollout = Rollout::Smart;
         p.transforms = transforms;
         let p = p.check().unwrap();
-        let mut at = vec![(0usize, 0usize, 0usize); 6];
+        let mut at = [(0usize, 0usize, 0usize); 6];
         for trial in 0..20u64 {
             let mut env = stream(5, Purpose::Planner, &[trial, 0]);
             let mut rng = stream(5, Purpose::Planner, &[trial, 1]);
