@@ -376,8 +376,10 @@ fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
     assert!((p.z_vs_reference.unwrap() - want).abs() < 1e-12);
     assert_eq!(rec.points[1].z_vs_reference, None);
     let table = std::fs::read_to_string(results.join("fig4-rocksample.md")).unwrap();
-    assert_eq!(table.lines().count(), 4, "{table}");
+    // Header, rule, two rows; then a blank line and the panel's ceiling.
+    assert_eq!(table.lines().count(), 6, "{table}");
     assert!(table.contains("5.00 ± 0.50"), "{table}");
+    assert!(table.contains("RS(7,8) 28.50 (90 steps)"), "{table}");
     // A second run reuses both points: their records are untouched.
     let point = results.join("fig4-rocksample/rs7-8-pomcp-legal-noreuse-8.json");
     let before = std::fs::read(&point).unwrap();
