@@ -16,7 +16,7 @@ use rademacher::rng::{stream, Purpose};
 fn main() {
     for joint in [false, true] {
         let m = RockSample::new(11, 11, joint, 1).unwrap().joint_model();
-        let checks = if joint { 1 } else { 11 };
+        let checks = m.num_actions() - CHECK;
         println!(
             "{}",
             if joint {

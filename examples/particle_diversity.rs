@@ -20,6 +20,7 @@ fn main() {
         p.rollout = Rollout::Smart;
         p.transforms = transforms;
         let p = p.check().unwrap();
+        // Per 5-step mark: particles, distinct rock configurations, episodes still running.
         let mut at = [(0usize, 0usize, 0usize); 6];
         for trial in 0..20u64 {
             let mut env = stream(5, Purpose::Planner, &[trial, 0]);
@@ -53,10 +54,12 @@ fn main() {
             "transforms: {}",
             transforms.map_or("the reference's (sims/16)".into(), |t| t.to_string())
         );
-        for (k, (n, d, c)) in at.iter().enumerate() {
-            if *c > 0 {
-                println!("  after {} steps: {:.0} particles, {:.1} distinct rock configurations ({} episodes)", 5*(k+1), *n as f64 / *c as f64, *d as f64 / *c as f64, c);
-            }
+        for (k, &(n, d, c)) in at.iter().enumerate().filter(|(_, a)| a.2 > 0) {
+            let (n, d) = (n as f64 / c as f64, d as f64 / c as f64);
+            println!(
+                "  after {} steps: {n:.0} particles, {d:.1} distinct rock configurations ({c} episodes)",
+                5 * (k + 1)
+            );
         }
     }
 }

@@ -37,10 +37,7 @@ pub fn full_information_values(rs: &RockSample, horizon: usize) -> Result<Vec<f6
         ));
     }
     let gamma = rs.discount();
-    let mut rock_at = vec![None; cells];
-    for (i, &(x, y)) in rs.rocks().iter().enumerate() {
-        rock_at[y as usize * m + x as usize] = Some(i);
-    }
+    let rock_at = super::rock_layout::rock_index(m, rs.rocks());
     // v[set * cells + cell]: the value with `h` steps to go.
     let mut v = vec![0.0f64; cells * sets];
     let mut next = vec![0.0f64; cells * sets];

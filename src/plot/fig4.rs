@@ -1,6 +1,7 @@
 //! Figure 4's planner sweeps: Rock Sample's discounted return against simulations (log2 axis),
 //! a panel per domain and size, with the reference runs as black triangles and their ± 1 SE
-//! bars and each panel's full-information ceiling dotted; CDAP's against pedestrians, a panel per budget. A line per series, ± 1 SE bars.
+//! bars and each panel's full-information ceiling dotted; CDAP's against pedestrians, a panel
+//! per budget. A line per series, ± 1 SE bars.
 
 use super::{axis, draw_err, font, legend_strip, series_color, Figure, LegendEntry};
 use crate::error::{Error, Result};

@@ -266,25 +266,35 @@ pub struct Ceiling {
     pub value: f64,
 }
 
-/// The ceilings of the definition's Rock Sample panels, in panel order.
+/// The ceilings of the definition's Rock Sample panels, in panel order. Joint RS shares its
+/// layout and its ceiling with RS of the same size (checks are worth nothing to an agent told
+/// the rocks), so each size and horizon is computed once.
 fn ceilings(def: &Fig4Def) -> Result<Vec<Ceiling>> {
     let mut out: Vec<Ceiling> = Vec::new();
+    let mut done: Vec<((usize, usize), usize, f64)> = Vec::new();
     for s in &def.series {
-        let joint = match s.domain {
-            PlanDomain::Rocksample => false,
-            PlanDomain::JointRocksample => true,
-            _ => continue,
-        };
-        let (Some((m, n)), false) = (s.size, out.iter().any(|c| c.panel == s.panel())) else {
+        let (PlanDomain::Rocksample | PlanDomain::JointRocksample, Some(size)) = (s.domain, s.size)
+        else {
             continue;
         };
-        let mut rs = RockSample::new(m, n, joint, def.seed)?;
-        rs.set_gamma(def.gamma)?;
+        if out.iter().any(|c| c.panel == s.panel()) {
+            continue;
+        }
         let horizon = point_params(def, s, (1, None), 1).steps;
+        let value = match done.iter().find(|d| (d.0, d.1) == (size, horizon)) {
+            Some(d) => d.2,
+            None => {
+                let mut rs = RockSample::new(size.0, size.1, false, def.seed)?;
+                rs.set_gamma(def.gamma)?;
+                let v = full_information_ceiling(&rs, horizon)?;
+                done.push((size, horizon, v));
+                v
+            }
+        };
         out.push(Ceiling {
             panel: s.panel(),
             horizon,
-            value: full_information_ceiling(&rs, horizon)?,
+            value,
         });
     }
     Ok(out)
