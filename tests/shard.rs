@@ -153,6 +153,56 @@ fn plan_shards_merge_bit_for_bit_but_for_timings() {
     }
 }
 
+/// `plan --resume` with a larger `--trials` keeps the record's trials and adds the rest: the
+/// result is the run with that many trials from scratch (but for timings). Fewer trials, or
+/// another parameter, is refused.
+#[test]
+fn plan_resume_extends_the_trials() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let args = |trials: &'static str| {
+        [
+            "plan",
+            "--domain",
+            "tiger",
+            "--planner",
+            "pomcp",
+            "--sims",
+            "200",
+            "--trials",
+            trials,
+        ]
+    };
+    let (short, long, grown) = (d.join("3.json"), d.join("6.json"), d.join("grown.json"));
+    run(&args("3"), &short);
+    run(&args("6"), &long);
+    bin()
+        .args(args("6"))
+        .args(["--quiet", "--resume"])
+        .arg(&short)
+        .arg("--json")
+        .arg(&grown)
+        .assert()
+        .success();
+    let text = |p: &Path| std::fs::read_to_string(p).unwrap();
+    assert_eq!(
+        without_timings(&text(&grown)),
+        without_timings(&text(&long))
+    );
+    let v: serde_json::Value = serde_json::from_str(&text(&grown)).unwrap();
+    let kept: serde_json::Value = serde_json::from_str(&text(&short)).unwrap();
+    // The first three trials are the record's own, timings included: they were not rerun.
+    assert_eq!(v["trials"][2], kept["trials"][2]);
+    let short = short.to_str().unwrap();
+    let mut fewer = args("2").to_vec();
+    fewer.extend(["--resume", short]);
+    rejects(&fewer, &["--trials", "2", "at least the 3 trials"], None);
+    let mut other = args("6").to_vec();
+    other[6] = "100";
+    other.extend(["--resume", short]);
+    rejects(&other, &["--resume", "other parameters"], None);
+}
+
 #[test]
 fn merge_refuses_what_is_not_one_run() {
     let dir = tempfile::tempdir().unwrap();

@@ -319,6 +319,32 @@ impl Experiment for PlanRun {
         }
         Ok((rec.shard, rec.complete, rec.trials.clone()))
     }
+    /// A record with fewer trials but otherwise the same parameters is this run's start: its
+    /// trials are the first ones of this run (a trial's streams are keyed by its index alone).
+    fn open_resume(&self, rec: &PlanRecord) -> Result<(Option<Shard>, bool, Vec<TrialResult>)> {
+        check_header(self, &rec.header, "--resume")?;
+        if rec.params.trials > self.params.trials {
+            return Err(Error::range(
+                "--trials",
+                self.params.trials,
+                format!(
+                    "at least the {} trials of the --resume record",
+                    rec.params.trials
+                ),
+            ));
+        }
+        let same_run = PlanParams {
+            trials: self.params.trials,
+            ..rec.params.clone()
+        };
+        if same_run != self.params {
+            return Err(Error::invalid(
+                "--resume",
+                "was written with other parameters; rerun with the same flags (--trials may grow)",
+            ));
+        }
+        Ok((rec.shard, rec.complete, rec.trials.clone()))
+    }
 }
 
 /// Run every trial (of `opts.shard`), writing the record after each one.

@@ -8,7 +8,8 @@
 //!   `units_done` and `units_total`;
 //! - a snapshot after every finished unit, written atomically, so an interrupt loses at most
 //!   the units in flight;
-//! - `--resume`: units already in an earlier record of the same experiment are kept;
+//! - `--resume`: units already in an earlier record of the same experiment are kept (plan
+//!   also takes a record with fewer trials, and adds the missing ones);
 //! - the progress bar;
 //! - **shards**: `--shard I/N` runs units `u` with `u mod N = I` (round robin, so the costly
 //!   units of a sweep spread over the shards). Because a unit's random numbers come from
@@ -145,6 +146,11 @@ pub trait Experiment: Sync {
         rec: &Self::Record,
         what: &str,
     ) -> Result<(Option<Shard>, bool, Vec<Self::Unit>)>;
+    /// [`Experiment::open`] for `--resume`. A run whose units are independent repetitions
+    /// (plan's trials) may accept a record of the same run with fewer of them, and extend it.
+    fn open_resume(&self, rec: &Self::Record) -> Result<(Option<Shard>, bool, Vec<Self::Unit>)> {
+        self.open(rec, "--resume")
+    }
 }
 
 /// Where and how a run reports.
@@ -206,7 +212,7 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
         .collect();
     let mut slots: Vec<Option<E::Unit>> = vec![None; exp.units()];
     if let Some(prev) = opts.resume {
-        let (shard, _, units) = exp.open(prev, "--resume")?;
+        let (shard, _, units) = exp.open_resume(prev)?;
         if shard != opts.shard {
             let name =
                 |s: Option<Shard>| s.map_or("the whole run".to_string(), |s| format!("shard {s}"));
