@@ -376,10 +376,29 @@ fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
     assert!((p.z_vs_reference.unwrap() - want).abs() < 1e-12);
     assert_eq!(rec.points[1].z_vs_reference, None);
     let table = std::fs::read_to_string(results.join("fig4-rocksample.md")).unwrap();
-    // Header, rule, two rows; then a blank line and the panel's ceiling.
-    assert_eq!(table.lines().count(), 6, "{table}");
+    // Header, rule, two rows; a blank line and the panel's ceiling; then the paired table
+    // (blank, caption, blank, header, rule) with its one row, 32 - 8 sims.
+    assert_eq!(table.lines().count(), 12, "{table}");
     assert!(table.contains("5.00 ± 0.50"), "{table}");
     assert!(table.contains("RS(7,8) 28.50 (90 steps)"), "{table}");
+    // The paired row, against the per-trial differences of the two point records.
+    let returns = |sims: u64| -> Vec<f64> {
+        let f = results.join(format!(
+            "fig4-rocksample/rs7-8-pomcp-legal-noreuse-{sims}.json"
+        ));
+        let r = rademacher::experiment::plan::load_record(&f).unwrap();
+        r.trials.iter().map(|t| t.discounted_return).collect()
+    };
+    let d: Vec<f64> = (returns(32).iter().zip(returns(8)))
+        .map(|(b, a)| b - a)
+        .collect();
+    let (diff, se) = rademacher::stats::mean_se(d.iter().copied());
+    assert_eq!(rec.paired.len(), 1);
+    let row = &rec.paired[0];
+    assert_eq!(row.pairs, 3);
+    assert!((row.diff - diff).abs() < 1e-12 && (row.se - se).abs() < 1e-12);
+    assert!(row.what.ends_with("32 - 8 sims"), "{}", row.what);
+    assert!(table.contains(&format!("{diff:+.2} ± {se:.2}")), "{table}");
     // A second run reuses both points: their records are untouched.
     let point = results.join("fig4-rocksample/rs7-8-pomcp-legal-noreuse-8.json");
     let before = std::fs::read(&point).unwrap();

@@ -14,6 +14,7 @@
 //! the definition) is matched by domain, size, rollout and budget, and compared with the
 //! combined standard error `sqrt(SE1^2 + SE2^2)`.
 
+use super::paired::{self, Paired, PointTrials};
 use super::{check_name, Context};
 use crate::domains::rock_ceiling::full_information_ceiling;
 use crate::domains::rock_sample::RockSample;
@@ -100,9 +101,13 @@ impl Series {
             PlannerKind::Pomcp => "POMCP",
             PlannerKind::OoPomcp => "OO-POMCP",
         };
+        format!("{} {planner}, {}", self.panel(), self.settings())
+    }
+
+    /// The knowledge and reuse part of the label, e.g. `legal rollout, no reuse`.
+    pub fn settings(&self) -> String {
         format!(
-            "{} {planner}, {} rollout{}",
-            self.panel(),
+            "{} rollout{}",
             rollout_name(self.rollout),
             if self.reuse { "" } else { ", no reuse" }
         )
@@ -252,6 +257,10 @@ pub struct Fig4Record {
     /// Rock Sample: each panel's full-information ceiling (exact; no policy beats it).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub ceilings: Vec<Ceiling>,
+    /// Paired differences between points: OO-POMCP against POMCP, and (against simulations)
+    /// each budget against the one before and the largest against the smallest.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub paired: Vec<Paired>,
 }
 
 /// A Rock Sample panel's full-information ceiling: the best expected discounted return of an
@@ -351,6 +360,9 @@ impl Fig4Record {
                 "\nFull-information ceilings (exact expected return of an agent told the rocks; no policy beats them): {}.\n",
                 each.join(", ")
             );
+        }
+        if !self.paired.is_empty() {
+            out += &paired::table(&self.paired);
         }
         out
     }
@@ -551,6 +563,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     let (trials, mut order) = points(name, &def, ctx.quick);
     order.sort_by_key(|&(i, (sims, n))| (i, n, sims));
     let mut points = Vec::new();
+    let mut trials_of = Vec::new();
     let mut complete = true;
     for (i, x) in order {
         let s = &def.series[i];
@@ -562,6 +575,15 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             continue;
         };
         complete &= rec.complete;
+        trials_of.push(PointTrials {
+            series: i,
+            sims: x.0,
+            pedestrians: x.1,
+            record: format!("{name}/{file}"),
+            returns: (rec.trials.iter())
+                .map(|t| (t.trial, t.discounted_return))
+                .collect(),
+        });
         points.push(Fig4Point {
             series: i,
             sims: x.0,
@@ -581,12 +603,17 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
         });
     }
     let ceilings = ceilings(&def)?;
+    let paired = match name {
+        SCALING => Vec::new(),
+        _ => paired::comparisons(&def, &trials_of, !on_pedestrians(name)),
+    };
     let mut record = Fig4Record {
         header: Header::new(name, SCHEMA_VERSION, def.seed),
         definition: def,
         complete,
         points,
         ceilings,
+        paired,
     };
     let z: Vec<Option<f64>> = (record.points.iter())
         .map(|p| {

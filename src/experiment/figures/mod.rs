@@ -12,6 +12,7 @@
 pub mod fig4;
 pub mod fig4_mos;
 mod heatmap;
+pub mod paired;
 
 pub use heatmap::heatmap_data;
 
