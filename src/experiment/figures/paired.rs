@@ -87,6 +87,7 @@ fn with_pomcp(s: &Series) -> Series {
 
 fn at(sims: u64, peds: Option<usize>) -> String {
     match peds {
+        Some(1) => format!("{sims} sims, 1 pedestrian"),
         Some(n) => format!("{sims} sims, {n} pedestrians"),
         None => format!("{sims} sims"),
     }
