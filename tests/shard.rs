@@ -160,18 +160,12 @@ fn plan_shards_merge_bit_for_bit_but_for_timings() {
 fn plan_resume_extends_the_trials() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let args = |trials: &'static str| {
-        [
-            "plan",
-            "--domain",
-            "tiger",
-            "--planner",
-            "pomcp",
-            "--sims",
-            "200",
-            "--trials",
-            trials,
-        ]
+    let args = |trials: &'static str| -> Vec<&'static str> {
+        let mut v: Vec<&str> = "plan --domain tiger --planner pomcp --sims 200 --trials"
+            .split(' ')
+            .collect();
+        v.push(trials);
+        v
     };
     let (short, long, grown) = (d.join("3.json"), d.join("6.json"), d.join("grown.json"));
     run(&args("3"), &short);
@@ -194,10 +188,10 @@ fn plan_resume_extends_the_trials() {
     // The first three trials are the record's own, timings included: they were not rerun.
     assert_eq!(v["trials"][2], kept["trials"][2]);
     let short = short.to_str().unwrap();
-    let mut fewer = args("2").to_vec();
+    let mut fewer: Vec<&str> = args("2");
     fewer.extend(["--resume", short]);
     rejects(&fewer, &["--trials", "2", "at least the 3 trials"], None);
-    let mut other = args("6").to_vec();
+    let mut other: Vec<&str> = args("6");
     other[6] = "100";
     other.extend(["--resume", short]);
     rejects(&other, &["--resume", "other parameters"], None);
