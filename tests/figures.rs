@@ -416,30 +416,51 @@ fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
 /// text, and the README holds it verbatim.
 #[test]
 fn readme_planner_table_is_regenerated_from_the_committed_records() {
+    let (table, _) = redraw_committed("fig4-rocksample");
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"));
+    assert!(
+        readme.unwrap().contains(&table),
+        "README.md does not hold the table of analysis/results/fig4-rocksample.md"
+    );
+}
+
+/// The same for CDAP: the committed summary is what the committed point records give, and the
+/// README holds its pivot (a row per pedestrian count).
+#[test]
+fn readme_cdap_table_is_regenerated_from_the_committed_records() {
+    let (_, record) = redraw_committed("fig4-cdap");
+    let pivot = record
+        .pivot()
+        .expect("a sweep against pedestrians has a pivot");
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"));
+    assert!(
+        readme.unwrap().contains(&pivot),
+        "README.md does not hold the pivot of analysis/results/fig4-cdap.md"
+    );
+}
+
+/// Redraws sweep `name` in a scratch folder from the committed definition and point records,
+/// checks that its table is the committed `results/NAME.md`, and gives the table and summary.
+fn redraw_committed(name: &str) -> (String, rademacher::experiment::figures::fig4::Fig4Record) {
     use rademacher::experiment::figures::fig4;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let committed = root.join("analysis/results/fig4-rocksample.md");
     let dir = tempfile::tempdir().unwrap();
     let c = ctx(dir.path());
-    let results = c.analysis.join("results").join("fig4-rocksample");
+    let results = c.analysis.join("results").join(name);
     std::fs::create_dir_all(&results).unwrap();
-    std::fs::copy(
-        root.join("analysis/fig4-rocksample.json"),
-        c.analysis.join("fig4-rocksample.json"),
-    )
-    .unwrap();
-    for f in std::fs::read_dir(root.join("analysis/results/fig4-rocksample")).unwrap() {
+    let def = format!("{name}.json");
+    std::fs::copy(root.join("analysis").join(&def), c.analysis.join(&def)).unwrap();
+    for f in std::fs::read_dir(root.join("analysis/results").join(name)).unwrap() {
         let f = f.unwrap().path();
         std::fs::copy(&f, results.join(f.file_name().unwrap())).unwrap();
     }
-    fig4::redraw(fig4::NAME, &c).unwrap();
-    let table = std::fs::read_to_string(c.analysis.join("results/fig4-rocksample.md")).unwrap();
-    assert_eq!(table, std::fs::read_to_string(committed).unwrap());
-    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
-    assert!(
-        readme.contains(&table),
-        "README.md does not hold the table of analysis/results/fig4-rocksample.md"
-    );
+    fig4::redraw(name, &c).unwrap();
+    let md = format!("results/{name}.md");
+    let table = std::fs::read_to_string(c.analysis.join(&md)).unwrap();
+    let committed = std::fs::read_to_string(root.join("analysis").join(&md)).unwrap();
+    assert_eq!(table, committed, "{md} is not what its point records give");
+    let summary = c.analysis.join(format!("results/{name}.json"));
+    (table, fig4::load_record(name, &summary).unwrap())
 }
 
 /// The committed definitions of the Figure 4 sweeps and the scaling study run at their `--quick`

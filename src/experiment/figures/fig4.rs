@@ -97,11 +97,20 @@ impl Series {
 
     /// A label for legends and tables.
     pub fn label(&self) -> String {
-        let planner = match self.planner {
+        format!(
+            "{} {}, {}",
+            self.panel(),
+            self.planner_name(),
+            self.settings()
+        )
+    }
+
+    /// `POMCP` or `OO-POMCP`.
+    pub fn planner_name(&self) -> &'static str {
+        match self.planner {
             PlannerKind::Pomcp => "POMCP",
             PlannerKind::OoPomcp => "OO-POMCP",
-        };
-        format!("{} {planner}, {}", self.panel(), self.settings())
+        }
     }
 
     /// The knowledge and reuse part of the label, e.g. `legal rollout, no reuse`.
@@ -321,9 +330,62 @@ impl Fig4Record {
         })
     }
 
-    /// The markdown table of the points, a row per point.
+    /// A sweep against pedestrians: a row per count, a column per series and budget, and the
+    /// paired OO-POMCP - POMCP z beside each budget's columns (`None` for other sweeps). A
+    /// point short of its trials says how many it has.
+    pub fn pivot(&self) -> Option<String> {
+        let def = &self.definition;
+        if def.pedestrians.is_empty() {
+            return None;
+        }
+        let point = |i: usize, sims: u64, n: usize| {
+            (self.points.iter())
+                .find(|p| p.series == i && p.sims == sims && p.pedestrians == Some(n))
+        };
+        let mut head = String::from("| pedestrians |");
+        let mut rule = String::from("|---|");
+        for &sims in &def.sims {
+            for s in &def.series {
+                head += &format!(" {}, {sims} sims |", s.planner_name());
+                rule += "---|";
+            }
+            head += " paired z |";
+            rule += "---|";
+        }
+        let mut out = format!("{head}\n{rule}\n");
+        for &n in &def.pedestrians {
+            out += &format!("| {n} |");
+            for &sims in &def.sims {
+                for i in 0..def.series.len() {
+                    out += &match point(i, sims, n) {
+                        None => " - |".to_string(),
+                        Some(p) if p.trials_done < p.trials => {
+                            format!(
+                                " {:.1} ± {:.1} ({} of {}) |",
+                                p.mean, p.se, p.trials_done, p.trials
+                            )
+                        }
+                        Some(p) => format!(" {:.1} ± {:.1} |", p.mean, p.se),
+                    };
+                }
+                let records: Vec<&str> = (0..def.series.len())
+                    .filter_map(|i| point(i, sims, n).map(|p| p.record.as_str()))
+                    .collect();
+                let z = (self.paired.iter())
+                    .find(|c| records.contains(&c.a.as_str()) && records.contains(&c.b.as_str()))
+                    .and_then(|c| c.z);
+                out += &z.map_or(" - |".into(), |z| format!(" {z:+.1} |"));
+            }
+            out += "\n";
+        }
+        Some(out)
+    }
+
+    /// The markdown table of the points, a row per point (after the pivot, for a sweep
+    /// against pedestrians).
     pub fn table(&self) -> String {
-        let mut out = String::from(
+        let mut out = self.pivot().map_or(String::new(), |p| p + "\n");
+        out += &String::from(
             "| series | sims | trials | discounted return | reference | z (combined SE) | steps | sims/s | deprivations |\n|---|---|---|---|---|---|---|---|---|\n",
         );
         for p in &self.points {
