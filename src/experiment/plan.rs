@@ -310,19 +310,17 @@ impl Experiment for PlanRun {
         rec: &PlanRecord,
         what: &str,
     ) -> Result<(Option<Shard>, bool, Vec<TrialResult>)> {
-        check_header(self, &rec.header, what)?;
-        if rec.params != self.params {
-            return Err(Error::invalid(
-                what,
-                "was written with other parameters; rerun with the same flags",
-            ));
-        }
+        self.same_run(rec, what, &rec.params, "")?;
         Ok((rec.shard, rec.complete, rec.trials.clone()))
     }
     /// A record with fewer trials but otherwise the same parameters is this run's start: its
     /// trials are the first ones of this run (a trial's streams are keyed by its index alone).
     fn open_resume(&self, rec: &PlanRecord) -> Result<(Option<Shard>, bool, Vec<TrialResult>)> {
-        check_header(self, &rec.header, "--resume")?;
+        let grown = PlanParams {
+            trials: self.params.trials,
+            ..rec.params.clone()
+        };
+        self.same_run(rec, "--resume", &grown, " (--trials may grow)")?;
         if rec.params.trials > self.params.trials {
             return Err(Error::range(
                 "--trials",
@@ -333,17 +331,28 @@ impl Experiment for PlanRun {
                 ),
             ));
         }
-        let same_run = PlanParams {
-            trials: self.params.trials,
-            ..rec.params.clone()
-        };
-        if same_run != self.params {
+        Ok((rec.shard, rec.complete, rec.trials.clone()))
+    }
+}
+
+impl PlanRun {
+    /// Check that `rec` has this run's header and that `params` (the record's, or the record's
+    /// grown to this run's trials) are this run's; `what` names the record in errors.
+    fn same_run(
+        &self,
+        rec: &PlanRecord,
+        what: &str,
+        params: &PlanParams,
+        hint: &str,
+    ) -> Result<()> {
+        check_header(self, &rec.header, what)?;
+        if *params != self.params {
             return Err(Error::invalid(
-                "--resume",
-                "was written with other parameters; rerun with the same flags (--trials may grow)",
+                what,
+                format!("was written with other parameters; rerun with the same flags{hint}"),
             ));
         }
-        Ok((rec.shard, rec.complete, rec.trials.clone()))
+        Ok(())
     }
 }
 

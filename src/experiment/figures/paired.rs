@@ -19,6 +19,7 @@ use super::fig4::{Fig4Def, Series};
 use crate::planner::PlannerKind;
 use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// One paired comparison: `b - a` over the trials both points have.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,12 +56,9 @@ pub struct PointTrials {
 
 /// `b - a` over the trials both have, or `None` with fewer than two pairs.
 pub fn paired(what: String, a: &PointTrials, b: &PointTrials) -> Option<Paired> {
+    let of_a: BTreeMap<usize, f64> = a.returns.iter().copied().collect();
     let d: Vec<f64> = (b.returns.iter())
-        .filter_map(|&(t, rb)| {
-            (a.returns.iter())
-                .find(|&&(u, _)| u == t)
-                .map(|&(_, ra)| rb - ra)
-        })
+        .filter_map(|&(t, rb)| of_a.get(&t).map(|ra| rb - ra))
         .collect();
     if d.len() < 2 {
         return None;
