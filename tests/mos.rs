@@ -268,6 +268,26 @@ fn clustered_worlds_are_tighter_than_the_prior() {
     }
 }
 
+/// `fig4-mos` pairs trial t of every condition on a map: the true world a trial draws depends
+/// on the map, the object count and the trial's stream, never on the sensor.
+#[test]
+fn the_true_world_does_not_depend_on_the_sensor() {
+    let world = |accuracy: f64, sigma: f64, t: u64| {
+        let m = Mos::new(Map::load("hall").unwrap(), 5, accuracy, sigma)
+            .unwrap()
+            .joint_model();
+        m.true_initial_state(&mut stream(3, Purpose::Planner, &[t, 0]))
+            .values()
+            .to_vec()
+    };
+    for t in 0..10 {
+        let exact = world(1.0, 0.0, t);
+        assert_eq!(exact, world(0.95, 0.5, t), "trial {t}");
+        assert_eq!(exact, world(0.9, 1.0, t), "trial {t}");
+    }
+    assert_ne!(world(1.0, 0.0, 0), world(1.0, 0.0, 1));
+}
+
 /// The preferred actions read the history summary and the robot's cell only: two states that
 /// share both, with objects elsewhere, get the same preferred set; a detection leads to FIND
 /// in its cell and to moves towards it elsewhere.

@@ -424,7 +424,7 @@ impl Fig4Record {
             );
         }
         if !self.paired.is_empty() {
-            out += &paired::table(&self.paired);
+            out += &paired::table(&self.paired, 2);
         }
         out
     }
@@ -640,7 +640,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
         trials_of.push(PointTrials {
             series: i,
             sims: x.0,
-            pedestrians: x.1,
+            count: x.1,
             record: format!("{name}/{file}"),
             returns: (rec.trials.iter())
                 .map(|t| (t.trial, t.discounted_return))

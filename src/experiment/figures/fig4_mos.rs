@@ -12,6 +12,7 @@
 //! `results/fig4-mos.json`, the table `results/fig4-mos.md` and the figure are rewritten.
 
 use super::fig4::{load_point, point_record_name, run_point, write_summary};
+use super::paired::{self, Paired, PointTrials};
 use super::{check_name, Context};
 use crate::error::{Error, Result};
 use crate::experiment::plan::{MosSpec, PlanDomain, PlanParams};
@@ -27,8 +28,10 @@ use std::path::PathBuf;
 pub const NAME: &str = "fig4-mos";
 /// The MOS scaling study's name (ours): the same machinery, drawn as times and memory.
 pub const SCALING: &str = "scaling-mos";
+/// The scan of the UCB1 constant behind `fig4-mos`'s (ours): a line per constant.
+pub const UCB_SCAN: &str = "mos-ucb";
 /// The sweeps.
-pub const SWEEPS: [&str; 2] = [NAME, SCALING];
+pub const SWEEPS: [&str; 3] = [NAME, SCALING, UCB_SCAN];
 /// Schema version of the summary record.
 pub const SCHEMA_VERSION: u32 = 1;
 
@@ -53,6 +56,9 @@ pub struct MosCondition {
     /// POMCP: tries per wanted transform (default: the reference's 1000).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transform_attempts: Option<usize>,
+    /// UCB1 constant for this line (default: the definition's `ucb`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ucb: Option<f64>,
 }
 
 /// The reduced scale for `--quick`.
@@ -71,11 +77,12 @@ pub struct MosQuick {
     pub steps: usize,
 }
 
-/// The definition, `analysis/fig4-mos.json` (or `analysis/scaling-mos.json`).
+/// The definition, `analysis/fig4-mos.json` (or `analysis/scaling-mos.json`,
+/// `analysis/mos-ucb.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MosDef {
-    /// `fig4-mos` or `scaling-mos`.
+    /// `fig4-mos`, `scaling-mos` or `mos-ucb`.
     pub figure: String,
     /// What the figure shows.
     pub description: String,
@@ -148,6 +155,10 @@ pub struct MosRecord {
     pub complete: bool,
     /// The points with at least one trial, by condition then objects.
     pub points: Vec<MosPoint>,
+    /// Each condition minus the first at each object count, trial by trial (not for
+    /// `scaling-mos`).
+    #[serde(default)]
+    pub paired: Vec<Paired>,
 }
 
 impl MosRecord {
@@ -173,6 +184,9 @@ impl MosRecord {
                 p.steps_mean,
                 maps.join("; ")
             );
+        }
+        if !self.paired.is_empty() {
+            out += &paired::table(&self.paired, 0);
         }
         out
     }
@@ -204,7 +218,7 @@ pub fn point_params(
 ) -> PlanParams {
     let (trials, _, _, sims, steps) = scale(def, quick);
     let mut search = SearchParams::new(Budget::Sims(sims));
-    search.ucb = def.ucb;
+    search.ucb = c.ucb.unwrap_or(def.ucb);
     search.max_depth = Some(def.max_depth);
     search.tree = def.tree;
     search.rollout = def.rollout;
@@ -297,12 +311,13 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     let dir = ctx.results().join(name);
     let (per_map, objects, maps, _, _) = scale(&def, ctx.quick);
     let mut points = Vec::new();
+    let mut trials_of = Vec::new();
     let mut complete = true;
     for (ci, c) in def.conditions.iter().enumerate() {
         for &n in objects {
-            let (mut all, mut rows) = (Vec::new(), Vec::new());
+            let (mut all, mut rows, mut keyed) = (Vec::new(), Vec::new(), Vec::new());
             let (mut steps, mut secs, mut update, mut bytes) = (0.0, 0.0, 0.0, 0.0);
-            for map in maps {
+            for (mi, map) in maps.iter().enumerate() {
                 let params = point_params(&def, c, n, map, ctx.quick);
                 let file = dir.join(format!("{}.json", point_file(c, n, map)));
                 let Some(rec) = load_point(&file, &params, def.seed) else {
@@ -315,6 +330,11 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
                     rows.push((map.clone(), m, se, rec.trials.len()));
                 }
                 all.extend(rec.trials.iter().map(|t| t.undiscounted_return));
+                // Trial t on map m is keyed (m, t): it shares its start state with trial t of
+                // every other condition on that map.
+                keyed.extend(
+                    (rec.trials.iter()).map(|t| (mi * PAIR_KEY + t.trial, t.undiscounted_return)),
+                );
                 steps += rec.trials.iter().map(|t| t.steps as f64).sum::<f64>();
                 secs += rec.trials.iter().map(|t| t.seconds_per_step).sum::<f64>();
                 update += (rec.trials.iter())
@@ -344,19 +364,53 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
                 belief_bytes: bytes / k,
                 per_map: rows,
             });
+            trials_of.push(PointTrials {
+                series: ci,
+                sims: def.sims,
+                count: Some(n),
+                record: format!("{}-n{n}", c.stem),
+                returns: keyed,
+            });
         }
     }
+    let paired = if name == SCALING {
+        Vec::new()
+    } else {
+        against_first(&def, &trials_of)
+    };
     let record = MosRecord {
         header: Header::new(name, SCHEMA_VERSION, def.seed),
         definition: def,
         complete,
         points,
+        paired,
     };
     write_summary(ctx, name, &record, &record.table())?;
     if name == SCALING {
         return render(&scaling_figure(&record), &ctx.figure_stem(name));
     }
     render(&MosFigure { record: &record }, &ctx.figure_stem(name))
+}
+
+/// Trial keys of different maps never meet: a map's trials are keyed `map * PAIR_KEY + t`.
+const PAIR_KEY: usize = 1 << 32;
+
+/// Every condition minus the first, at each object count, over the (map, trial) pairs both
+/// points have. The undiscounted return is the sweep's score.
+fn against_first(def: &MosDef, points: &[PointTrials]) -> Vec<Paired> {
+    let first = &def.conditions[0].label;
+    let mut out = Vec::new();
+    for b in points.iter().filter(|p| p.series > 0) {
+        let a = points.iter().find(|a| a.series == 0 && a.count == b.count);
+        let n = b.count.unwrap_or(0);
+        let what = format!(
+            "{n} object{}: {} - {first}",
+            if n == 1 { "" } else { "s" },
+            def.conditions[b.series].label
+        );
+        out.extend(a.and_then(|a| paired::paired(what, a, b)));
+    }
+    out
 }
 
 /// The MOS scaling study's figure: a line per condition.
@@ -392,4 +446,64 @@ pub fn load_record(name: &str, path: &std::path::Path) -> Result<MosRecord> {
     let header = crate::io::read_header(path)?;
     header.expect(path, name, SCHEMA_VERSION)?;
     read_json(path, &format!("a {name} record"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn def(labels: &[&str]) -> MosDef {
+        let mut d: MosDef = serde_json::from_str(
+            &std::fs::read_to_string(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/analysis/fig4-mos.json"
+            ))
+            .unwrap(),
+        )
+        .unwrap();
+        d.conditions.truncate(labels.len());
+        for (c, l) in d.conditions.iter_mut().zip(labels) {
+            c.label = l.to_string();
+        }
+        d
+    }
+
+    fn point(series: usize, n: usize, returns: &[(usize, f64)]) -> PointTrials {
+        PointTrials {
+            series,
+            sims: 1,
+            count: Some(n),
+            record: format!("c{series}-n{n}"),
+            returns: returns.to_vec(),
+        }
+    }
+
+    /// Brute force: the pairs are matched by key within an object count, never across counts or
+    /// maps, and the difference is later minus first.
+    #[test]
+    fn each_condition_is_paired_with_the_first_at_its_object_count() {
+        let d = def(&["A", "B"]);
+        let k = PAIR_KEY;
+        let points = [
+            point(0, 1, &[(0, 1.0), (1, 2.0), (k, 10.0), (k + 1, 20.0)]),
+            point(0, 2, &[(0, 100.0), (1, 100.0)]),
+            // B at 1 object lacks map 0's trial 1 and has map 1's trials, keyed apart from map 0's.
+            point(1, 1, &[(0, 4.0), (k, 12.0), (k + 1, 23.0)]),
+            point(1, 2, &[(0, 101.0), (1, 103.0)]),
+        ];
+        let rows = against_first(&d, &points);
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].what, "1 object: B - A");
+        assert_eq!(rows[0].pairs, 3);
+        let diffs = [3.0, 2.0, 3.0];
+        let mean = diffs.iter().sum::<f64>() / 3.0;
+        let var = diffs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 2.0;
+        assert!((rows[0].diff - mean).abs() < 1e-12);
+        assert!((rows[0].se - (var / 3.0).sqrt()).abs() < 1e-12);
+        assert_eq!(
+            (rows[1].what.as_str(), rows[1].pairs),
+            ("2 objects: B - A", 2)
+        );
+        assert!((rows[1].diff - 2.0).abs() < 1e-12);
+    }
 }

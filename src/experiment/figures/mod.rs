@@ -51,12 +51,13 @@ pub const FIGURES: [&str; 7] = [
 ];
 
 /// Figures that take hours and are made only by name, never by `all`.
-pub const LONG_FIGURES: [&str; 5] = [
+pub const LONG_FIGURES: [&str; 6] = [
     fig4::NAME,
     fig4::CDAP,
     fig4::SCALING,
     fig4_mos::NAME,
     fig4_mos::SCALING,
+    fig4_mos::UCB_SCAN,
 ];
 
 /// Where definitions, results and figures live, and how to run.

@@ -1,7 +1,7 @@
 //! # Paired differences between Figure 4's points
 //!
 //! Trial `t` of every point of a sweep draws its true start state (Rock Sample's rocks, CDAP's
-//! pedestrians) from the same stream, keyed by `(seed, t)` alone
+//! pedestrians, MOS's objects) from the same stream, keyed by `(seed, t)` alone
 //! ([`crate::planner::episode`]). Two points that differ in one setting (the planner, or the
 //! budget) therefore play the same start states trial by trial, and the difference of their
 //! means is best estimated from the per-trial differences: the start state's share of the
@@ -32,7 +32,8 @@ pub struct Paired {
     pub b: String,
     /// Trials in both.
     pub pairs: usize,
-    /// Mean of the per-trial differences of discounted return.
+    /// Mean of the per-trial differences of the sweep's score (discounted return on Rock
+    /// Sample and CDAP, undiscounted on MOS).
     pub diff: f64,
     /// Its standard error.
     pub se: f64,
@@ -46,8 +47,8 @@ pub struct PointTrials {
     pub series: usize,
     /// Simulations per step.
     pub sims: u64,
-    /// CDAP: pedestrians.
-    pub pedestrians: Option<usize>,
+    /// The count on the x axis, if not the budget: CDAP's pedestrians, MOS's objects.
+    pub count: Option<usize>,
     /// Its record's name.
     pub record: String,
     /// `(trial, discounted return)`.
@@ -101,14 +102,14 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
             continue;
         }
         let twin = with_pomcp(s);
-        let a = points.iter().find(|a| {
-            series[a.series] == twin && (a.sims, a.pedestrians) == (b.sims, b.pedestrians)
-        });
+        let a = points
+            .iter()
+            .find(|a| series[a.series] == twin && (a.sims, a.count) == (b.sims, b.count));
         let what = format!(
             "{}, {}, {}: OO-POMCP - POMCP",
             s.panel(),
             s.settings(),
-            at(b.sims, b.pedestrians)
+            at(b.sims, b.count)
         );
         out.extend(a.and_then(|a| paired(what, a, b)));
     }
@@ -131,16 +132,20 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
     out
 }
 
-/// The markdown table of the comparisons.
-pub fn table(rows: &[Paired]) -> String {
+/// The markdown table of the comparisons, differences to `decimals` places.
+pub fn table(rows: &[Paired], decimals: usize) -> String {
     let mut out = String::from(
         "\nPaired differences (trial t of every point plays the same start state, so each difference is taken trial by trial; SE of the mean difference):\n\n| comparison | pairs | difference | paired z |\n|---|---|---|---|\n",
     );
     for r in rows {
         let z = r.z.map_or("-".into(), |z| format!("{z:+.1}"));
         out += &format!(
-            "| {} | {} | {:+.2} ± {:.2} | {z} |\n",
-            r.what, r.pairs, r.diff, r.se
+            "| {} | {} | {:+.d$} ± {:.d$} | {z} |\n",
+            r.what,
+            r.pairs,
+            r.diff,
+            r.se,
+            d = decimals
         );
     }
     out
@@ -154,7 +159,7 @@ mod tests {
         PointTrials {
             series: 0,
             sims: 1,
-            pedestrians: None,
+            count: None,
             record: "r".into(),
             returns: returns.to_vec(),
         }
