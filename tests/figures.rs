@@ -440,9 +440,12 @@ fn readme_cdap_table_is_regenerated_from_the_committed_records() {
 }
 
 /// Redraws sweep `name` in a scratch folder from the committed definition and point records,
-/// checks that its table is the committed `results/NAME.md`, and gives the table and summary.
-fn redraw_committed(name: &str) -> (String, rademacher::experiment::figures::fig4::Fig4Record) {
-    use rademacher::experiment::figures::fig4;
+/// with `redraw` (fig4's or fig4_mos's), checks that its table is the committed
+/// `results/NAME.md`, and gives the table and the scratch folder's context.
+fn redraw_committed_with(
+    name: &str,
+    redraw: impl Fn(&str, &Context),
+) -> (String, Context, tempfile::TempDir) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
     let c = ctx(dir.path());
@@ -454,13 +457,36 @@ fn redraw_committed(name: &str) -> (String, rademacher::experiment::figures::fig
         let f = f.unwrap().path();
         std::fs::copy(&f, results.join(f.file_name().unwrap())).unwrap();
     }
-    fig4::redraw(name, &c).unwrap();
+    redraw(name, &c);
     let md = format!("results/{name}.md");
     let table = std::fs::read_to_string(c.analysis.join(&md)).unwrap();
     let committed = std::fs::read_to_string(root.join("analysis").join(&md)).unwrap();
     assert_eq!(table, committed, "{md} is not what its point records give");
+    (table, c, dir)
+}
+
+/// [`redraw_committed_with`] for a Figure 4 sweep, giving its table and summary.
+fn redraw_committed(name: &str) -> (String, rademacher::experiment::figures::fig4::Fig4Record) {
+    use rademacher::experiment::figures::fig4;
+    let (table, c, _dir) = redraw_committed_with(name, |n, c| {
+        fig4::redraw(n, c).unwrap();
+    });
     let summary = c.analysis.join(format!("results/{name}.json"));
     (table, fig4::load_record(name, &summary).unwrap())
+}
+
+/// A scratch folder at `--quick` scale holding the committed definitions `names`.
+fn quick_scratch(names: &[&str]) -> (tempfile::TempDir, Context) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let mut c = ctx(dir.path());
+    c.quick = true;
+    std::fs::create_dir_all(&c.analysis).unwrap();
+    for name in names {
+        let def = format!("{name}.json");
+        std::fs::copy(root.join("analysis").join(&def), c.analysis.join(&def)).unwrap();
+    }
+    (dir, c)
 }
 
 /// The committed definitions of the Figure 4 sweeps and the scaling study run at their `--quick`
@@ -469,14 +495,9 @@ fn redraw_committed(name: &str) -> (String, rademacher::experiment::figures::fig
 #[test]
 fn committed_fig4_definitions_run_at_quick_scale() {
     use rademacher::experiment::figures::{fig4, make};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = tempfile::tempdir().unwrap();
-    let mut c = ctx(dir.path());
-    c.quick = true;
-    std::fs::create_dir_all(&c.analysis).unwrap();
+    let (_dir, c) = quick_scratch(&fig4::SWEEPS);
     for name in fig4::SWEEPS {
         let def = format!("{name}.json");
-        std::fs::copy(root.join("analysis").join(&def), c.analysis.join(&def)).unwrap();
         let (png, svg) = make(name, &c).unwrap();
         let rec = fig4::load_record(name, &c.analysis.join("results/quick").join(&def)).unwrap();
         assert!(rec.complete, "{name}");
@@ -509,16 +530,7 @@ fn committed_fig4_definitions_run_at_quick_scale() {
 #[test]
 fn committed_mos_definition_runs_at_quick_scale_and_resumes() {
     use rademacher::experiment::figures::{fig4_mos, make};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = tempfile::tempdir().unwrap();
-    let mut c = ctx(dir.path());
-    c.quick = true;
-    std::fs::create_dir_all(&c.analysis).unwrap();
-    std::fs::copy(
-        root.join("analysis/fig4-mos.json"),
-        c.analysis.join("fig4-mos.json"),
-    )
-    .unwrap();
+    let (_dir, c) = quick_scratch(&[fig4_mos::NAME]);
     let (png, svg) = make(fig4_mos::NAME, &c).unwrap();
     let summary = c.analysis.join("results/quick/fig4-mos.json");
     let rec = fig4_mos::load_record(fig4_mos::NAME, &summary).unwrap();
@@ -539,7 +551,7 @@ fn committed_mos_definition_runs_at_quick_scale_and_resumes() {
     assert!(png.exists());
     check_svg_texts(
         &svg,
-        &["MOS: return against objects", "Known", "Random", "POMCP"],
+        &["MOS: undiscounted return", "Known", "Random", "POMCP"],
     );
     let point = c
         .analysis
@@ -556,18 +568,55 @@ fn committed_mos_definition_runs_at_quick_scale_and_resumes() {
     assert_eq!(again.points, rec.points);
 }
 
+/// The committed MOS tables (fig4-mos, whose numbers the README quotes, and the UCB1 scan) are
+/// what their committed point records give.
+#[test]
+fn committed_mos_tables_are_what_their_records_give() {
+    use rademacher::experiment::figures::fig4_mos;
+    for name in [fig4_mos::NAME, fig4_mos::UCB_SCAN] {
+        redraw_committed_with(name, |n, c| {
+            fig4_mos::redraw(n, c).unwrap();
+        });
+    }
+}
+
+/// The committed UCB1 scan runs at its `--quick` scale: each line plans with its own constant,
+/// and every constant is paired with the first at every object count.
+#[test]
+fn committed_mos_ucb_scan_runs_at_quick_scale() {
+    use rademacher::experiment::figures::{fig4_mos, make};
+    let (_dir, c) = quick_scratch(&[fig4_mos::UCB_SCAN]);
+    let def = "mos-ucb.json";
+    let (_, svg) = make(fig4_mos::UCB_SCAN, &c).unwrap();
+    let results = c.analysis.join("results/quick");
+    let rec = fig4_mos::load_record(fig4_mos::UCB_SCAN, &results.join(def)).unwrap();
+    let d = &rec.definition;
+    assert!(rec.complete);
+    assert_eq!(
+        rec.paired.len(),
+        (d.conditions.len() - 1) * d.quick.objects.len()
+    );
+    let pairs = d.quick.trials_per_map * d.quick.maps.len();
+    assert!(rec.paired.iter().all(|p| p.pairs == pairs));
+    for cond in &d.conditions {
+        let file = format!("mos-ucb/{}-n{}-office.json", cond.stem, d.quick.objects[0]);
+        let point: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(results.join(file)).unwrap()).unwrap();
+        let want = cond.ucb.unwrap_or(d.ucb);
+        assert_eq!(point["params"]["search"]["ucb"].as_f64(), Some(want));
+    }
+    check_svg_texts(&svg, &["UCB1 c scan", "c = 50", "c = 3000"]);
+    let md = std::fs::read_to_string(results.join("mos-ucb.md")).unwrap();
+    assert!(md.contains("| 2 objects: c = 10 - c = 50 |"), "{md}");
+}
+
 /// The committed MOS scaling study runs at its `--quick` scale and draws its three log-log
 /// panels with fitted slopes.
 #[test]
 fn committed_mos_scaling_definition_runs_at_quick_scale() {
     use rademacher::experiment::figures::{fig4_mos, make};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = tempfile::tempdir().unwrap();
-    let mut c = ctx(dir.path());
-    c.quick = true;
-    std::fs::create_dir_all(&c.analysis).unwrap();
+    let (_dir, c) = quick_scratch(&[fig4_mos::SCALING]);
     let def = "scaling-mos.json";
-    std::fs::copy(root.join("analysis").join(def), c.analysis.join(def)).unwrap();
     let (_, svg) = make(fig4_mos::SCALING, &c).unwrap();
     let rec = fig4_mos::load_record(
         fig4_mos::SCALING,

@@ -36,8 +36,13 @@ impl Figure for MosFigure<'_> {
             ));
         }
         let trials = r.points.first().map_or(0, |p| p.trials);
+        let what = if def.figure == crate::experiment::figures::fig4_mos::UCB_SCAN {
+            format!("MOS, OO-POMCP, UCB1 c scan, seed {}", def.seed)
+        } else {
+            "MOS".to_string()
+        };
         let title = format!(
-            "MOS: return against objects (undiscounted; mean ± SE over {trials} trials per point, {} maps{})",
+            "{what}: undiscounted return (mean ± SE, {trials} trials per point, {} maps{})",
             r.points.first().map_or(0, |p| p.per_map.len()),
             if r.complete { "" } else { "; sweep incomplete" }
         );

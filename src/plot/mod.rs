@@ -94,15 +94,18 @@ pub fn render<F: Figure>(fig: &F, stem: &Path) -> Result<(PathBuf, PathBuf)> {
     Ok((png, svg))
 }
 
-/// Colour of the `i`-th series (|C| = i + 1): a colour-blind-safe qualitative palette.
+/// Colour of the `i`-th series (|C| = i + 1): a colour-blind-safe qualitative palette
+/// (Okabe-Ito's eight, the yellow darkened to show on white), repeating after eight.
 pub(crate) fn series_color(i: usize) -> RGBColor {
-    const C: [RGBColor; 6] = [
+    const C: [RGBColor; 8] = [
         RGBColor(0, 114, 178),
         RGBColor(230, 159, 0),
         RGBColor(0, 158, 115),
         RGBColor(204, 121, 167),
         RGBColor(86, 180, 233),
         RGBColor(213, 94, 0),
+        RGBColor(0, 0, 0),
+        RGBColor(204, 187, 68),
     ];
     C[i % C.len()]
 }
