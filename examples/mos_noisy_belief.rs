@@ -25,6 +25,20 @@ use rademacher::planner::belief::Factored;
 use rademacher::planner::{Budget, Rollout, SearchParams};
 use rademacher::rng::{stream, Purpose};
 
+/// fig4-mos's sensors, `(accuracy, sigma)`.
+const SENSORS: [(f64, f64); 3] = [(1.0, 0.0), (0.95, 0.5), (0.9, 1.0)];
+
+/// The office map with 2 objects and the sensor.
+fn office(accuracy: f64, sigma: f64) -> Mos {
+    Mos::new(
+        Map::load("office").expect("a shipped map"),
+        2,
+        accuracy,
+        sigma,
+    )
+    .expect("valid MOS settings")
+}
+
 /// `q(c)`: the probability that some unfound object is in cell `c` (an object's value is
 /// `2 cell + found`).
 fn q(b: &Factored<ObjState<Robot>>, c: usize) -> f64 {
@@ -42,14 +56,8 @@ fn main() {
     let p = p.check().expect("valid search parameters");
     println!("| sensor | steps | max q > 1/2 | mean of each episode's max q | q > 1/2 here (FIND taken) | FINDs right/wrong | mean return |");
     println!("|---|---|---|---|---|---|---|");
-    for (accuracy, sigma) in [(1.0, 0.0), (0.95, 0.5), (0.9, 1.0)] {
-        let d = Mos::new(
-            Map::load("office").expect("a shipped map"),
-            2,
-            accuracy,
-            sigma,
-        )
-        .expect("valid MOS settings");
+    for (accuracy, sigma) in SENSORS {
+        let d = office(accuracy, sigma);
         let cells = d.map().free_cells();
         let m = d.joint_model();
         let (mut steps, mut sure_steps, mut peak_sum) = (0usize, 0usize, 0.0);
@@ -104,14 +112,8 @@ fn looks_alone() {
     println!();
     println!("| sensor | q after 1 | 2 | 3 | 5 | 10 | 20 looks |");
     println!("|---|---|---|---|---|---|---|");
-    for (accuracy, sigma) in [(1.0, 0.0), (0.95, 0.5), (0.9, 1.0)] {
-        let d = Mos::new(
-            Map::load("office").expect("a shipped map"),
-            2,
-            accuracy,
-            sigma,
-        )
-        .expect("valid MOS settings");
+    for (accuracy, sigma) in SENSORS {
+        let d = office(accuracy, sigma);
         // A cell and direction with a large fan; the object at its middle cell, the other
         // object at a cell out of that fan.
         let (robot, dir) = (0..d.map().free_cells())
