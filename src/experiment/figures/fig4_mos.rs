@@ -315,7 +315,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     let mut complete = true;
     for (ci, c) in def.conditions.iter().enumerate() {
         for &n in objects {
-            let (mut all, mut rows, mut keyed) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut rows, mut keyed) = (Vec::new(), Vec::new());
             let (mut steps, mut secs, mut update, mut bytes) = (0.0, 0.0, 0.0, 0.0);
             for (mi, map) in maps.iter().enumerate() {
                 let params = point_params(&def, c, n, map, ctx.quick);
@@ -329,7 +329,6 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
                 if !rec.trials.is_empty() {
                     rows.push((map.clone(), m, se, rec.trials.len()));
                 }
-                all.extend(rec.trials.iter().map(|t| t.undiscounted_return));
                 // Trial t on map m is keyed (m, t): it shares its start state with trial t of
                 // every other condition on that map.
                 keyed.extend(
@@ -346,15 +345,15 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
                     .map(|t| t.belief_bytes as f64)
                     .sum::<f64>();
             }
-            if all.is_empty() {
+            if keyed.is_empty() {
                 continue;
             }
-            let (mean, se) = mean_se(all.iter().copied());
-            let k = all.len() as f64;
+            let (mean, se) = mean_se(keyed.iter().map(|&(_, r)| r));
+            let k = keyed.len() as f64;
             points.push(MosPoint {
                 condition: ci,
                 objects: n,
-                trials_done: all.len(),
+                trials_done: keyed.len(),
                 trials: per_map * maps.len(),
                 mean,
                 se,
