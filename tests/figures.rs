@@ -305,9 +305,9 @@ fn planner_error_renders_a_panel_per_step_count() {
     );
 }
 
-/// A one-series Figure 4 definition at RS(7,8), `trials` trials at `sims`, with one reference
-/// point at the first budget.
-fn fig4_def(dir: &Path, sims: &[u64], trials: usize) {
+/// A one-series Figure 4 definition at RS(7,8), `trials` trials at `sims`, the series' own UCB
+/// constant `ucb` if given, with one reference point at the first budget.
+fn fig4_def(dir: &Path, sims: &[u64], trials: usize, ucb: Option<f64>) {
     use rademacher::experiment::figures::fig4::{Fig4Def, Fig4Quick, Reference, Series};
     use rademacher::experiment::plan::PlanDomain;
     use rademacher::planner::{Knowledge, PlannerKind, Rollout};
@@ -329,6 +329,7 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize) {
             tree: Knowledge::Legal,
             rollout: Rollout::Legal,
             reuse: false,
+            ucb,
         }],
         reference: vec![Reference {
             domain: PlanDomain::Rocksample,
@@ -357,7 +358,7 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize) {
 fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
     use rademacher::experiment::figures::{fig4, make};
     let dir = tempfile::tempdir().unwrap();
-    fig4_def(dir.path(), &[8, 32], 3);
+    fig4_def(dir.path(), &[8, 32], 3, None);
     let c = ctx(dir.path());
     let (png, svg) = make("fig4-rocksample", &c).unwrap();
     check(
@@ -382,13 +383,7 @@ fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
     assert!(table.contains("5.00 ± 0.50"), "{table}");
     assert!(table.contains("RS(7,8) 28.50 (90 steps)"), "{table}");
     // The paired row, against the per-trial differences of the two point records.
-    let returns = |sims: u64| -> Vec<f64> {
-        let f = results.join(format!(
-            "fig4-rocksample/rs7-8-pomcp-legal-noreuse-{sims}.json"
-        ));
-        let r = rademacher::experiment::plan::load_record(&f).unwrap();
-        r.trials.iter().map(|t| t.discounted_return).collect()
-    };
+    let returns = |sims: u64| fig4_point_returns(&results, "rs7-8-pomcp-legal-noreuse", sims);
     let d: Vec<f64> = (returns(32).iter().zip(returns(8)))
         .map(|(b, a)| b - a)
         .collect();
@@ -404,11 +399,37 @@ fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
     let before = std::fs::read(&point).unwrap();
     make("fig4-rocksample", &c).unwrap();
     assert_eq!(std::fs::read(&point).unwrap(), before);
-    // A changed definition (five trials) reruns the points.
-    fig4_def(dir.path(), &[8, 32], 5);
+    // More trials (five) grow the points: the three done are kept, and the grown records'
+    // returns are those of a fresh five-trial run.
+    let first = returns(8);
+    fig4_def(dir.path(), &[8, 32], 5, None);
     make("fig4-rocksample", &c).unwrap();
     let rec = fig4::load_record(fig4::NAME, &results.join("fig4-rocksample.json")).unwrap();
     assert_eq!(rec.points[0].trials_done, 5);
+    assert_eq!(returns(8)[..3], first[..]);
+    let fresh = tempfile::tempdir().unwrap();
+    fig4_def(fresh.path(), &[8, 32], 5, None);
+    make("fig4-rocksample", &ctx(fresh.path())).unwrap();
+    let fresh_results = fresh.path().join("analysis/results");
+    for sims in [8, 32] {
+        let want = fig4_point_returns(&fresh_results, "rs7-8-pomcp-legal-noreuse", sims);
+        assert_eq!(returns(sims), want);
+    }
+    // A line with its own UCB constant is another series: its own records, stem and label.
+    fig4_def(dir.path(), &[8], 2, Some(5.0));
+    make("fig4-rocksample", &c).unwrap();
+    let own = fig4_point_returns(&results, "rs7-8-pomcp-legal-noreuse-c5", 8);
+    assert_eq!(own.len(), 2);
+    let table = std::fs::read_to_string(results.join("fig4-rocksample.md")).unwrap();
+    assert!(table.contains("legal rollout, no reuse, c = 5"), "{table}");
+    assert_eq!(returns(8).len(), 5, "the c = 20 record is left as it was");
+}
+
+/// The discounted returns of a Figure 4 point record `STEM-SIMS.json` under `results`.
+fn fig4_point_returns(results: &Path, stem: &str, sims: u64) -> Vec<f64> {
+    let f = results.join(format!("fig4-rocksample/{stem}-{sims}.json"));
+    let r = rademacher::experiment::plan::load_record(&f).unwrap();
+    r.trials.iter().map(|t| t.discounted_return).collect()
 }
 
 /// The README's Rock Sample planner table is the one `figure fig4-rocksample` writes from the

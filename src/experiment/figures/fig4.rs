@@ -61,6 +61,10 @@ pub struct Series {
     pub rollout: Rollout,
     /// Keep the subtree under the real step (false: the reference's fresh tree every step).
     pub reuse: bool,
+    /// UCB1 constant for this line (default: the definition's `ucb`); named in the stem and
+    /// the label when given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ucb: Option<f64>,
 }
 
 impl Series {
@@ -76,8 +80,9 @@ impl Series {
             Knowledge::Pure => k("-tree-pure"),
             Knowledge::Smart => k("-tree-smart"),
         };
+        let ucb = self.ucb.map_or(String::new(), |c| format!("-c{c}"));
         format!(
-            "{}-{planner}-{}{tree}-{}",
+            "{}-{planner}-{}{tree}-{}{ucb}",
             self.domain_stem(),
             rollout_name(self.rollout),
             if self.reuse { "reuse" } else { "noreuse" }
@@ -113,12 +118,14 @@ impl Series {
         }
     }
 
-    /// The knowledge and reuse part of the label, e.g. `legal rollout, no reuse`.
+    /// The knowledge, reuse and UCB part of the label, e.g. `legal rollout, no reuse` or
+    /// `smart rollout, c = 5` (the constant only where the line sets its own).
     pub fn settings(&self) -> String {
         format!(
-            "{} rollout{}",
+            "{} rollout{}{}",
             rollout_name(self.rollout),
-            if self.reuse { "" } else { ", no reuse" }
+            if self.reuse { "" } else { ", no reuse" },
+            self.ucb.map_or(String::new(), |c| format!(", c = {c}"))
         )
     }
 
@@ -438,7 +445,7 @@ pub fn point_params(
     trials: usize,
 ) -> PlanParams {
     let mut search = SearchParams::new(Budget::Sims(sims));
-    search.ucb = def.ucb;
+    search.ucb = s.ucb.unwrap_or(def.ucb);
     search.accuracy = def.accuracy;
     search.tree = s.tree;
     search.rollout = s.rollout;
@@ -569,9 +576,21 @@ pub(crate) fn point_record_name(stem: &str, ctx: &Context) -> String {
     }
 }
 
+/// Whether a record made from `old` is the start of a run of `new`: the same parameters but
+/// for at most as many trials (a trial's streams are keyed by its index alone).
+fn grows_to(old: &PlanParams, new: &PlanParams) -> bool {
+    old.trials <= new.trials
+        && PlanParams {
+            trials: new.trials,
+            ..old.clone()
+        } == *new
+}
+
 /// Run (or resume, or reuse) one point's plan record at `path`: a finished record made from
-/// `params` and `seed` (and this shard) is kept, an unfinished one resumed, anything else
-/// rerun (always under `--force`). `what` is said before a run unless quiet.
+/// `params` and `seed` (and this shard) is kept, an unfinished one resumed, one with fewer
+/// trials but otherwise the same grown (so raising a definition's `trials` keeps the trials
+/// done), anything else rerun (always under `--force`). `what` is said before a run unless
+/// quiet.
 pub(crate) fn run_point(
     params: &PlanParams,
     seed: u64,
@@ -580,13 +599,13 @@ pub(crate) fn run_point(
     what: &str,
 ) -> Result<PathBuf> {
     let previous = if !ctx.force && path.exists() {
-        plan::load_record(path)
-            .ok()
-            .filter(|r| r.params == *params && r.header.seed == seed && r.shard == ctx.shard)
+        plan::load_record(path).ok().filter(|r| {
+            grows_to(&r.params, params) && r.header.seed == seed && r.shard == ctx.shard
+        })
     } else {
         None
     };
-    if previous.as_ref().is_none_or(|r| !r.complete) {
+    if (previous.as_ref()).is_none_or(|r| !r.complete || r.params.trials < params.trials) {
         if !ctx.quiet {
             eprintln!("{what}");
         }
