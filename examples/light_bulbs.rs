@@ -220,7 +220,8 @@ pub fn run(quick: bool) -> anyhow::Result<()> {
         let trials = run_trials(&model, kind, &search, 30, if quick { 4 } else { 50 }, seed)?;
         let mean = trials.iter().map(|t| t.discounted_return).sum::<f64>() / trials.len() as f64;
         println!(
-            "{kind:?}: mean discounted return {mean:.2} over {} episodes of 30 steps",
+            "{}: mean discounted return {mean:.2} over {} episodes of 30 steps",
+            kind.name(),
             trials.len()
         );
     }

@@ -264,10 +264,11 @@ pub fn run(a: PlanArgs) -> Result<()> {
         bail!("no trial ran");
     };
     println!(
-        "{:?}{} on {:?}{}{}: discounted return {:.3} ± {:.3}, undiscounted {:.1}, over {} trials",
-        kind,
-        a.baseline.map_or(String::new(), |b| format!(" ({b:?})")),
-        a.domain,
+        "{}{} on {}{}{}: discounted return {:.3} ± {:.3}, undiscounted {:.1}, over {} trials",
+        kind.name(),
+        a.baseline
+            .map_or(String::new(), |b| format!(" ({} baseline)", flag_value(&b))),
+        flag_value(&a.domain),
         size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),
         a.shard.map_or(String::new(), |s| format!(", shard {s}")),
         s.discounted_return_mean,
@@ -287,4 +288,10 @@ pub fn run(a: PlanArgs) -> Result<()> {
         eprintln!("wrote {}", p.display());
     }
     Ok(())
+}
+
+/// A flag value as it is spelt on the command line (`oo-pomcp`, `joint-rocksample`).
+fn flag_value<T: ValueEnum>(v: &T) -> String {
+    v.to_possible_value()
+        .map_or_else(String::new, |p| p.get_name().to_string())
 }

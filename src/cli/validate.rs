@@ -201,7 +201,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> 
                 println!(
                     "{:>2} {:<9} {:>6}  {:>8.4} {:>8.4} {:>8.4} {:>7.4} {:>7.4}  {:>9.3} {:>9.3} {:>9}  {:>11}",
                     r.steps,
-                    format!("{:?}", r.planner),
+                    r.planner.name(),
                     r.n,
                     r.error_mean,
                     r.error_p95,

@@ -92,6 +92,14 @@ pub trait WithBelief<M: Generative> {
 }
 
 impl PlannerKind {
+    /// `POMCP` or `OO-POMCP`, for tables, legends and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Pomcp => "POMCP",
+            PlannerKind::OoPomcp => "OO-POMCP",
+        }
+    }
+
     /// Run `f` with this planner's belief at the model's prior: `params.particle_count()` particles
     /// for POMCP, the exact per-object priors for OO-POMCP.
     pub fn with_prior<M: ObjectFactored, F: WithBelief<M>>(

@@ -112,10 +112,7 @@ impl Series {
 
     /// `POMCP` or `OO-POMCP`.
     pub fn planner_name(&self) -> &'static str {
-        match self.planner {
-            PlannerKind::Pomcp => "POMCP",
-            PlannerKind::OoPomcp => "OO-POMCP",
-        }
+        self.planner.name()
     }
 
     /// The knowledge, reuse and UCB part of the label, e.g. `legal rollout, no reuse` or
