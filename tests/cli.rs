@@ -389,3 +389,37 @@ fn resume_refuses_another_schema() {
     );
     assert_eq!(err.trim().lines().count(), 1);
 }
+
+/// A reader that closes the pipe before the output is written (`rademacher plan --json - |
+/// head -1`) ends the run with exit 0 and no panic: every stdout write returns its error.
+#[test]
+fn a_closed_stdout_ends_the_run_quietly() {
+    use std::process::{Command as Std, Stdio};
+    let path = assert_cmd::cargo::cargo_bin("rademacher");
+    let args = [
+        "plan",
+        "--domain",
+        "tiger",
+        "--planner",
+        "pomcp",
+        "--sims",
+        "20",
+        "--trials",
+        "200",
+        "--seed",
+        "1",
+        "--json",
+        "-",
+    ];
+    let mut child = Std::new(path)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+}

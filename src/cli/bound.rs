@@ -156,9 +156,9 @@ pub fn run(a: BoundArgs) -> Result<()> {
         rows,
     };
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => println!("{}", serde_json::to_string_pretty(&record)?),
+        Some(p) if p.as_os_str() == "-" => out!("{}", serde_json::to_string_pretty(&record)?),
         other => {
-            print_table(&record);
+            print_table(&record)?;
             if let Some(p) = other {
                 write_json_atomic(p, &record)?;
                 eprintln!("wrote {}", p.display());
@@ -188,9 +188,9 @@ fn cell(v: &Option<VariantAt>, target: bool) -> String {
     }
 }
 
-fn print_table(r: &BoundRecord) {
+fn print_table(r: &BoundRecord) -> std::io::Result<()> {
     let target = r.params.target_error.is_some();
-    println!(
+    out!(
         "Theorem 1, delta = {}{}: each variant as complexity + range = total{}",
         r.params.delta,
         if r.params.count_agent_cell {
@@ -203,7 +203,7 @@ fn print_table(r: &BoundRecord) {
             None => String::new(),
         }
     );
-    println!(
+    out!(
         "{:>3} {:<9} {:>2} {:>7} {:>9} | {:^31} | {:^31} | {:^31}",
         "|C|",
         "partition",
@@ -215,7 +215,7 @@ fn print_table(r: &BoundRecord) {
         "per-factor (not valid for M_C)"
     );
     for row in &r.rows {
-        println!(
+        out!(
             "{:>3} {:<9} {:>2} {:>7} {:>9} | {} | {} | {}",
             row.factors.map_or("-".into(), |f| f.to_string()),
             row.partition.as_ref().map_or("-".into(), |p| p.to_string()),
@@ -227,6 +227,7 @@ fn print_table(r: &BoundRecord) {
             cell(&row.per_factor, target),
         );
     }
+    Ok(())
 }
 
 /// `rademacher bound --joint`.
@@ -278,13 +279,13 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
     };
     let rows = &record.rows;
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => println!("{}", serde_json::to_string_pretty(&record)?),
+        Some(p) if p.as_os_str() == "-" => out!("{}", serde_json::to_string_pretty(&record)?),
         other => {
-            println!(
+            out!(
                 "Theorem 1 for M_C's own trees (valid), H = {horizon}, delta = {}, seed {}: complexity + range = total, the max over root actions; same-sample R_hat from n samples, {} sign draws",
                 a.delta, a.seed, a.sigma_draws
             );
-            println!(
+            out!(
                 "{:>3} {:<9} {:>7}  {:>9} {:>9} | {:^31} | {:^31} | {:^31}",
                 "|C|",
                 "partition",
@@ -313,7 +314,7 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
                         format!("{:>9.3} {:>9.3} {:>9.3}", t.complexity, t.range, t.total)
                     })
                     .collect();
-                println!(
+                out!(
                     "{:>3} {:<9} {:>7}  {:>9.4} {:>9.3} | {} | {} | {}",
                     row.factors,
                     row.partition.to_string(),

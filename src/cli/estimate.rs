@@ -163,9 +163,9 @@ pub fn run(a: EstimateArgs) -> Result<()> {
         crate::io::write_export(path, &export_samples(&checked, &instances, a.seed)?)?;
     }
     if to_stdout {
-        println!("{}", serde_json::to_string_pretty(&record)?);
+        out!("{}", serde_json::to_string_pretty(&record)?);
     } else {
-        print_table(&record);
+        print_table(&record)?;
         if let Some(p) = json_path {
             eprintln!("wrote {}", p.display());
         }
@@ -174,7 +174,7 @@ pub fn run(a: EstimateArgs) -> Result<()> {
 }
 
 /// The readable table: one row per factorisation and horizon.
-pub fn print_table(r: &EstimateRecord) {
+pub fn print_table(r: &EstimateRecord) -> std::io::Result<()> {
     let sup = match r.params.sup {
         SupMode::Sampled { trees, .. } => format!("sampled, P = {trees}"),
         SupMode::Exact { .. } => "exact".into(),
@@ -183,16 +183,23 @@ pub fn print_table(r: &EstimateRecord) {
         SigmaMode::MonteCarlo { draws } => format!("S = {draws}"),
         SigmaMode::Exact => "all 2^k sign vectors".into(),
     };
-    println!(
+    out!(
         "R_hat: max over (factor, action), mean over {} instance(s); k = {}, {sigma}, sup {sup}, seed {}",
         r.params.instances, r.params.samples, r.header.seed
     );
-    println!(
+    out!(
         "{:>3}  {:<10} {:>2}  {:>10} {:>9}  {:>10}  {:>11}  {:>14}",
-        "|C|", "partition", "H", "R_hat", "std_err", "mean(i,a)", "Massart", "log10 #trees"
+        "|C|",
+        "partition",
+        "H",
+        "R_hat",
+        "std_err",
+        "mean(i,a)",
+        "Massart",
+        "log10 #trees"
     );
     for s in &r.summary {
-        println!(
+        out!(
             "{:>3}  {:<10} {:>2}  {:>10.4} {:>9.4}  {:>10.4}  {:>11.4e}  {:>14.1}",
             s.factors,
             s.partition.to_string(),
@@ -204,4 +211,5 @@ pub fn print_table(r: &EstimateRecord) {
             s.tree_count_log10
         );
     }
+    Ok(())
 }

@@ -1,7 +1,17 @@
 //! # The `rademacher` command line
 //!
 //! A thin layer over the library: clap parses, the library validates and computes, and every
-//! error is printed as one line with a non-zero exit.
+//! error is printed as one line with a non-zero exit. Standard output is written with
+//! [`out!`], whose write errors are returned, so a reader that closes the pipe early
+//! (`rademacher plan --json - | head`) ends the run quietly instead of panicking.
+
+/// `println!` that returns its write error (with `?`) instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)?
+    }};
+}
 
 mod args;
 mod bound;
@@ -80,11 +90,21 @@ pub fn main_exit_code() -> i32 {
     };
     match run(cli) {
         Ok(()) => 0,
+        // The reader has all it wanted; nothing is wrong with the run.
+        Err(e) if is_broken_pipe(&e) => 0,
         Err(e) => {
             eprintln!("error: {e:#}");
             1
         }
     }
+}
+
+/// Whether `e` is a write to a pipe whose reader has gone.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 /// Run a parsed command line.

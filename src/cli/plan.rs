@@ -257,13 +257,13 @@ pub fn run(a: PlanArgs) -> Result<()> {
         },
     )?;
     if to_stdout {
-        println!("{}", serde_json::to_string_pretty(&record)?);
+        out!("{}", serde_json::to_string_pretty(&record)?);
         return Ok(());
     }
     let Some(s) = &record.summary else {
         bail!("no trial ran");
     };
-    println!(
+    out!(
         "{}{} on {}{}{}: discounted return {:.3} ± {:.3}, undiscounted {:.1}, over {} trials",
         kind.name(),
         a.baseline
@@ -276,7 +276,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         s.undiscounted_return_mean,
         record.units_done
     );
-    println!(
+    out!(
         "steps {:.1}, planning {:.2} ms/step, {:.0} sims/s, deprivation events {} (fallbacks {})",
         s.steps_mean,
         1e3 * s.seconds_per_step_mean,

@@ -108,9 +108,9 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         },
     )?;
     if to_stdout {
-        println!("{}", serde_json::to_string_pretty(&record)?);
+        out!("{}", serde_json::to_string_pretty(&record)?);
     } else {
-        print_table(&record);
+        print_table(&record)?;
         if let Some(p) = path {
             eprintln!("wrote {}", p.display());
         }
@@ -118,23 +118,23 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     Ok(())
 }
 
-fn print_table(r: &ValidateRecord) {
+fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
     use crate::bound::validate::Variant;
-    println!(
+    out!(
         "Exact joint deviation J = max_a sup_pi |Q - Q_hat| over the trees of M_C (Theorem 1's left side), {} trials, H = {}, delta = {}, seed {}",
         r.params.trials, r.params.horizon, r.params.delta, r.header.seed
     );
-    println!("D: the per-factor deviation max_a sum_i sup_pi |Q_i - Q_hat_i|. For each variant: its mean value / p95 of J, and the exceedance rate with its 95% Clopper-Pearson interval.");
-    println!("Only the joint forms are proofs for M_C's class; Eq. (7) and the per-factor form are not (README, \"Theorem 1\").");
+    out!("D: the per-factor deviation max_a sum_i sup_pi |Q_i - Q_hat_i|. For each variant: its mean value / p95 of J, and the exceedance rate with its 95% Clopper-Pearson interval.");
+    out!("Only the joint forms are proofs for M_C's class; Eq. (7) and the per-factor form are not (README, \"Theorem 1\").");
     for row in &r.rows {
         let j = &row.joint;
-        println!(
+        out!(
             "|C| = {} ({}), n = {}: mean J {:.4}, p95 J {:.4}; mean D {:.4}; same-sample R_hat {:.4}",
             row.factors, row.partition, row.n, j.deviation_mean, j.deviation_p95, row.deviation_mean, j.r_hat_mean
         );
         for v in Variant::ALL {
             if let Some(c) = j.coverage_of(v) {
-                println!(
+                out!(
                     "    {:<50} {:>10.3}  x{:>7.2}  exceeded {:>3}/{:<3} [{:.3}, {:.3}]",
                     v.label(),
                     c.bound_mean,
@@ -147,6 +147,7 @@ fn print_table(r: &ValidateRecord) {
             }
         }
     }
+    Ok(())
 }
 
 fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> Result<()> {
@@ -167,18 +168,18 @@ fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> 
     };
     let rec = run(&params, inst, a.seed)?;
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => println!("{}", serde_json::to_string_pretty(&rec)?),
+        Some(p) if p.as_os_str() == "-" => out!("{}", serde_json::to_string_pretty(&rec)?),
         other => {
-            println!(
+            out!(
                 "Planner error max_a |Q_hat - Q*|, depth H + 1 = {}, {} trials per row; bounds are means over the trials' beliefs",
                 a.horizon + 1,
                 a.trials,
             );
             if let Some(q) = rec.q_star_prior() {
                 let q: Vec<f64> = q.iter().map(|q| (q * 1000.0).round() / 1000.0).collect();
-                println!("Q* at the prior: {q:?}");
+                out!("Q* at the prior: {q:?}");
             }
-            println!(
+            out!(
                 "{:>2} {:<9} {:>6}  {:>8} {:>8} {:>8} {:>7} {:>7}  {:>9} {:>9} {:>9}  {:>11}",
                 "t",
                 "planner",
@@ -198,7 +199,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> 
                     j.iter()
                         .find(|c| c.form == crate::bound::joint::JointForm::Bernstein)
                 });
-                println!(
+                out!(
                     "{:>2} {:<9} {:>6}  {:>8.4} {:>8.4} {:>8.4} {:>7.4} {:>7.4}  {:>9.3} {:>9.3} {:>9}  {:>11}",
                     r.steps,
                     r.planner.name(),
