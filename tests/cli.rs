@@ -396,21 +396,8 @@ fn resume_refuses_another_schema() {
 fn a_closed_stdout_ends_the_run_quietly() {
     use std::process::{Command as Std, Stdio};
     let path = assert_cmd::cargo::cargo_bin("rademacher");
-    let args = [
-        "plan",
-        "--domain",
-        "tiger",
-        "--planner",
-        "pomcp",
-        "--sims",
-        "20",
-        "--trials",
-        "200",
-        "--seed",
-        "1",
-        "--json",
-        "-",
-    ];
+    let args =
+        "plan --domain tiger --planner pomcp --sims 20 --trials 200 --seed 1 --json -".split(' ');
     let mut child = Std::new(path)
         .args(args)
         .stdout(Stdio::piped())
