@@ -594,41 +594,49 @@ fn committed_mos_definition_runs_at_quick_scale_and_resumes() {
 #[test]
 fn committed_mos_tables_are_what_their_records_give() {
     use rademacher::experiment::figures::fig4_mos;
-    for name in [fig4_mos::NAME, fig4_mos::UCB_SCAN] {
+    for name in [fig4_mos::NAME, fig4_mos::UCB_SCAN, fig4_mos::UCB_SCAN_POMCP] {
         redraw_committed_with(name, |n, c| {
             fig4_mos::redraw(n, c).unwrap();
         });
     }
 }
 
-/// The committed UCB1 scan runs at its `--quick` scale: each line plans with its own constant,
-/// and every constant is paired with the first at every object count.
+/// The committed UCB1 scans (OO-POMCP's, POMCP's) run at their `--quick` scale: each line plans
+/// with its planner and its own constant, and every constant is paired with the first at every
+/// object count.
 #[test]
 fn committed_mos_ucb_scan_runs_at_quick_scale() {
     use rademacher::experiment::figures::{fig4_mos, make};
-    let (_dir, c) = quick_scratch(&[fig4_mos::UCB_SCAN]);
-    let def = "mos-ucb.json";
-    let (_, svg) = make(fig4_mos::UCB_SCAN, &c).unwrap();
-    let results = c.analysis.join("results/quick");
-    let rec = fig4_mos::load_record(fig4_mos::UCB_SCAN, &results.join(def)).unwrap();
-    let d = &rec.definition;
-    assert!(rec.complete);
-    assert_eq!(
-        rec.paired.len(),
-        (d.conditions.len() - 1) * d.quick.objects.len()
-    );
-    let pairs = d.quick.trials_per_map * d.quick.maps.len();
-    assert!(rec.paired.iter().all(|p| p.pairs == pairs));
-    for cond in &d.conditions {
-        let file = format!("mos-ucb/{}-n{}-office.json", cond.stem, d.quick.objects[0]);
-        let point: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(results.join(file)).unwrap()).unwrap();
-        let want = cond.ucb.unwrap_or(d.ucb);
-        assert_eq!(point["params"]["search"]["ucb"].as_f64(), Some(want));
+    for (name, planner) in [
+        (fig4_mos::UCB_SCAN, "oo-pomcp"),
+        (fig4_mos::UCB_SCAN_POMCP, "pomcp"),
+    ] {
+        let (_dir, c) = quick_scratch(&[name]);
+        let (_, svg) = make(name, &c).unwrap();
+        let results = c.analysis.join("results/quick");
+        let rec = fig4_mos::load_record(name, &results.join(format!("{name}.json"))).unwrap();
+        let d = &rec.definition;
+        assert!(rec.complete);
+        assert_eq!(
+            rec.paired.len(),
+            (d.conditions.len() - 1) * d.quick.objects.len()
+        );
+        let pairs = d.quick.trials_per_map * d.quick.maps.len();
+        assert!(rec.paired.iter().all(|p| p.pairs == pairs));
+        for cond in &d.conditions {
+            let file = format!("{name}/{}-n{}-office.json", cond.stem, d.quick.objects[0]);
+            let point: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(results.join(file)).unwrap())
+                    .unwrap();
+            let want = cond.ucb.unwrap_or(d.ucb);
+            assert_eq!(point["params"]["search"]["ucb"].as_f64(), Some(want));
+            assert_eq!(point["params"]["planner"].as_str(), Some(planner));
+        }
+        let title = format!("MOS, {}, UCB1 c scan", d.conditions[0].planner.name());
+        check_svg_texts(&svg, &[&title, "c = 50", "c = 3000"]);
+        let md = std::fs::read_to_string(results.join(format!("{name}.md"))).unwrap();
+        assert!(md.contains("| 2 objects: c = 10 - c = 50 |"), "{md}");
     }
-    check_svg_texts(&svg, &["UCB1 c scan", "c = 50", "c = 3000"]);
-    let md = std::fs::read_to_string(results.join("mos-ucb.md")).unwrap();
-    assert!(md.contains("| 2 objects: c = 10 - c = 50 |"), "{md}");
 }
 
 /// The committed MOS scaling study runs at its `--quick` scale and draws its three log-log

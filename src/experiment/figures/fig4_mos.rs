@@ -30,8 +30,10 @@ pub const NAME: &str = "fig4-mos";
 pub const SCALING: &str = "scaling-mos";
 /// The scan of the UCB1 constant behind `fig4-mos`'s (ours): a line per constant.
 pub const UCB_SCAN: &str = "mos-ucb";
+/// The same scan for `fig4-mos`'s POMCP line.
+pub const UCB_SCAN_POMCP: &str = "mos-ucb-pomcp";
 /// The sweeps.
-pub const SWEEPS: [&str; 3] = [NAME, SCALING, UCB_SCAN];
+pub const SWEEPS: [&str; 4] = [NAME, SCALING, UCB_SCAN, UCB_SCAN_POMCP];
 /// Schema version of the summary record.
 pub const SCHEMA_VERSION: u32 = 1;
 

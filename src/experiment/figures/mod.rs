@@ -51,13 +51,14 @@ pub const FIGURES: [&str; 7] = [
 ];
 
 /// Figures that take hours and are made only by name, never by `all`.
-pub const LONG_FIGURES: [&str; 6] = [
+pub const LONG_FIGURES: [&str; 7] = [
     fig4::NAME,
     fig4::CDAP,
     fig4::SCALING,
     fig4_mos::NAME,
     fig4_mos::SCALING,
     fig4_mos::UCB_SCAN,
+    fig4_mos::UCB_SCAN_POMCP,
 ];
 
 /// Where definitions, results and figures live, and how to run.
