@@ -99,6 +99,24 @@ pub struct PlanParams {
     pub trials: usize,
 }
 
+impl PlanParams {
+    /// These parameters with `trials` episodes.
+    pub fn with_trials(&self, trials: usize) -> PlanParams {
+        PlanParams {
+            trials,
+            ..self.clone()
+        }
+    }
+
+    /// Whether a record made from these parameters is the start of a run of `new`: the same
+    /// parameters but for at most as many trials (a trial's streams are keyed by its index
+    /// alone, so its first trials are `new`'s first trials). `plan --resume` grows a record by
+    /// this rule.
+    pub fn grows_to(&self, new: &PlanParams) -> bool {
+        self.trials <= new.trials && self.with_trials(new.trials) == *new
+    }
+}
+
 /// Means over the trials.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanSummary {
@@ -316,10 +334,7 @@ impl Experiment for PlanRun {
     /// A record with fewer trials but otherwise the same parameters is this run's start: its
     /// trials are the first ones of this run (a trial's streams are keyed by its index alone).
     fn open_resume(&self, rec: &PlanRecord) -> Result<(Option<Shard>, bool, Vec<TrialResult>)> {
-        let grown = PlanParams {
-            trials: self.params.trials,
-            ..rec.params.clone()
-        };
+        let grown = rec.params.with_trials(self.params.trials);
         self.same_run(rec, "--resume", &grown, " (--trials may grow)")?;
         if rec.params.trials > self.params.trials {
             return Err(Error::range(

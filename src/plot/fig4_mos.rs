@@ -36,8 +36,8 @@ impl Figure for MosFigure<'_> {
             ));
         }
         let trials = r.points.first().map_or(0, |p| p.trials);
-        use crate::experiment::figures::fig4_mos::{UCB_SCAN, UCB_SCAN_POMCP};
-        let what = if [UCB_SCAN, UCB_SCAN_POMCP].contains(&def.figure.as_str()) {
+        use crate::experiment::figures::fig4_mos::UCB_SCANS;
+        let what = if UCB_SCANS.contains(&def.figure.as_str()) {
             let planner = def.conditions[0].planner.name();
             format!("MOS, {planner}, UCB1 c scan, seed {}", def.seed)
         } else {

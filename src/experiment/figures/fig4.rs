@@ -105,14 +105,9 @@ impl Series {
         format!(
             "{} {}, {}",
             self.panel(),
-            self.planner_name(),
+            self.planner.name(),
             self.settings()
         )
-    }
-
-    /// `POMCP` or `OO-POMCP`.
-    pub fn planner_name(&self) -> &'static str {
-        self.planner.name()
     }
 
     /// The knowledge, reuse and UCB part of the label, e.g. `legal rollout, no reuse` or
@@ -350,7 +345,7 @@ impl Fig4Record {
         let mut rule = String::from("|---|");
         for &sims in &def.sims {
             for s in &def.series {
-                head += &format!(" {}, {sims} sims |", s.planner_name());
+                head += &format!(" {}, {sims} sims |", s.planner.name());
                 rule += "---|";
             }
             head += " paired z |";
@@ -573,16 +568,6 @@ pub(crate) fn point_record_name(stem: &str, ctx: &Context) -> String {
     }
 }
 
-/// Whether a record made from `old` is the start of a run of `new`: the same parameters but
-/// for at most as many trials (a trial's streams are keyed by its index alone).
-fn grows_to(old: &PlanParams, new: &PlanParams) -> bool {
-    old.trials <= new.trials
-        && PlanParams {
-            trials: new.trials,
-            ..old.clone()
-        } == *new
-}
-
 /// Run (or resume, or reuse) one point's plan record at `path`: a finished record made from
 /// `params` and `seed` (and this shard) is kept, an unfinished one resumed, one with fewer
 /// trials but otherwise the same grown (so raising a definition's `trials` keeps the trials
@@ -596,13 +581,13 @@ pub(crate) fn run_point(
     what: &str,
 ) -> Result<PathBuf> {
     let previous = if !ctx.force && path.exists() {
-        plan::load_record(path).ok().filter(|r| {
-            grows_to(&r.params, params) && r.header.seed == seed && r.shard == ctx.shard
-        })
+        plan::load_record(path)
+            .ok()
+            .filter(|r| r.params.grows_to(params) && r.header.seed == seed && r.shard == ctx.shard)
     } else {
         None
     };
-    if (previous.as_ref()).is_none_or(|r| !r.complete || r.params.trials < params.trials) {
+    if (previous.as_ref()).is_none_or(|r| r.params != *params || !r.complete) {
         if !ctx.quiet {
             eprintln!("{what}");
         }

@@ -32,6 +32,8 @@ pub const SCALING: &str = "scaling-mos";
 pub const UCB_SCAN: &str = "mos-ucb";
 /// The same scan for `fig4-mos`'s POMCP line.
 pub const UCB_SCAN_POMCP: &str = "mos-ucb-pomcp";
+/// The UCB1 scans, drawn with the planner and the seed in the title.
+pub const UCB_SCANS: [&str; 2] = [UCB_SCAN, UCB_SCAN_POMCP];
 /// The sweeps.
 pub const SWEEPS: [&str; 4] = [NAME, SCALING, UCB_SCAN, UCB_SCAN_POMCP];
 /// Schema version of the summary record.
