@@ -13,9 +13,14 @@ use rademacher::planner::{Budget, Rollout, SearchParams};
 use rademacher::rng::{stream, Purpose};
 
 fn main() {
-    let episodes: u64 = std::env::args()
-        .nth(1)
-        .map_or(12, |a| a.parse().expect("EPISODES: a count"));
+    let episodes: u64 = match std::env::args().nth(1).map(|a| a.parse::<u64>()) {
+        None => 12,
+        Some(Ok(n)) => n,
+        Some(Err(_)) => {
+            eprintln!("error: EPISODES must be a count (a whole number, 0 or more)");
+            std::process::exit(2);
+        }
+    };
     let m = RockSample::new(11, 11, true, 1).unwrap().joint_model();
     let mut p = SearchParams::new(Budget::Sims(1024));
     p.ucb = 20.0;
