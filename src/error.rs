@@ -41,24 +41,24 @@ pub enum Error {
         hint: String,
     },
     /// Reading or writing a file.
-    #[error("{path}: {source}")]
+    // The cause is part of the message and not a `#[source]`, so the CLI's error chain names
+    // it once.
+    #[error("{path}: {cause}")]
     Io {
         /// The file.
         path: String,
         /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A JSON file that does not parse.
-    #[error("{path}: not valid JSON for {what}: {source}")]
+    #[error("{path}: not valid JSON for {what}: {cause}")]
     Json {
         /// The file.
         path: String,
         /// What it should hold.
         what: String,
         /// The parser's message.
-        #[source]
-        source: serde_json::Error,
+        cause: serde_json::Error,
     },
 }
 

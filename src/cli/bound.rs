@@ -156,7 +156,7 @@ pub fn run(a: BoundArgs) -> Result<()> {
         rows,
     };
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => out!("{}", serde_json::to_string_pretty(&record)?),
+        Some(p) if p.as_os_str() == "-" => crate::io::print_json(&record)?,
         other => {
             print_table(&record)?;
             if let Some(p) = other {
@@ -279,7 +279,7 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
     };
     let rows = &record.rows;
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => out!("{}", serde_json::to_string_pretty(&record)?),
+        Some(p) if p.as_os_str() == "-" => crate::io::print_json(&record)?,
         other => {
             out!(
                 "Theorem 1 for M_C's own trees (valid), H = {horizon}, delta = {}, seed {}: complexity + range = total, the max over root actions; same-sample R_hat from n samples, {} sign draws",

@@ -163,7 +163,7 @@ pub fn run(a: EstimateArgs) -> Result<()> {
         crate::io::write_export(path, &export_samples(&checked, &instances, a.seed)?)?;
     }
     if to_stdout {
-        out!("{}", serde_json::to_string_pretty(&record)?);
+        crate::io::print_json(&record)?;
     } else {
         print_table(&record)?;
         if let Some(p) = json_path {

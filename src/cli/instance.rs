@@ -36,7 +36,7 @@ pub fn run(a: InstanceArgs) -> Result<()> {
         &mut stream(a.seed, Purpose::Instance, &[a.index as u64]),
     )?;
     if a.out.as_os_str() == "-" {
-        out!("{}", serde_json::to_string_pretty(&inst)?);
+        crate::io::print_json(&inst)?;
     } else {
         write_json_atomic(&a.out, &inst)?;
         eprintln!(

@@ -47,8 +47,7 @@ where
 
 fn write<T: Serialize + serde::de::DeserializeOwned>(path: &Path, rec: &T) -> Result<()> {
     if path.as_os_str() == "-" {
-        crate::io::check_finite(rec, "the merged record")?;
-        out!("{}", serde_json::to_string_pretty(rec)?);
+        crate::io::print_json(rec)?;
     } else {
         write_json_atomic(path, rec)?;
         eprintln!("wrote {}", path.display());

@@ -54,6 +54,7 @@ pub enum Command {
 
 /// Parse `std::env::args`, run, and return the process exit code.
 pub fn main_exit_code() -> i32 {
+    ignore_file_size_signal();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -101,10 +102,24 @@ pub fn main_exit_code() -> i32 {
 
 /// Whether `e` is a write to a pipe whose reader has gone.
 fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    let broken = |io: &std::io::Error| io.kind() == std::io::ErrorKind::BrokenPipe;
     e.chain().any(|c| {
-        c.downcast_ref::<std::io::Error>()
-            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+        c.downcast_ref::<std::io::Error>().is_some_and(broken)
+            || matches!(c.downcast_ref::<crate::error::Error>(),
+                        Some(crate::error::Error::Io { cause, .. }) if broken(cause))
     })
+}
+
+/// Past a file-size limit (`ulimit -f`) the kernel sends `SIGXFSZ`, whose default action kills
+/// the process with no message. Ignored, the write fails with `EFBIG` instead, and the output
+/// policy reports it in one line and removes the temporary file.
+fn ignore_file_size_signal() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to SIG_IGN at start-up, before any thread is
+    // spawned, has no memory-safety preconditions.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
 }
 
 /// Run a parsed command line.

@@ -257,7 +257,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         },
     )?;
     if to_stdout {
-        out!("{}", serde_json::to_string_pretty(&record)?);
+        crate::io::print_json(&record)?;
         return Ok(());
     }
     let Some(s) = &record.summary else {

@@ -108,7 +108,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         },
     )?;
     if to_stdout {
-        out!("{}", serde_json::to_string_pretty(&record)?);
+        crate::io::print_json(&record)?;
     } else {
         print_table(&record)?;
         if let Some(p) = path {
@@ -168,7 +168,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> 
     };
     let rec = run(&params, inst, a.seed)?;
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => out!("{}", serde_json::to_string_pretty(&rec)?),
+        Some(p) if p.as_os_str() == "-" => crate::io::print_json(&rec)?,
         other => {
             out!(
                 "Planner error max_a |Q_hat - Q*|, depth H + 1 = {}, {} trials per row; bounds are means over the trials' beliefs",

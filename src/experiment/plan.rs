@@ -346,7 +346,8 @@ impl Experiment for PlanRun {
                 ),
             ));
         }
-        Ok((rec.shard, rec.complete, rec.trials.clone()))
+        let complete = rec.complete && rec.params.trials == self.params.trials;
+        Ok((rec.shard, complete, rec.trials.clone()))
     }
 }
 

@@ -147,7 +147,8 @@ pub trait Experiment: Sync {
         what: &str,
     ) -> Result<(Option<Shard>, bool, Vec<Self::Unit>)>;
     /// [`Experiment::open`] for `--resume`. A run whose units are independent repetitions
-    /// (plan's trials) may accept a record of the same run with fewer of them, and extend it.
+    /// (plan's trials) may accept a record of the same run with fewer of them, and extend it
+    /// (then it reports the record as not complete for this run).
     fn open_resume(&self, rec: &Self::Record) -> Result<(Option<Shard>, bool, Vec<Self::Unit>)> {
         self.open(rec, "--resume")
     }
@@ -210,9 +211,27 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
     let mine: Vec<usize> = (0..exp.units())
         .filter(|&u| opts.shard.is_none_or(|s| s.holds(u)))
         .collect();
+    // Every check before any write: a shard with nothing to do, or an output that cannot be
+    // written, is refused before the first unit runs.
+    if let Some(s) = opts.shard {
+        if mine.is_empty() {
+            return Err(Error::range(
+                "--shard",
+                s,
+                format!(
+                    "a shard that holds a unit: this run has {} unit(s), so I < N <= {}",
+                    exp.units(),
+                    exp.units()
+                ),
+            ));
+        }
+    }
+    if let Some(path) = opts.json {
+        crate::io::check_output(path)?;
+    }
     let mut slots: Vec<Option<E::Unit>> = vec![None; exp.units()];
     if let Some(prev) = opts.resume {
-        let (shard, _, units) = exp.open_resume(prev)?;
+        let (shard, complete, units) = exp.open_resume(prev)?;
         if shard != opts.shard {
             let name =
                 |s: Option<Shard>| s.map_or("the whole run".to_string(), |s| format!("shard {s}"));
@@ -225,10 +244,16 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
                 ),
             ));
         }
-        for unit in units {
-            if let Some(u) = exp.position(&unit) {
-                slots[u] = Some(unit);
-            }
+        place_units(exp, &mut slots, units, opts.shard, "--resume")?;
+        let held = slots.iter().flatten().count();
+        if complete && held != mine.len() {
+            return Err(Error::invalid(
+                "--resume",
+                format!(
+                    "the file is marked complete but holds {held} of its {} unit(s)",
+                    mine.len()
+                ),
+            ));
         }
     }
     let todo: Vec<usize> = mine
@@ -286,6 +311,39 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
     Ok(record)
 }
 
+/// Put a record's units in their canonical slots, refusing a unit that is not one of this run's
+/// (or of `shard`'s), and a unit given twice (two trials with one index).
+fn place_units<E: Experiment>(
+    exp: &E,
+    slots: &mut [Option<E::Unit>],
+    units: Vec<E::Unit>,
+    shard: Option<Shard>,
+    what: &str,
+) -> Result<()> {
+    for unit in units {
+        let u = exp.position(&unit).ok_or_else(|| {
+            Error::invalid(
+                what,
+                "holds a unit that is not one of this run's (its coordinates are outside the parameters)",
+            )
+        })?;
+        if let Some(s) = shard.filter(|s| !s.holds(u)) {
+            return Err(Error::invalid(
+                what,
+                format!("holds unit {u}, which is not shard {s}'s"),
+            ));
+        }
+        if slots[u].is_some() {
+            return Err(Error::invalid(
+                what,
+                format!("holds unit {u} twice (units and trial indices must be unique)"),
+            ));
+        }
+        slots[u] = Some(unit);
+    }
+    Ok(())
+}
+
 /// Join the records of shards `0..N` of one run (`names` label them in errors) into the record
 /// of the unsharded run.
 pub fn merge<E: Experiment>(exp: &E, shards: &[(String, E::Record)]) -> Result<E::Record> {
@@ -326,18 +384,7 @@ pub fn merge<E: Experiment>(exp: &E, shards: &[(String, E::Record)]) -> Result<E
             ));
         }
         seen[shard.index] = Some(name.clone());
-        for unit in units {
-            let u = exp.position(&unit).ok_or_else(|| {
-                Error::invalid(name.as_str(), "holds a unit that is not one of this run's")
-            })?;
-            if !shard.holds(u) {
-                return Err(Error::invalid(
-                    name.as_str(),
-                    format!("holds unit {u}, which is not shard {shard}'s"),
-                ));
-            }
-            slots[u] = Some(unit);
-        }
+        place_units(exp, &mut slots, units, Some(shard), name)?;
     }
     let n = count.ok_or_else(|| Error::invalid("merge", "no shard records given"))?;
     if let Some(missing) = seen.iter().position(Option::is_none) {

@@ -1,7 +1,8 @@
 //! # Files and progress
 //!
-//! - [`write_json_atomic`]: write to a temporary file in the same folder, then rename, so a
-//!   reader (or an interrupted run) never sees a half-written file.
+//! - [`write`]: the output policy (atomic replacement of files, devices and FIFOs written in
+//!   place, symlinks followed, temporary files always removed); [`write_json_atomic`] and
+//!   [`print_json`] write records through it.
 //! - [`read_json`]: read a JSON file into a type, naming the file in any error.
 //! - [`progress_bar`]: the one progress-bar factory; hidden with `--quiet` or without a terminal.
 //! - [`Header`]: the fields every JSON output starts with.
@@ -9,8 +10,11 @@
 use crate::error::{Error, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::Path;
+
+pub mod write;
+pub use write::{check_output, Destination};
 
 /// The fields every JSON output records.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,17 +62,30 @@ impl Header {
     }
 }
 
-/// Serialise `value` as pretty JSON to `path`, atomically and durably (synced to disk), after
-/// [`check_finite`]: no record is written that holds a non-finite number.
+/// Serialise `value` as pretty JSON to `path` under the [output policy](write) (`-` is standard
+/// output), durably (synced to disk), after [`check_finite`]: no record is written that holds a
+/// non-finite number.
 pub fn write_json_atomic<T: Serialize + DeserializeOwned>(path: &Path, value: &T) -> Result<()> {
     check_finite(value, &format!("output {}", path.display()))?;
-    write_atomic(path, value, true)
+    write::write_bytes(path, &pretty(value)?, true)
+}
+
+/// Print `value` as pretty JSON on standard output, after the same [`check_finite`] as a file.
+pub fn print_json<T: Serialize + DeserializeOwned>(value: &T) -> Result<()> {
+    write_json_atomic(Path::new("-"), value)
 }
 
 /// [`write_json_atomic`] for an export that has no record type to read back into (the training
 /// sets of `--export-samples`, whose numbers come from range-checked instances).
 pub fn write_export<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
-    write_atomic(path, value, true)
+    write::write_bytes(path, &pretty(value)?, true)
+}
+
+fn pretty<T: Serialize + ?Sized>(value: &T) -> Result<Vec<u8>> {
+    let mut text = serde_json::to_vec_pretty(value)
+        .map_err(|e| Error::invalid("JSON output", e.to_string()))?;
+    text.push(b'\n');
+    Ok(text)
 }
 
 /// Refuse a value that holds a non-finite number. JSON has no NaN or infinity (serde_json
@@ -81,7 +98,7 @@ pub fn check_finite<T: Serialize + DeserializeOwned>(value: &T, what: &str) -> R
         Error::invalid(
             what,
             format!(
-                "it would hold a non-finite number (NaN or infinity) where JSON needs a number ({e}); an input is too large for finite arithmetic, reduce it"
+                "it would hold a non-finite number (NaN or infinity) where JSON needs a number ({e})"
             ),
         )
     })
@@ -91,51 +108,22 @@ pub fn check_finite<T: Serialize + DeserializeOwned>(value: &T, what: &str) -> R
 /// is atomic, so an interrupted process never leaves a torn file; only a power cut could lose
 /// the last snapshot, and the final record is always written with [`write_json_atomic`].
 pub fn write_json_snapshot<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
-    write_atomic(path, value, false)
-}
-
-fn write_atomic<T: Serialize + ?Sized>(path: &Path, value: &T, durable: bool) -> Result<()> {
-    let io_err = |source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).map_err(io_err)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out.json".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let text = if durable {
-        serde_json::to_vec_pretty(value)
-    } else {
-        serde_json::to_vec(value)
-    }
-    .map_err(|e| Error::invalid("JSON output", e.to_string()))?;
-    let mut f = std::fs::File::create(&tmp).map_err(io_err)?;
-    f.write_all(&text).map_err(io_err)?;
-    f.write_all(b"\n").map_err(io_err)?;
-    if durable {
-        f.sync_all().map_err(io_err)?;
-    }
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(io_err)?;
-    Ok(())
+    let mut text =
+        serde_json::to_vec(value).map_err(|e| Error::invalid("JSON output", e.to_string()))?;
+    text.push(b'\n');
+    write::write_bytes(path, &text, false)
 }
 
 /// Read `path` as JSON of type `T`; `what` names the expected content in errors.
 pub fn read_json<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+    let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
         path: path.display().to_string(),
-        source,
+        cause,
     })?;
-    serde_json::from_str(&text).map_err(|source| Error::Json {
+    serde_json::from_str(&text).map_err(|cause| Error::Json {
         path: path.display().to_string(),
         what: what.to_string(),
-        source,
+        cause,
     })
 }
 

@@ -68,29 +68,25 @@ pub(crate) fn draw_err<E: std::fmt::Debug>(e: E) -> Error {
     Error::invalid("figure", format!("drawing failed: {e:?}"))
 }
 
-/// Render `fig` to `stem.png` and `stem.svg`; returns both paths.
+/// Render `fig` to `stem.png` and `stem.svg`; returns both paths. Both are drawn to temporary
+/// files first and renamed into place together (the [output policy](crate::io::write)), so a
+/// drawing that fails leaves the old PNG and SVG byte for byte as they were.
 pub fn render<F: Figure>(fig: &F, stem: &Path) -> Result<(PathBuf, PathBuf)> {
     register_fonts();
-    if let Some(dir) = stem.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|source| Error::Io {
-            path: dir.display().to_string(),
-            source,
-        })?;
-    }
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    {
-        let root = BitMapBackend::new(&png, fig.size()).into_drawing_area();
+    crate::io::write::write_together(&[png.clone(), svg.clone()], |tmp| {
+        {
+            let root = BitMapBackend::new(tmp[0], fig.size()).into_drawing_area();
+            root.fill(&WHITE).map_err(draw_err)?;
+            fig.draw(&root)?;
+            root.present().map_err(draw_err)?;
+        }
+        let root = SVGBackend::new(tmp[1], fig.size()).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         fig.draw(&root)?;
-        root.present().map_err(draw_err)?;
-    }
-    {
-        let root = SVGBackend::new(&svg, fig.size()).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        fig.draw(&root)?;
-        root.present().map_err(draw_err)?;
-    }
+        root.present().map_err(draw_err)
+    })?;
     Ok((png, svg))
 }
 

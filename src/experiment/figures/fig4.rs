@@ -706,10 +706,7 @@ pub(crate) fn write_summary<R: Serialize + serde::de::DeserializeOwned>(
 ) -> Result<()> {
     write_json_atomic(&ctx.results().join(format!("{name}.json")), record)?;
     let path = ctx.results().join(format!("{name}.md"));
-    std::fs::write(&path, table).map_err(|source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    crate::io::write::write_bytes(&path, table.as_bytes(), true)
 }
 
 /// The scaling study's figure from a CDAP sweep's summary: a line per series.
