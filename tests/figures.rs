@@ -55,6 +55,7 @@ fn ctx(dir: &Path) -> Context {
         force: false,
         quiet: true,
         shard: None,
+        allow_partial: false,
     }
 }
 

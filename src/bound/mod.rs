@@ -166,7 +166,16 @@ fn check_nonneg(name: &str, v: f64) -> Result<()> {
 pub fn horizon_factor(gamma: f64, horizon: Option<usize>) -> Result<f64> {
     check_half_open("gamma", gamma, 0.0, 1.0)?;
     Ok(match horizon {
-        Some(h) => (1.0 - gamma.powi(h as i32 + 1)) / (1.0 - gamma),
+        // `h as i32` wrapped for h >= 2^31 (4294967297 became 1, so the range read 3.556
+        // instead of 18.7). powi where the exponent fits (the committed records' arithmetic),
+        // else powf: gamma^h has underflowed to 0 long before, the limit the sum tends to.
+        Some(h) => {
+            let tail = match i32::try_from(h).ok().and_then(|h| h.checked_add(1)) {
+                Some(e) => gamma.powi(e),
+                None => gamma.powf(h as f64 + 1.0),
+            };
+            (1.0 - tail) / (1.0 - gamma)
+        }
         None => 1.0 / (1.0 - gamma),
     })
 }

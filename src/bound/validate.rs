@@ -197,6 +197,7 @@ impl ValidateParams {
                 "0..=8 for validation (the belief's observation tree grows like 16^H)",
             ));
         }
+        crate::model::partition::check_distinct(&self.partitions, "factors")?;
         for p in &self.partitions {
             if p.objects() != objects {
                 return Err(Error::invalid(

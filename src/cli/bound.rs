@@ -17,6 +17,10 @@ pub struct BoundArgs {
     /// An `estimate` JSON record to take R_hat, R_max, |A|, K and the factor ranges from.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["r_hat", "r_max", "gamma", "actions", "k_states", "partition", "locations"])]
     pub from: Option<PathBuf>,
+    /// Take R_hat from a --from record that is a shard or an unfinished run (labelled partial
+    /// in the output); without it such a record is refused.
+    #[arg(long, requires = "from")]
+    pub allow_partial: bool,
     /// R_hat (the max over factors and actions; each factor's, for the per-factor form).
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub r_hat: Option<f64>,
@@ -83,6 +87,9 @@ pub fn run(a: BoundArgs) -> Result<()> {
     if a.ns.contains(&0) {
         bail!("--n = 0 is out of range: allowed whole numbers >= 1 (samples)");
     }
+    if let Some(p) = &a.json {
+        crate::io::check_output(p)?;
+    }
     if a.joint {
         return run_joint(&a);
     }
@@ -98,6 +105,13 @@ pub fn run(a: BoundArgs) -> Result<()> {
     let (rows, seed) = match &a.from {
         Some(path) => {
             let rec = load_record(path)?;
+            let exp = crate::experiment::estimate::EstimateRun::of_record(&rec)?;
+            let what = format!("--from {}", path.display());
+            let cov = crate::experiment::runner::check_input(&exp, &rec, &what, a.allow_partial)?;
+            if let Some(label) = cov.partial_label() {
+                eprintln!("note: {what} is {label}; the bounds use only those units");
+                params.from = Some(format!("{} ({label})", path.display()));
+            }
             (from_estimate(&rec, &params)?, rec.header.seed)
         }
         None => {

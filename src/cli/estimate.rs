@@ -142,8 +142,12 @@ pub fn run(a: EstimateArgs) -> Result<()> {
         reward_scale: a.reward_scale,
     };
     let checked = params.check_for(objects)?;
+    // Every output is checked before the run, so a bad path fails at once and writes nothing.
+    for p in a.json.iter().chain(&a.export_samples) {
+        crate::io::check_output(p)?;
+    }
     let resume = match &a.resume {
-        Some(p) => Some(load_record(p).with_context(|| format!("--resume {}", p.display()))?),
+        Some(p) => Some(load_record(p).context("--resume")?),
         None => None,
     };
     let to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");

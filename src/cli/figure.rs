@@ -17,6 +17,10 @@ pub struct FigureArgs {
     /// Redraw from existing result file(s) without recomputing (fig2a: sampled and/or exact).
     #[arg(long, value_name = "FILE")]
     pub from: Vec<PathBuf>,
+    /// With --from: draw a record that is a shard or an unfinished run (fig2a), labelled
+    /// partial in the panel title; without it such a record is refused.
+    #[arg(long, requires = "from")]
+    pub allow_partial: bool,
     /// A reduced scale, for a preview (results and figures go to quick/ subfolders).
     #[arg(long)]
     pub quick: bool,
@@ -77,6 +81,7 @@ pub fn run(a: FigureArgs) -> Result<()> {
         force: a.force,
         quiet: a.quiet,
         shard: a.shard,
+        allow_partial: a.allow_partial,
     };
     if a.shard.is_some() {
         if !a.from.is_empty() {

@@ -30,6 +30,7 @@ pub fn run(a: InstanceArgs) -> Result<()> {
     if a.model.instance.is_some() {
         anyhow::bail!("--instance cannot be used with `instance`: it writes a new instance; use --seed and --index");
     }
+    crate::io::check_output(&a.out)?;
     let gen = a.model.gen_params()?;
     let inst = Instance::generate(
         &gen,

@@ -57,6 +57,7 @@ fn write<T: Serialize + serde::de::DeserializeOwned>(path: &Path, rec: &T) -> Re
 
 /// Run `rademacher merge`.
 pub fn run(a: MergeArgs) -> Result<()> {
+    crate::io::check_output(&a.json)?;
     let first = &a.files[0];
     let kind = read_header(first)?.kind;
     match kind.as_str() {

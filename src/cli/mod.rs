@@ -74,10 +74,7 @@ pub fn main_exit_code() -> i32 {
             }
             // One line: clap's first line names the argument, the value and why.
             let text = e.to_string();
-            let line = text
-                .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("invalid arguments");
+            let line = one_line(&text);
             // For an enum argument, clap lists the allowed values on a later line: keep them.
             use clap::error::{ContextKind, ContextValue};
             match e.get(ContextKind::ValidValue) {
@@ -98,6 +95,22 @@ pub fn main_exit_code() -> i32 {
             1
         }
     }
+}
+
+/// clap's message as one line: its first line, and when that ends in a colon (the missing
+/// required arguments), the items listed below it, up to the usage.
+fn one_line(text: &str) -> String {
+    let mut lines = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"));
+    let first = lines.next().unwrap_or("invalid arguments").to_string();
+    if !first.ends_with(':') {
+        return first;
+    }
+    let items: Vec<&str> = lines.collect();
+    format!("{first} {}", items.join(", "))
 }
 
 /// Whether `e` is a write to a pipe whose reader has gone.

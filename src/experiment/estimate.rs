@@ -122,6 +122,7 @@ impl EstimateParams {
         if self.partitions.is_empty() {
             return Err(Error::invalid("factors", "give at least one factorisation"));
         }
+        crate::model::partition::check_distinct(&self.partitions, "factors")?;
         for p in &self.partitions {
             if p.objects() != objects {
                 return Err(Error::invalid(

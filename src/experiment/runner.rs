@@ -311,6 +311,74 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
     Ok(record)
 }
 
+/// How much of its run a loaded record holds, once its structure is checked.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Coverage {
+    /// Units the record holds.
+    pub held: usize,
+    /// Units of the whole run.
+    pub total: usize,
+    /// The shard it is, if any.
+    pub shard: Option<Shard>,
+}
+
+impl Coverage {
+    /// Whether this is the whole, finished run.
+    pub fn whole(&self) -> bool {
+        self.shard.is_none() && self.held == self.total
+    }
+
+    /// A label for a partial record (`partial: 3 of 10 units`, with its shard), `None` when whole.
+    pub fn partial_label(&self) -> Option<String> {
+        (!self.whole()).then(|| {
+            format!(
+                "partial: {} of {} units{}",
+                self.held,
+                self.total,
+                self.shard.map_or(String::new(), |s| format!(", shard {s}"))
+            )
+        })
+    }
+}
+
+/// Check a record that a command reads as input (`bound --from`, `figure --from`): it is a
+/// record of the run its own parameters name, its units are unique and the run's, and, unless
+/// `allow_partial`, it is the whole finished run rather than a shard or an interrupted run.
+pub fn check_input<E: Experiment>(
+    exp: &E,
+    rec: &E::Record,
+    what: &str,
+    allow_partial: bool,
+) -> Result<Coverage> {
+    let (shard, complete, units) = exp.open(rec, what)?;
+    let mut slots: Vec<Option<E::Unit>> = vec![None; exp.units()];
+    place_units(exp, &mut slots, units, shard, what)?;
+    let held = slots.iter().flatten().count();
+    let mine = (0..exp.units())
+        .filter(|&u| shard.is_none_or(|s| s.holds(u)))
+        .count();
+    if complete && held != mine {
+        return Err(Error::invalid(
+            what,
+            format!("is marked complete but holds {held} of its {mine} unit(s)"),
+        ));
+    }
+    let cov = Coverage {
+        held,
+        total: exp.units(),
+        shard,
+    };
+    if let Some(label) = cov.partial_label().filter(|_| !allow_partial) {
+        return Err(Error::invalid(
+            what,
+            format!(
+                "is not a whole finished run ({label}); merge the shards or resume the run, or pass --allow-partial to use it labelled as partial"
+            ),
+        ));
+    }
+    Ok(cov)
+}
+
 /// Put a record's units in their canonical slots, refusing a unit that is not one of this run's
 /// (or of `shard`'s), and a unit given twice (two trials with one index).
 fn place_units<E: Experiment>(

@@ -17,6 +17,23 @@ pub struct Partition {
     n: usize,
 }
 
+/// Refuse a list of partitions that names one twice (`--factors 1,1`): its units would share
+/// coordinates, and its shards could not be merged.
+pub fn check_distinct(parts: &[Partition], what: &str) -> Result<()> {
+    for (i, p) in parts.iter().enumerate() {
+        if parts[..i].contains(p) {
+            return Err(Error::invalid(
+                what,
+                format!(
+                    "partition {p} (|C| = {}) is given twice: allowed each at most once",
+                    p.len()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl Partition {
     /// Validate explicit groups over `n` objects: every object exactly once, no empty group.
     pub fn new(groups: Vec<Vec<usize>>, n: usize) -> Result<Self> {

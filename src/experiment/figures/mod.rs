@@ -76,6 +76,8 @@ pub struct Context {
     pub quiet: bool,
     /// Run only this shard of each sweep (into `NAME.shard-I-of-N.json`), and draw nothing.
     pub shard: Option<Shard>,
+    /// Draw a `--from` record that is a shard or an unfinished run, labelled partial.
+    pub allow_partial: bool,
 }
 
 impl Context {
@@ -438,14 +440,28 @@ pub fn fig2a_like_records(name: &str, ctx: &Context) -> Result<(EstimateRecord, 
 
 /// Draw Figure 2a from records.
 pub fn draw_fig2a(records: &[EstimateRecord], stem: &Path) -> Result<(PathBuf, PathBuf)> {
+    let labelled: Vec<(EstimateRecord, Option<String>)> =
+        records.iter().map(|r| (r.clone(), None)).collect();
+    draw_fig2a_labelled(&labelled, stem)
+}
+
+/// [`draw_fig2a`], each panel's title marked with its record's partial label, if any.
+pub fn draw_fig2a_labelled(
+    records: &[(EstimateRecord, Option<String>)],
+    stem: &Path,
+) -> Result<(PathBuf, PathBuf)> {
     let panels = records
         .iter()
-        .map(|r| {
+        .map(|(r, partial)| {
             let title = match r.params.sup {
                 SupMode::Sampled { trees, .. } => {
                     format!("sampled supremum (max over {trees} random trees)")
                 }
                 SupMode::Exact { .. } => "exact supremum (all policy trees)".to_string(),
+            };
+            let title = match partial {
+                Some(label) => format!("{title} [{label}]"),
+                None => title,
             };
             (title, r)
         })
@@ -741,9 +757,15 @@ pub fn redraw(name: &str, from: &[PathBuf], ctx: &Context) -> Result<(PathBuf, P
             }
             let recs = from
                 .iter()
-                .map(|p| estimate::load_record(p))
+                .map(|p| {
+                    let rec = estimate::load_record(p)?;
+                    let exp = estimate::EstimateRun::of_record(&rec)?;
+                    let what = format!("--from {}", p.display());
+                    let cov = runner::check_input(&exp, &rec, &what, ctx.allow_partial)?;
+                    Ok((rec, cov.partial_label()))
+                })
                 .collect::<Result<Vec<_>>>()?;
-            draw_fig2a(&recs, &stem)
+            draw_fig2a_labelled(&recs, &stem)
         }
         "fig2b" | "fig2c" => {
             let p = one()?;
@@ -762,12 +784,13 @@ pub fn redraw(name: &str, from: &[PathBuf], ctx: &Context) -> Result<(PathBuf, P
                 &stem,
             )
         }
-        "validate" => render(
-            &ValidateFigure {
-                record: &validate::load_record(one()?)?,
-            },
-            &stem,
-        ),
+        "validate" => {
+            let p = one()?;
+            let rec = validate::load_record(p)?;
+            let exp = validate::ValidateRun::of_record(&rec)?;
+            runner::check_input(&exp, &rec, &format!("--from {}", p.display()), false)?;
+            render(&ValidateFigure { record: &rec }, &stem)
+        }
         "planner-error" => {
             let p = one()?;
             let header = crate::io::read_header(p)?;
