@@ -32,6 +32,7 @@ pub mod error;
 pub mod experiment;
 pub mod io;
 pub mod kernels;
+pub mod limits;
 pub mod model;
 pub mod params;
 pub mod planner;

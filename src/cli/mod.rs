@@ -31,6 +31,14 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// Memory ceiling in GiB: a run whose estimated memory is above it is refused before it
+    /// starts [default: the smaller of the available memory and 8].
+    #[arg(long, global = true, value_name = "GIB", value_parser = args::number, allow_negative_numbers = true)]
+    pub max_memory: Option<f64>,
+    /// Time ceiling in hours: a run whose estimated time (on a machine 4x this project's
+    /// reference one) is above it is refused before it starts [default: 72].
+    #[arg(long, global = true, value_name = "H", value_parser = args::number, allow_negative_numbers = true)]
+    pub max_hours: Option<f64>,
 }
 
 /// The subcommands.
@@ -137,6 +145,7 @@ fn ignore_file_size_signal() {
 
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
+    crate::limits::Limits::new(cli.max_memory, cli.max_hours)?.install();
     match cli.command {
         Command::Estimate(a) => estimate::run(a),
         Command::Instance(a) => instance::run(a),

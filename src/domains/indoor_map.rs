@@ -38,19 +38,23 @@ impl Map {
     /// Parse a map; an error names the first bad line, a disconnected map or too many cells.
     pub fn parse(name: &str, text: &str) -> Result<Map> {
         let bad = |d: String| Error::invalid(format!("map {name}"), d);
-        let lines: Vec<&str> = text
+        // Blank lines are skipped, but errors name the line of the file (1-based), and widths
+        // count characters, not bytes.
+        let lines: Vec<(usize, &str)> = text
             .lines()
             .map(str::trim_end)
-            .filter(|l| !l.is_empty())
+            .enumerate()
+            .filter(|(_, l)| !l.is_empty())
             .collect();
-        let width = lines.first().map_or(0, |l| l.chars().count());
+        let width = lines.first().map_or(0, |(_, l)| l.chars().count());
         let (mut cells, mut grid, mut letters) = (Vec::new(), Vec::new(), Vec::new());
-        for (y, line) in lines.iter().enumerate() {
-            if line.chars().count() != width {
+        for (y, &(file_line, line)) in lines.iter().enumerate() {
+            let wide = line.chars().count();
+            if wide != width {
                 return Err(bad(format!(
-                    "line {} is {} wide, not {width}",
-                    y + 1,
-                    line.len()
+                    "line {} is {wide} characters wide, not {width} as line {}",
+                    file_line + 1,
+                    lines[0].0 + 1
                 )));
             }
             for (x, ch) in line.chars().enumerate() {
@@ -64,7 +68,7 @@ impl Map {
                     _ => {
                         return Err(bad(format!(
                             "line {} column {}: {ch:?} is neither '#' nor a room letter A-Z",
-                            y + 1,
+                            file_line + 1,
                             x + 1
                         )))
                     }
@@ -87,7 +91,19 @@ impl Map {
             dist: Vec::new(),
         };
         let n = map.cells.len();
-        map.dist = vec![u16::MAX; n * n];
+        // The distance table is n^2 u16s (1.7 GiB at 30,000 cells): checked against the memory
+        // ceiling, and reserved fallibly, so a process with less memory than that (ulimit -v)
+        // gets an error instead of an abort.
+        let table = 2.0 * (n as f64) * (n as f64);
+        crate::limits::Limits::current().memory(
+            &format!("map {name}'s distance table"),
+            "its free cells",
+            table,
+        )?;
+        map.dist
+            .try_reserve_exact(n * n)
+            .map_err(|_| bad(format!("its distance table of {n}^2 entries could not be allocated ({:.1} GiB): the process has less memory than that", table / 1073741824.0)))?;
+        map.dist.resize(n * n, u16::MAX);
         for from in 0..n {
             let mut row = vec![u16::MAX; n];
             let mut queue = std::collections::VecDeque::from([from]);
@@ -108,7 +124,7 @@ impl Map {
             let (x, y) = map.cells[c];
             return Err(bad(format!(
                 "cell at line {} column {} cannot be reached from the first free cell",
-                y + 1,
+                lines[y as usize].0 + 1,
                 x + 1
             )));
         }

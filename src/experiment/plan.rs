@@ -17,10 +17,10 @@ use crate::domains::tiger::Tiger;
 use crate::error::{check_half_open, Error, Result};
 use crate::experiment::runner::{self, check_header, Experiment, Progress, RunOptions, Shard};
 use crate::io::Header;
-use crate::model::ObjectFactored;
+use crate::model::{Generative, ObjectFactored};
 use crate::params::{Checked, ParamGuard};
 use crate::planner::episode::{run_baseline_trial, run_trial, Baseline, TrialResult};
-use crate::planner::{PlannerKind, SearchParams};
+use crate::planner::{Budget, PlannerKind, SearchParams};
 use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
 
@@ -260,12 +260,67 @@ impl PlanRun {
                 Built::RockSample(Box::new(rs.joint_model()))
             }
         };
-        Ok(Self {
+        let run = Self {
             params: params.clone(),
             search,
             seed,
             model,
-        })
+        };
+        match &run.model {
+            Built::Tiger(m) => run.check_cost(m)?,
+            Built::RockSample(m) => run.check_cost(&**m)?,
+            Built::Cdap(m) => run.check_cost(&**m)?,
+            Built::Mos(m) => run.check_cost(&**m)?,
+        }
+        Ok(run)
+    }
+
+    /// Refuse, before any trial, a run whose estimated memory or time is above the
+    /// [`Limits`](crate::limits::Limits) in force (see that module for the models).
+    fn check_cost<M: Generative>(&self, m: &M) -> Result<()> {
+        use crate::limits::{self, Limits};
+        let l = Limits::current();
+        let (p, s) = (&self.params, &*self.search);
+        let threads = rayon::current_num_threads() as f64;
+        let what = "this plan run";
+        let trials = p.trials as f64;
+        l.memory(what, "--trials", trials * limits::BYTES_PER_RECORD_UNIT)?;
+        // The belief: the particles, and the next step's as they are made, per worker.
+        let particle = (std::mem::size_of::<M::State>() + 16) as f64;
+        l.memory(
+            what,
+            "--particles (default: --sims)",
+            2.0 * s.particle_count() as f64 * particle * threads,
+        )?;
+        let tree = limits::tree_bytes_per_sim(m.num_actions());
+        let depth = s.depth_limit(m.discount()) as f64;
+        let per_step = match s.budget {
+            Budget::Sims(n) => {
+                l.memory(what, "--sims", n as f64 * tree * threads)?;
+                n as f64 * depth * limits::SECONDS_PER_SEARCH_STEP
+            }
+            Budget::Time(d) => d.as_secs_f64(),
+        };
+        let transforms = s.transform_count() as f64
+            * s.transform_attempts() as f64
+            * limits::SECONDS_PER_SEARCH_STEP;
+        let seconds = trials * p.steps as f64 * (per_step + transforms) / threads
+            + limits::snapshot_seconds(trials, limits::BYTES_PER_RECORD_UNIT);
+        // Name the factor that puts the run out of reach.
+        let param = if p.steps > 100_000 {
+            "--steps"
+        } else if depth > 100_000.0 {
+            "--max-depth"
+        } else if transforms > per_step {
+            "--transforms"
+        } else if matches!(s.budget, Budget::Time(_)) && per_step > 1e4 {
+            "--time-ms"
+        } else if per_step > 1e4 {
+            "--sims"
+        } else {
+            "--trials"
+        };
+        l.time(what, param, seconds)
     }
 
     /// The run a record was written by.

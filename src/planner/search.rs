@@ -179,11 +179,23 @@ where
         preferred: Vec::new(),
         knowledge: Vec::with_capacity(knowledge.len()),
     };
+    // Under a time budget the tree grows with the clock; it stops at the node ceiling that
+    // keeps every worker's tree within half the memory limit (crate::limits).
+    let ceiling = match params.budget {
+        Budget::Sims(_) => u64::MAX,
+        Budget::Time(_) => {
+            let l = crate::limits::Limits::current();
+            l.max_tree_sims(crate::limits::tree_bytes_per_sim(m.num_actions()))
+                / rayon::current_num_threads().max(1) as u64
+        }
+    };
     loop {
         let done = match params.budget {
             Budget::Sims(n) => sims >= n,
             // Check the clock every 16 simulations; a clock read costs about as much as a step.
-            Budget::Time(d) => sims > 0 && sims % 16 == 0 && started.elapsed() >= d,
+            Budget::Time(d) => {
+                sims >= ceiling || (sims > 0 && sims % 16 == 0 && started.elapsed() >= d)
+            }
         };
         if done {
             break;
