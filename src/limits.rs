@@ -28,11 +28,11 @@ use std::sync::{OnceLock, RwLock};
 pub const DEFAULT_MAX_MEMORY_GIB: f64 = 8.0;
 
 /// The default time ceiling, in hours.
-pub const DEFAULT_MAX_HOURS: f64 = 72.0;
+pub const DEFAULT_MAX_HOURS: f64 = 24.0;
 
 /// How many times faster than the development machine a machine may be before a time
 /// estimate would refuse a run it could finish within the ceiling.
-pub const SPEED_MARGIN: f64 = 4.0;
+pub const SPEED_MARGIN: f64 = 2.0;
 
 /// The ceilings in force.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -207,7 +207,9 @@ fn human_seconds(s: f64) -> String {
     if !s.is_finite() {
         return "an unbounded time".into();
     }
-    if s < 120.0 {
+    if s < 1.0 {
+        format!("{s:.2e} s")
+    } else if s < 120.0 {
         format!("{s:.0} s")
     } else if s < 7200.0 {
         format!("{:.0} min", s / 60.0)

@@ -204,7 +204,7 @@ fn bad_inputs_get_one_line_errors() {
             "--instances",
             "1",
         ],
-        &["more than 100", "sampled supremum"],
+        &["above the cap of 100", "sampled supremum"],
     );
     rejects(&["estimate", "--gamma", "1.5"], &["gamma = 1.5", "[0, 1)"]);
     rejects(&["estimate", "--rho", "2"], &["rho = 2"]);

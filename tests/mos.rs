@@ -56,7 +56,7 @@ fn shipped_maps_have_about_500_free_cells_and_several_rooms() {
 #[test]
 fn bad_maps_and_settings_get_one_line_errors() {
     let cases = [
-        ("#A#\n#AA#\n", "line 2 is 4 wide, not 3"),
+        ("#A#\n#AA#\n", "line 2 is 4 characters wide, not 3"),
         ("#A.#\n", "'.' is neither '#' nor a room letter"),
         ("###\n", "has no free cell"),
         ("#A#B#\n", "cannot be reached"),

@@ -379,6 +379,13 @@ pub fn joint_forms_at<M: Explicit + crate::model::Generative>(
         return Err(Error::range("n", 0, "whole numbers >= 1 (samples)"));
     }
     let actions = m.num_actions();
+    // Checked before any draw: the training sets and sign draws of every action at once.
+    let threads = rayon::current_num_threads().min(actions.max(1)) as f64;
+    crate::limits::Limits::current().memory(
+        "the joint forms",
+        "--n x --sigma-draws",
+        threads * n as f64 * (256.0 + 8.0 * sigma_draws as f64),
+    )?;
     let per_action = (0..actions)
         .into_par_iter()
         .map(|a| {

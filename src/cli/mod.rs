@@ -35,8 +35,8 @@ pub struct Cli {
     /// starts [default: the smaller of the available memory and 8].
     #[arg(long, global = true, value_name = "GIB", value_parser = args::number, allow_negative_numbers = true)]
     pub max_memory: Option<f64>,
-    /// Time ceiling in hours: a run whose estimated time (on a machine 4x this project's
-    /// reference one) is above it is refused before it starts [default: 72].
+    /// Time ceiling in hours: a run whose estimated time (on a machine 2x this project's
+    /// reference one) is above it is refused before it starts [default: 24].
     #[arg(long, global = true, value_name = "H", value_parser = args::number, allow_negative_numbers = true)]
     pub max_hours: Option<f64>,
 }

@@ -307,10 +307,10 @@ impl PlanRun {
         let seconds = trials * p.steps as f64 * (per_step + transforms) / threads
             + limits::snapshot_seconds(trials, limits::BYTES_PER_RECORD_UNIT);
         // Name the factor that puts the run out of reach.
-        let param = if p.steps > 100_000 {
-            "--steps"
-        } else if depth > 100_000.0 {
+        let param = if depth > 100_000.0 {
             "--max-depth"
+        } else if p.steps > 100_000 {
+            "--steps"
         } else if transforms > per_step {
             "--transforms"
         } else if matches!(s.budget, Budget::Time(_)) && per_step > 1e4 {

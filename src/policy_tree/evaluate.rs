@@ -90,3 +90,41 @@ impl<'m, M: Explicit> Evaluator<'m, M> {
         r + self.gamma * acc
     }
 }
+
+/// Nodes an exact evaluation (`V_pi(o_0; s)`) visits below a depth-1 node at `horizon`, from
+/// state `s`, for a tree whose action at each node is uniform (the paper's sampler):
+/// `sum_d N_d` with `N_1 = 1` and `N_{d+1} = 1.18 N_d b_d`, where `b_d` is the mean number of
+/// `(s', o)` children over the actions and over up to 64 states reached at depth `d` (taken
+/// at a fixed stride, so the estimate is deterministic). A cost estimate for the size ceilings
+/// (crate::limits), not a statistic.
+pub fn evaluation_nodes<M: Explicit>(m: &M, s: &M::State, horizon: usize) -> f64 {
+    const FRONTIER: usize = 64;
+    let actions = m.num_actions().max(1);
+    let (mut trans, mut obs) = (Vec::new(), Vec::new());
+    let mut frontier = vec![s.clone()];
+    let (mut level, mut total) = (1.0, if horizon == 0 { 0.0 } else { 1.0 });
+    for _ in 1..horizon {
+        let (mut children, mut sum) = (Vec::new(), 0.0);
+        for st in &frontier {
+            for a in 0..actions {
+                m.transitions(st, a, &mut trans);
+                for (s2, _) in &trans {
+                    m.observations(a, s2, &mut obs);
+                    sum += obs.len() as f64;
+                    children.push(s2.clone());
+                }
+            }
+        }
+        // The mean branching of a sampled frontier underestimates the growth of the full tree
+        // (high-branching states have high-branching children); a factor of 1.18 per level,
+        // fitted to the toy's measured run times at H = 4..16, corrects it.
+        level *= 1.18 * sum / (frontier.len() * actions) as f64;
+        total += level;
+        if children.is_empty() {
+            break;
+        }
+        let stride = children.len().div_ceil(FRONTIER);
+        frontier = children.into_iter().step_by(stride).collect();
+    }
+    total
+}

@@ -3,7 +3,7 @@
 use crate::domains::line_sense::Instance;
 use crate::error::Result;
 use crate::model::partition::Partition;
-use crate::model::{Factored, Pomdp};
+use crate::model::{Explicit, Factored, Pomdp};
 use crate::plot::HeatmapData;
 use crate::policy_tree::{Evaluator, TreeDistribution, TreeSampler};
 use crate::rademacher::draw_training_set;
@@ -29,6 +29,32 @@ pub fn heatmap_data(
             format!("0..={} (a factor of {partition})", partition.len() - 1),
         )
     })?;
+    // Every check before any work (and so before any record or figure is written).
+    if samples == 0 {
+        return Err(crate::Error::range("samples_per_action", 0, "at least 1"));
+    }
+    if trees == 0 {
+        return Err(crate::Error::range("trees", 0, "at least 1"));
+    }
+    if horizon > 32 {
+        return Err(crate::Error::range("horizon", horizon, "0..=32"));
+    }
+    let l = crate::limits::Limits::current();
+    let cells = f.num_actions() as f64 * samples as f64 * trees as f64;
+    l.memory("this heatmap", "samples_per_action x trees", 16.0 * cells)?;
+    let start = {
+        let mut init = Vec::new();
+        f.initial_distribution(&mut init);
+        init.into_iter().next().map(|(s, _)| s)
+    };
+    if let Some(s0) = start {
+        let nodes = crate::policy_tree::evaluate::evaluation_nodes(f, &s0, horizon);
+        l.time(
+            "this heatmap",
+            "horizon, samples_per_action x trees",
+            cells * nodes * 1.0e-7 / crate::limits::SPEED_MARGIN,
+        )?;
+    }
     let sampler = TreeSampler::new(f, horizon, TreeDistribution::NodeUniform);
     let mut ev = Evaluator::new(f, horizon);
     let mut values = Vec::new();

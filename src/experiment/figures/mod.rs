@@ -556,6 +556,26 @@ pub fn draw_heatmap(r: &HeatmapRecord, stem: &Path) -> Result<(PathBuf, PathBuf)
 pub fn bound_record(ctx: &Context) -> Result<BoundRecord> {
     let def: BoundDef = ctx.definition("bound")?;
     check_name("bound", &def.figure)?;
+
+    if def.n_min == 0 || def.n_max <= def.n_min || def.points < 2 {
+        return Err(Error::invalid(
+            "analysis/bound.json",
+            "needs 1 <= n_min < n_max and points >= 2",
+        ));
+    }
+    // n is drawn on a log axis and computed in f64: beyond 2^53 neither is exact.
+    if def.n_max > 9_000_000_000_000_000 {
+        return Err(Error::range(
+            "n_max in analysis/bound.json",
+            def.n_max,
+            "n_min < n_max <= 9e15 (exact integers in f64)",
+        ));
+    }
+    crate::limits::Limits::current().memory(
+        "the bound figure",
+        "points in analysis/bound.json",
+        def.points as f64 * 4096.0,
+    )?;
     let (sampled, exact) = fig2a_records(ctx)?;
     let source = match def.supremum.as_str() {
         "exact" => exact,
@@ -568,12 +588,6 @@ pub fn bound_record(ctx: &Context) -> Result<BoundRecord> {
             ))
         }
     };
-    if def.n_min == 0 || def.n_max <= def.n_min || def.points < 2 {
-        return Err(Error::invalid(
-            "analysis/bound.json",
-            "needs 1 <= n_min < n_max and points >= 2",
-        ));
-    }
     let (a, b) = ((def.n_min as f64).ln(), (def.n_max as f64).ln());
     let mut ns: Vec<u64> = (0..def.points)
         .map(|i| {
