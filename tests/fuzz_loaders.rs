@@ -383,3 +383,47 @@ fn the_seed_corpus_is_valid() {
     cli(&["merge", &a, &b, "--json", out.to_str().unwrap()]).unwrap();
     assert_eq!(read(&out), s.estimate);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    /// A mutated figure definition gets a one-line error or draws; a refusal writes neither a
+    /// record nor a figure (every check comes before any write).
+    #[test]
+    fn figure_definitions(m in mutation(), which in 0usize..2) {
+        let dir = tempfile::tempdir().unwrap();
+        let name = ["fig2b", "fig2c"][which];
+        let root = env!("CARGO_MANIFEST_DIR");
+        let def = read(Path::new(&format!("{root}/analysis/{name}.json")));
+        let analysis = dir.path().join("analysis");
+        std::fs::create_dir(&analysis).unwrap();
+        write(&analysis, &format!("{name}.json"), &apply(&def, &m));
+        let figs = dir.path().join("figs");
+        let args = ["figure", name, "--quick", "--quiet", "--analysis",
+            analysis.to_str().unwrap(), "--figures", figs.to_str().unwrap()];
+        if let Err(e) = cli(&args) {
+            prop_assert_eq!(e.trim().lines().count(), 1, "not one line: {}", e);
+            prop_assert!(!figs.exists() || std::fs::read_dir(&figs).unwrap().count() == 0
+                || !figs.join("quick").exists()
+                || std::fs::read_dir(figs.join("quick")).unwrap().count() == 0,
+                "a refused definition drew a figure: {}", e);
+            let results = analysis.join("results");
+            prop_assert!(!results.join("quick").join(format!("{name}.json")).exists(),
+                "a refused definition left a record: {}", e);
+        }
+    }
+
+    /// A map of any characters, lines and widths: one-line error or a map, never a panic.
+    #[test]
+    fn maps(text in proptest::collection::vec(
+        prop_oneof![Just('#'), Just('A'), Just('B'), Just('Ä'), Just('\n'), Just(' '), Just('.')],
+        0..80,
+    )) {
+        let text: String = text.into_iter().collect();
+        match std::panic::catch_unwind(|| rademacher::domains::indoor_map::Map::parse("m", &text)) {
+            Ok(Ok(_)) => {}
+            Ok(Err(e)) => prop_assert!(!e.to_string().contains('\n'), "{}", e),
+            Err(_) => panic!("Map::parse panicked on {text:?}"),
+        }
+    }
+}

@@ -479,3 +479,220 @@ fn map_errors_count_characters_and_name_the_files_lines() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("line 3 is 5 characters wide, not 4"), "{err}");
 }
+
+#[test]
+fn a_failed_figure_leaves_the_old_png_and_svg_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let figs = dir.path().join("figs");
+    std::fs::create_dir(&figs).unwrap();
+    for ext in ["png", "svg"] {
+        std::fs::copy(
+            format!("{root}/figures/fig2a.{ext}"),
+            figs.join(format!("fig2a.{ext}")),
+        )
+        .unwrap();
+    }
+    let before: Vec<Vec<u8>> = ["png", "svg"]
+        .iter()
+        .map(|e| std::fs::read(figs.join(format!("fig2a.{e}"))).unwrap())
+        .collect();
+    // Every R_hat of the committed record set to 1e308: finite, but not drawable.
+    let text =
+        std::fs::read_to_string(format!("{root}/analysis/results/fig2a-sampled.json")).unwrap();
+    let mut rec: serde_json::Value = serde_json::from_str(&text).unwrap();
+    fn huge(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(o) => {
+                for (k, x) in o.iter_mut() {
+                    if k.starts_with("r_hat") && x.is_number() {
+                        *x = serde_json::json!(1e308);
+                    } else {
+                        huge(x);
+                    }
+                }
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(huge),
+            _ => {}
+        }
+    }
+    huge(&mut rec);
+    let bad = dir.path().join("big.json");
+    std::fs::write(&bad, rec.to_string()).unwrap();
+    let out = bin()
+        .args(["figure", "fig2a", "--from"])
+        .arg(&bad)
+        .arg("--figures")
+        .arg(&figs)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    for (e, b) in ["png", "svg"].iter().zip(&before) {
+        assert_eq!(
+            &std::fs::read(figs.join(format!("fig2a.{e}"))).unwrap(),
+            b,
+            "{e} changed"
+        );
+    }
+    assert_eq!(
+        std::fs::read_dir(&figs).unwrap().count(),
+        2,
+        "a temporary was left"
+    );
+}
+
+#[test]
+fn a_definition_that_cannot_be_drawn_writes_no_record_and_no_figure() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    for (name, field, value) in [
+        ("fig2b", "trees", serde_json::json!(0)),
+        ("fig2b", "samples_per_action", serde_json::json!(0)),
+        ("fig2b", "horizon", serde_json::json!(33)),
+        ("fig2b", "instance", serde_json::json!(1e15 as u64)),
+        ("bound", "n_max", serde_json::json!(u64::MAX)),
+        ("bound", "points", serde_json::json!(1_000_000_000u64)),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let analysis = dir.path().join("analysis");
+        std::fs::create_dir(&analysis).unwrap();
+        let text = std::fs::read_to_string(format!("{root}/analysis/{name}.json")).unwrap();
+        let mut def: serde_json::Value = serde_json::from_str(&text).unwrap();
+        def[field] = value;
+        std::fs::write(analysis.join(format!("{name}.json")), def.to_string()).unwrap();
+        let figs = dir.path().join("figures");
+        let out = bin()
+            .args(["figure", name, "--quiet", "--analysis"])
+            .arg(&analysis)
+            .arg("--figures")
+            .arg(&figs)
+            .timeout(Duration::from_secs(60))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}.{field}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!figs.exists(), "{name}.{field}: drew a figure");
+        assert!(
+            !analysis.join("results").exists(),
+            "{name}.{field}: wrote a record"
+        );
+    }
+}
+
+/// A small estimate shard and its whole run, for the --from checks.
+fn estimate(dir: &Path, extra: &[&str], json: &str) {
+    bin()
+        .current_dir(dir)
+        .args([
+            "estimate",
+            "--instances",
+            "2",
+            "--horizons",
+            "0,1",
+            "--trees",
+            "5",
+            "--sigma-draws",
+            "10",
+            "--quiet",
+            "--json",
+            json,
+        ])
+        .args(extra)
+        .assert()
+        .success();
+}
+
+#[test]
+fn a_shard_is_refused_by_from_unless_allowed_and_then_labelled() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    estimate(d, &["--shard", "0/2"], "s0.json");
+    for args in [
+        vec!["bound", "--from", "s0.json"],
+        vec!["figure", "fig2a", "--from", "s0.json", "--figures", "f"],
+    ] {
+        let out = bin().current_dir(d).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("not a whole finished run") && err.contains("shard 0/2"),
+            "{err}"
+        );
+    }
+    assert!(!d.join("f").exists());
+    let out = bin()
+        .current_dir(d)
+        .args([
+            "bound",
+            "--from",
+            "s0.json",
+            "--allow-partial",
+            "--json",
+            "-",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let rec: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let from = rec["params"]["from"].as_str().unwrap();
+    assert!(from.contains("partial: 8 of 16 units, shard 0/2"), "{from}");
+    bin()
+        .current_dir(d)
+        .args([
+            "figure",
+            "fig2a",
+            "--from",
+            "s0.json",
+            "--allow-partial",
+            "--figures",
+            "f",
+        ])
+        .assert()
+        .success();
+    let svg = std::fs::read_to_string(d.join("f/fig2a.svg")).unwrap();
+    assert!(svg.contains("partial: 8 of 16 units"));
+}
+
+#[test]
+fn a_resume_file_with_a_trial_twice_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let args = [
+        "plan",
+        "--domain",
+        "tiger",
+        "--planner",
+        "pomcp",
+        "--sims",
+        "20",
+        "--trials",
+        "3",
+        "--quiet",
+    ];
+    bin()
+        .current_dir(d)
+        .args(args)
+        .args(["--json", "p.json"])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(d.join("p.json")).unwrap();
+    let mut rec: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // Trial 2's episode, labelled 1: two trials 1, and the record claims 2 of 3 done.
+    let t = rec["trials"].as_array_mut().unwrap();
+    t[2]["trial"] = serde_json::json!(1);
+    t.remove(0);
+    rec["complete"] = serde_json::json!(false);
+    rec["units_done"] = serde_json::json!(2);
+    std::fs::write(d.join("p.json"), rec.to_string()).unwrap();
+    let out = bin()
+        .current_dir(d)
+        .args(args)
+        .args(["--resume", "p.json"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("holds unit 1 twice"), "{err}");
+}
