@@ -91,11 +91,19 @@ fn a_fifo_is_written_in_place() {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
     };
-    bin()
-        .args(["instance", "--out"])
-        .arg(&fifo)
-        .assert()
-        .success();
+    let out = bin().args(["instance", "--out"]).arg(&fifo).output().unwrap();
+    // Checked before joining the reader: had the writer renamed a file over the FIFO, the
+    // reader would wait on the old one for ever.
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    if !out.status.success() {
+        // Unblock the reader (a non-blocking open fails harmlessly if it is gone), then fail.
+        use std::os::unix::fs::OpenOptionsExt;
+        let _ = std::fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(&fifo);
+        panic!("{}", String::from_utf8_lossy(&out.stderr));
+    }
     let text = reader.join().unwrap();
     assert!(text.contains("\"locations\": 10"), "{text}");
     assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
