@@ -91,7 +91,11 @@ fn a_fifo_is_written_in_place() {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
     };
-    let out = bin().args(["instance", "--out"]).arg(&fifo).output().unwrap();
+    let out = bin()
+        .args(["instance", "--out"])
+        .arg(&fifo)
+        .output()
+        .unwrap();
     // Checked before joining the reader: had the writer renamed a file over the FIFO, the
     // reader would wait on the old one for ever.
     assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());

@@ -696,3 +696,48 @@ fn a_resume_file_with_a_trial_twice_is_refused() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("holds unit 1 twice"), "{err}");
 }
+
+fn json_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            json_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "json") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn plan_records_refuse_unknown_fields_and_every_committed_one_loads() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("analysis/results");
+    let mut files = Vec::new();
+    json_files(&root, &mut files);
+    let mut plans = 0;
+    for f in &files {
+        let head = rademacher::io::read_header(f);
+        // Records of older plan schemas are kept for history; this build reads schema 3.
+        if head.is_ok_and(|h| h.kind == "plan" && h.schema_version == 3) {
+            rademacher::experiment::plan::load_record(f)
+                .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            plans += 1;
+        }
+    }
+    assert!(plans > 100, "{plans} committed plan records");
+    let dir = tempfile::tempdir().unwrap();
+    let first = files
+        .iter()
+        .find(|f| {
+            rademacher::io::read_header(f).is_ok_and(|h| h.kind == "plan" && h.schema_version == 3)
+        })
+        .unwrap();
+    let mut rec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(first).unwrap()).unwrap();
+    rec["trials"][0]["surprise"] = serde_json::json!(1);
+    let f = dir.path().join("p.json");
+    std::fs::write(&f, rec.to_string()).unwrap();
+    let e = rademacher::experiment::plan::load_record(&f)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("trials[0].surprise"), "{e}");
+}

@@ -440,5 +440,5 @@ pub fn run(
 pub fn load_record(path: &std::path::Path) -> Result<PlanRecord> {
     let header = crate::io::read_header(path)?;
     header.expect(path, "plan", SCHEMA_VERSION)?;
-    crate::io::read_json(path, "a plan record")
+    crate::io::read_json_strict(path, "a plan record")
 }

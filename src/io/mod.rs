@@ -127,6 +127,51 @@ pub fn read_json<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
     })
 }
 
+/// [`read_json`], refusing a field that `T` does not know (serde's `deny_unknown_fields` does
+/// not combine with the `#[serde(flatten)]` header of the records, so this compares the file
+/// with `T` written back: a key of the file that the written-back value lacks, and whose value
+/// is not `null`, is unknown). Names the first such field by its path.
+pub fn read_json_strict<T: DeserializeOwned + Serialize>(path: &Path, what: &str) -> Result<T> {
+    let raw: serde_json::Value = read_json(path, what)?;
+    let value: T = serde_json::from_value(raw.clone()).map_err(|cause| Error::Json {
+        path: path.display().to_string(),
+        what: what.to_string(),
+        cause,
+    })?;
+    let back = serde_json::to_value(&value).map_err(|e| Error::invalid("JSON", e.to_string()))?;
+    if let Some(field) = unknown_field(&raw, &back, String::new()) {
+        return Err(Error::invalid(
+            format!("file {}", path.display()),
+            format!("has a field '{field}' that {what} does not have"),
+        ));
+    }
+    Ok(value)
+}
+
+fn unknown_field(raw: &serde_json::Value, back: &serde_json::Value, at: String) -> Option<String> {
+    use serde_json::Value;
+    match (raw, back) {
+        (Value::Object(r), Value::Object(b)) => r.iter().find_map(|(k, v)| {
+            let here = if at.is_empty() {
+                k.clone()
+            } else {
+                format!("{at}.{k}")
+            };
+            match b.get(k) {
+                None if !v.is_null() => Some(here),
+                None => None,
+                Some(bv) => unknown_field(v, bv, here),
+            }
+        }),
+        (Value::Array(r), Value::Array(b)) => r
+            .iter()
+            .zip(b)
+            .enumerate()
+            .find_map(|(i, (x, y))| unknown_field(x, y, format!("{at}[{i}]"))),
+        _ => None,
+    }
+}
+
 /// Read only the [`Header`] of a JSON output.
 pub fn read_header(path: &Path) -> Result<Header> {
     read_json(path, "a rademacher JSON record (schema_version, kind, ...)")
