@@ -50,258 +50,37 @@ fn refused(dir: &Path, args: &[&str], needle: &str) {
 fn size_parameters_beyond_the_ceilings_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let cases: &[(&[&str], &str)] = &[
+    let cases: &[(&str, &str)] = &[
         // Panics today (capacity overflow).
-        (
-            &[
-                "plan",
-                "--domain",
-                "tiger",
-                "--planner",
-                "pomcp",
-                "--sims",
-                MAX,
-                "--trials",
-                "2",
-                "--steps",
-                "5",
-                "--json",
-                "p.json",
-            ],
-            "memory",
-        ),
-        (
-            &[
-                "validate",
-                "--n",
-                MAX,
-                "--trials",
-                "2",
-                "--factors",
-                "1",
-                "--horizon",
-                "1",
-                "--json",
-                "v.json",
-            ],
-            "memory",
-        ),
+        ("plan --domain tiger --planner pomcp --sims 18446744073709551615 --trials 2 --steps 5 --json p.json", "memory"),
+        ("validate --n 18446744073709551615 --trials 2 --factors 1 --horizon 1 --json v.json", "memory"),
         // Memory exhausted today.
-        (
-            &["estimate", "--samples", "1000000000", "--json", "e.json"],
-            "--samples",
-        ),
-        (
-            &[
-                "estimate",
-                "--sigma-draws",
-                "4000000000",
-                "--json",
-                "e.json",
-            ],
-            "--sigma-draws",
-        ),
-        (
-            &["estimate", "--instances", "4000000000", "--json", "e.json"],
-            "--instances",
-        ),
-        (
-            &[
-                "plan",
-                "--domain",
-                "tiger",
-                "--planner",
-                "pomcp",
-                "--trials",
-                "1000000000",
-                "--json",
-                "p.json",
-            ],
-            "--trials",
-        ),
-        (
-            &[
-                "plan",
-                "--domain",
-                "tiger",
-                "--planner",
-                "pomcp",
-                "--particles",
-                "4000000000",
-                "--json",
-                "p.json",
-            ],
-            "--particles",
-        ),
-        (
-            &[
-                "plan",
-                "--domain",
-                "rocksample",
-                "--planner",
-                "pomcp",
-                "--particles",
-                "200000000",
-                "--sims",
-                "20",
-                "--json",
-                "p.json",
-            ],
-            "--particles",
-        ),
-        (
-            &[
-                "plan",
-                "--domain",
-                "tiger",
-                "--planner",
-                "pomcp",
-                "--transforms",
-                "4000000000",
-                "--json",
-                "p.json",
-            ],
-            "--transforms",
-        ),
-        (
-            &[
-                "plan",
-                "--domain",
-                "tiger",
-                "--planner",
-                "pomcp",
-                "--time-ms",
-                MAX,
-                "--steps",
-                "5",
-                "--json",
-                "p.json",
-            ],
-            "--time-ms",
-        ),
-        (
-            &["validate", "--n", "1000000000", "--json", "v.json"],
-            "memory",
-        ),
-        (
-            &[
-                "bound",
-                "--joint",
-                "--factors",
-                "1",
-                "--n",
-                "1000000000",
-                "--horizon",
-                "1",
-                "--json",
-                "b.json",
-            ],
-            "memory",
-        ),
+        ("estimate --samples 1000000000 --json e.json", "--samples"),
+        ("estimate --sigma-draws 4000000000 --json e.json", "--sigma-draws"),
+        ("estimate --instances 4000000000 --json e.json", "--instances"),
+        ("plan --domain tiger --planner pomcp --trials 1000000000 --json p.json", "--trials"),
+        ("plan --domain tiger --planner pomcp --particles 4000000000 --json p.json", "--particles"),
+        ("plan --domain rocksample --planner pomcp --particles 200000000 --sims 20 --json p.json", "--particles"),
+        ("plan --domain tiger --planner pomcp --transforms 4000000000 --json p.json", "--transforms"),
+        ("plan --domain tiger --planner pomcp --time-ms 18446744073709551615 --steps 5 --json p.json", "--time-ms"),
+        ("validate --n 1000000000 --json v.json", "memory"),
+        ("bound --joint --factors 1 --n 1000000000 --horizon 1 --json b.json", "memory"),
         // Runs that never finished.
-        (
-            &[
-                "estimate",
-                "--instances",
-                "1",
-                "--samples",
-                "5",
-                "--sigma-draws",
-                "20",
-                "--trees",
-                "20",
-                "--horizon",
-                "32",
-                "--json",
-                "e.json",
-            ],
-            "days",
-        ),
-        (
-            &["estimate", "--trees", "4000000000", "--json", "e.json"],
-            "--trees",
-        ),
-        (
-            &[
-                "estimate",
-                "--sup",
-                "exact",
-                "--horizon",
-                "8",
-                "--max-nodes",
-                MAX,
-                "--json",
-                "e.json",
-            ],
-            "--max-hours",
-        ),
-        (
-            &[
-                "estimate",
-                "--sup",
-                "exact",
-                "--horizon",
-                "12",
-                "--json",
-                "e.json",
-            ],
-            "extrapolated",
-        ),
-        (
-            &[
-                "plan",
-                "--domain",
-                "tiger",
-                "--planner",
-                "pomcp",
-                "--steps",
-                MAX,
-                "--json",
-                "p.json",
-            ],
-            "--steps",
-        ),
-        (
-            &[
-                "plan",
-                "--domain",
-                "tiger",
-                "--planner",
-                "pomcp",
-                "--max-depth",
-                MAX,
-                "--json",
-                "p.json",
-            ],
-            "--max-depth",
-        ),
+        ("estimate --instances 1 --samples 5 --sigma-draws 20 --trees 20 --horizon 32 --json e.json", "days"),
+        ("estimate --trees 4000000000 --json e.json", "--trees"),
+        ("estimate --sup exact --horizon 8 --max-nodes 18446744073709551615 --json e.json", "--max-hours"),
+        ("estimate --sup exact --horizon 12 --json e.json", "extrapolated"),
+        ("plan --domain tiger --planner pomcp --steps 18446744073709551615 --json p.json", "--steps"),
+        ("plan --domain tiger --planner pomcp --max-depth 18446744073709551615 --json p.json", "--max-depth"),
         // A feasible run (46 s here) refused under a ceiling the user set.
-        (
-            &[
-                "--max-hours",
-                "0.0001",
-                "estimate",
-                "--instances",
-                "1",
-                "--samples",
-                "5",
-                "--sigma-draws",
-                "20",
-                "--trees",
-                "20",
-                "--horizon",
-                "16",
-                "--json",
-                "e.json",
-            ],
-            "--max-hours",
-        ),
+        ("--max-hours 0.0001 estimate --instances 1 --samples 5 --sigma-draws 20 --trees 20 --horizon 16 --json e.json", "--max-hours"),
         // The ceiling flags themselves.
-        (&["--max-memory", "0", "instance"], "--max-memory"),
-        (&["--max-hours", "-1", "instance"], "--max-hours"),
+        ("--max-memory 0 instance", "--max-memory"),
+        ("--max-hours -1 instance", "--max-hours"),
     ];
     for (args, needle) in cases {
-        refused(d, args, needle);
+        let args: Vec<&str> = args.split_whitespace().collect();
+        refused(d, &args, needle);
     }
     eprintln!("{} size cases", cases.len());
 }
@@ -311,64 +90,18 @@ fn files_are_checked_before_anything_is_written() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::create_dir(d.join("keep")).unwrap();
-    let cases: &[(&[&str], &str)] = &[
-        (
-            &[
-                "plan",
-                "--domain",
-                "tiger",
-                "--planner",
-                "pomcp",
-                "--trials",
-                "2",
-                "--shard",
-                "5/7",
-                "--json",
-                "out.json",
-            ],
-            "--shard",
-        ),
-        (
-            &[
-                "estimate",
-                "--instances",
-                "1",
-                "--horizons",
-                "1",
-                "--trees",
-                "5",
-                "--sigma-draws",
-                "10",
-                "--json",
-                "e.json",
-                "--export-samples",
-                "keep",
-            ],
-            "directory",
-        ),
-        (&["estimate", "--json", "keep"], "directory"),
-        (&["estimate", "--json", "keep/sub/"], "directory"),
-        (
-            &[
-                "validate",
-                "--factors",
-                "1,1",
-                "--n",
-                "10",
-                "--trials",
-                "2",
-                "--horizon",
-                "1",
-                "--json",
-                "v.json",
-            ],
-            "twice",
-        ),
-        (&["estimate", "--resume", "missing.json"], "os error 2"),
-        (&["plan", "--domain", "tiger"], "--planner"),
+    let cases: &[(&str, &str)] = &[
+        ("plan --domain tiger --planner pomcp --trials 2 --shard 5/7 --json out.json", "--shard"),
+        ("estimate --instances 1 --horizons 1 --trees 5 --sigma-draws 10 --json e.json --export-samples keep", "directory"),
+        ("estimate --json keep", "directory"),
+        ("estimate --json keep/sub/", "directory"),
+        ("validate --factors 1,1 --n 10 --trials 2 --horizon 1 --json v.json", "twice"),
+        ("estimate --resume missing.json", "os error 2"),
+        ("plan --domain tiger", "--planner"),
     ];
     for (args, needle) in cases {
-        refused(d, args, needle);
+        let args: Vec<&str> = args.split_whitespace().collect();
+        refused(d, &args, needle);
     }
     // The missing file's error names its cause once.
     let out = bin()
