@@ -41,20 +41,32 @@ pub struct Cli {
     pub max_hours: Option<f64>,
 }
 
+/// Shown under every long-running subcommand's `--help`.
+const LIMITS_HELP: &str = "Size ceilings: every size flag (samples, sign draws, trees, instances, horizons, trials, \
+particles, transforms, simulations, steps, depth, time, n, map cells, and the same fields of a figure \
+definition) is bounded by --max-memory (default: the smaller of the available memory and 8 GiB) and \
+--max-hours (default 24): a run whose estimated memory or time is above either is refused before it \
+starts, in one line naming the flag, the estimate and the ceiling. See the README section \"Outputs, records read back, and size ceilings\".";
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Estimate the empirical Rademacher complexity of the toy model's policy-tree classes.
+    #[command(after_help = LIMITS_HELP)]
     Estimate(estimate::EstimateArgs),
     /// Run a figure's experiment (analysis/NAME.json) and draw figures/NAME.png and .svg.
+    #[command(after_help = LIMITS_HELP)]
     Figure(figure::FigureArgs),
     /// Plan with POMCP or OO-POMCP on Tiger, Rock Sample or Joint Rock Sample.
+    #[command(after_help = LIMITS_HELP)]
     Plan(plan::PlanArgs),
     /// Generate a toy instance from a seed and write it as JSON.
     Instance(instance::InstanceArgs),
     /// Theorem 1's bound: Eq. 7, the per-factor form (neither valid for M_C's class), the valid joint-class forms (--joint), and the inversion for n.
+    #[command(after_help = LIMITS_HELP)]
     Bound(bound::BoundArgs),
     /// Check Theorem 1's bounds against the exact uniform deviation over many trials.
+    #[command(after_help = LIMITS_HELP)]
     Validate(validate::ValidateArgs),
     /// Join the shard records (--shard I/N) of one run into the record the unsharded run writes.
     Merge(merge::MergeArgs),
