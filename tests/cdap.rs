@@ -235,3 +235,44 @@ fn model_checker_catches_a_noisier_sensor() {
     let r = check_model(&right, &cfg(), &mut stream(5, Purpose::Validation, &[])).unwrap();
     assert!(r.passed(), "{:?}", &r.failures[..r.failures.len().min(3)]);
 }
+
+/// Silver's rule (the default): on CDAP with 8 pedestrians POMCP's belief runs out of
+/// particles; the agent then stops searching and plays its rollout policy to the end, and the
+/// record counts those steps. Our rescue never strands it.
+#[test]
+fn the_reference_deprivation_rule_stops_the_search_and_the_rescue_does_not() {
+    use rademacher::planner::Deprivation;
+    let m = Cdap::new(8, 0.5, 0.1).unwrap().joint_model();
+    let sims = 300;
+    let mut p = SearchParams::new(Budget::Sims(sims));
+    p.ucb = 100.0;
+    assert_eq!(
+        p.on_deprivation,
+        Deprivation::Reference,
+        "the default is Silver's"
+    );
+    let reference = run_trials(&m, PlannerKind::Pomcp, &p.check().unwrap(), 90, 6, 1).unwrap();
+    let stranded: Vec<_> = reference.iter().filter(|t| t.rollout_steps > 0).collect();
+    assert!(stranded.len() >= 4, "{reference:?}");
+    for t in &reference {
+        // A search step spends exactly `sims` simulations; a rollout step none.
+        assert_eq!(t.sims, (t.steps - t.rollout_steps) as u64 * sims, "{t:?}");
+        assert_eq!(t.fallbacks, 0, "the reference's rule has no fallback");
+        if t.rollout_steps > 0 {
+            assert!(t.deprivations >= 1, "{t:?}");
+        }
+    }
+    p.on_deprivation = Deprivation::Rescue;
+    let rescue = run_trials(&m, PlannerKind::Pomcp, &p.check().unwrap(), 90, 6, 1).unwrap();
+    assert!(rescue.iter().all(|t| t.rollout_steps == 0));
+    assert!(rescue.iter().any(|t| t.fallbacks > 0), "{rescue:?}");
+    for t in &rescue {
+        assert_eq!(t.sims, t.steps as u64 * sims);
+    }
+    // OO-POMCP's exact belief is never deprived, whatever the rule.
+    p.on_deprivation = Deprivation::Reference;
+    let oo = run_trials(&m, PlannerKind::OoPomcp, &p.check().unwrap(), 90, 3, 1).unwrap();
+    assert!(oo
+        .iter()
+        .all(|t| t.rollout_steps == 0 && t.deprivations == 0));
+}

@@ -331,6 +331,7 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize, ucb: Option<f64>) {
             rollout: Rollout::Legal,
             reuse: false,
             ucb,
+            on_deprivation: None,
         }],
         reference: vec![Reference {
             domain: PlanDomain::Rocksample,

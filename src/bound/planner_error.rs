@@ -470,6 +470,8 @@ pub fn run_on<D: ObjectDomain>(
         for (ni, &n) in params.ns.iter().enumerate() {
             for &kind in &params.planners {
                 let mut sp = SearchParams::new(Budget::Sims(n as u64));
+                // The committed record ran under our rescue from deprivation.
+                sp.on_deprivation = crate::planner::Deprivation::Rescue;
                 sp.max_depth = Some(h + 1);
                 sp.ucb = params.ucb;
                 // A belief of its own size at every n, refilled after each real step, so that

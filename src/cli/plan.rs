@@ -13,7 +13,7 @@ use crate::experiment::plan::{
 use crate::experiment::runner::RunOptions;
 use crate::model::Explicit;
 use crate::planner::episode::Baseline;
-use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
+use crate::planner::{Budget, Deprivation, Knowledge, PlannerKind, Rollout, SearchParams};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -122,6 +122,15 @@ pub struct PlanArgs {
     /// POMCP's tries per wanted transform before giving up [default: 1000, the reference's].
     #[arg(long, value_parser = count, allow_negative_numbers = true, conflicts_with = "fill_to")]
     pub transform_attempts: Option<usize>,
+    /// POMCP's rule when no particle matches the real reading: `reference` (Silver's: the
+    /// tree child's particles and the transforms only; when none are left the agent stops
+    /// searching and plays its rollout policy to the end, counted as `rollout_steps`) or
+    /// `rescue` (ours: rejection sampling, then the prediction that ignores the reading).
+    #[arg(long, value_enum, default_value = "reference")]
+    pub on_deprivation: DeprivationArg,
+    /// With --on-deprivation rescue: rejection-sampling tries after a deprivation.
+    #[arg(long, value_name = "N", value_parser = count, allow_negative_numbers = true)]
+    pub rejection_tries: Option<usize>,
     /// POMCP, ours: refill the belief to N particles after each real step by rejection
     /// sampling, then perturbations, in place of the reference's fixed transforms.
     #[arg(long, value_name = "N", value_parser = count, allow_negative_numbers = true, conflicts_with = "transforms")]
@@ -158,6 +167,15 @@ fn parse_size(text: &str) -> Result<(usize, usize)> {
         },
         _ => bail!("--size '{text}' is not M,N: allowed two whole numbers, grid side and rocks, like 11,11"),
     }
+}
+
+/// POMCP's deprivation rule, as the flag spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DeprivationArg {
+    /// Silver's: stop searching and play the rollout policy when the belief is empty.
+    Reference,
+    /// Ours: rejection sampling, then the prediction that ignores the reading.
+    Rescue,
 }
 
 /// Run `rademacher plan`.
@@ -212,6 +230,16 @@ pub fn run(a: PlanArgs) -> Result<()> {
     search.particles = a.particles;
     search.transforms = a.transforms;
     search.fill_to = a.fill_to;
+    search.on_deprivation = match a.on_deprivation {
+        DeprivationArg::Reference => Deprivation::Reference,
+        DeprivationArg::Rescue => Deprivation::Rescue,
+    };
+    if let Some(n) = a.rejection_tries {
+        if search.on_deprivation != Deprivation::Rescue {
+            bail!("--rejection-tries applies to --on-deprivation rescue (the reference's rule samples nothing)");
+        }
+        search.rejection_tries = n;
+    }
     search.transform_attempts = a.transform_attempts;
     search.reuse = !a.no_reuse;
     let steps = a.steps.unwrap_or_else(|| search.depth_limit(a.gamma));
@@ -284,6 +312,12 @@ pub fn run(a: PlanArgs) -> Result<()> {
         s.deprivations_total,
         s.fallbacks_total
     );
+    if s.rollout_steps_total > 0 {
+        out!(
+            "out of particles (the reference's rule): {} steps played by the rollout policy",
+            s.rollout_steps_total
+        );
+    }
     if let Some(p) = path {
         eprintln!("wrote {}", p.display());
     }

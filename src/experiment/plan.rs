@@ -136,6 +136,10 @@ pub struct PlanSummary {
     pub deprivations_total: usize,
     /// POMCP's fallbacks over all trials.
     pub fallbacks_total: usize,
+    /// Steps played by the rollout policy after the belief ran out of particles (the
+    /// reference's rule), over all trials; written only when not 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rollout_steps_total: usize,
     /// Mean belief-update time per real step (a measurement).
     #[serde(default)]
     pub update_seconds_per_step_mean: f64,
@@ -167,6 +171,10 @@ pub struct PlanRecord {
     pub trials: Vec<TrialResult>,
 }
 
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
 /// The summary of `trials` (`None` for none).
 pub fn summarize(trials: &[TrialResult]) -> Option<PlanSummary> {
     if trials.is_empty() {
@@ -184,6 +192,7 @@ pub fn summarize(trials: &[TrialResult]) -> Option<PlanSummary> {
         sims_per_second_mean: mean(&|t| t.sims_per_second),
         deprivations_total: trials.iter().map(|t| t.deprivations).sum(),
         fallbacks_total: trials.iter().map(|t| t.fallbacks).sum(),
+        rollout_steps_total: trials.iter().map(|t| t.rollout_steps).sum(),
         update_seconds_per_step_mean: mean(&|t| t.update_seconds / t.steps.max(1) as f64),
         belief_bytes_mean: mean(&|t| t.belief_bytes as f64),
     })

@@ -17,6 +17,9 @@ pub struct TrackInfo {
     pub deprived: bool,
     /// The fallback (prediction without the observation) had to be used.
     pub fallback: bool,
+    /// Under [`Deprivation::Reference`](super::Deprivation::Reference): the belief is empty
+    /// (no matching particle and no transform), so the agent stops searching.
+    pub exhausted: bool,
 }
 
 /// What a planner carries between real steps, as the search and the episode loop see it.
@@ -165,12 +168,16 @@ impl<S: Clone> Particles<S> {
         self.states[rng.random_range(0..self.states.len())].clone()
     }
 
-    /// After the real `(a, o)`, by the reference's rule (`fill_to` unset):
-    /// 1. take the tree child's particles (POMCP's filtering);
+    /// After the real `(a, o)`, under [`Deprivation::Reference`](super::Deprivation) (the
+    /// default, Silver's): the tree child's particles (POMCP's filtering) plus the transforms
+    /// of step 3 below, and nothing else; an empty result is reported as `exhausted`.
+    ///
+    /// Under [`Deprivation::Rescue`](super::Deprivation) (ours; `fill_to` unset):
+    /// 1. take the tree child's particles;
     /// 2. if there are none (particle deprivation), draw up to
     ///    [`SearchParams::particle_count`] posterior samples by bounded rejection: propagate
     ///    previous particles through `a` and keep those that reproduce `o`; if still none, fall
-    ///    back to the prediction that ignores `o` (the reference stops planning here instead);
+    ///    back to the prediction that ignores `o` (the reference stops planning instead);
     /// 3. add [`SearchParams::transform_count`] transforms: a previous particle propagated
     ///    through `a`, then changed by the domain's perturbation, which keeps a change only as
     ///    often as it reproduces `o` ([`Generative::perturb`]); at most
@@ -196,6 +203,13 @@ impl<S: Clone> Particles<S> {
         let previous = std::mem::take(&mut self.states);
         let mut next: Vec<S> = child.map(|c| c.to_vec()).unwrap_or_default();
         info.deprived = next.is_empty();
+        if p.on_deprivation == super::Deprivation::Reference && p.fill_to.is_none() {
+            // Silver's rule: the child's particles and the transforms, nothing else.
+            add_transforms(m, &mut next, &previous, (a, o), p, rng);
+            info.exhausted = next.is_empty();
+            self.states = next;
+            return info;
+        }
         let want = match p.fill_to {
             Some(n) => n,
             None if info.deprived => p.particle_count(),
@@ -223,23 +237,37 @@ impl<S: Clone> Particles<S> {
         }
         match p.fill_to {
             Some(want) => fill_by_perturbation(m, &mut next, want, (a, o), rng),
-            None if m.can_perturb() && !previous.is_empty() => {
-                let want = p.transform_count();
-                let (mut added, mut attempts) = (0, 0);
-                while added < want && attempts < p.transform_attempts() * want {
-                    attempts += 1;
-                    let s = &previous[rng.random_range(0..previous.len())];
-                    let moved = m.step(s, a, rng).next;
-                    if let Some(t) = m.perturb(&moved, (a, o), rng) {
-                        next.push(t);
-                        added += 1;
-                    }
-                }
-            }
-            None => {}
+            None => add_transforms(m, &mut next, &previous, (a, o), p, rng),
         }
         self.states = next;
         info
+    }
+}
+
+/// Silver's transforms: [`SearchParams::transform_count`] previous particles propagated through
+/// `a` and perturbed, each kept only as often as it reproduces `o`, with at most
+/// [`SearchParams::transform_attempts`] tries per transform.
+fn add_transforms<M: Generative, R: Rng + ?Sized>(
+    m: &M,
+    next: &mut Vec<M::State>,
+    previous: &[M::State],
+    (a, o): (ActionId, &M::Obs),
+    p: &Checked<SearchParams>,
+    rng: &mut R,
+) {
+    if !m.can_perturb() || previous.is_empty() {
+        return;
+    }
+    let want = p.transform_count();
+    let (mut added, mut attempts) = (0, 0);
+    while added < want && attempts < p.transform_attempts() * want {
+        attempts += 1;
+        let s = &previous[rng.random_range(0..previous.len())];
+        let moved = m.step(s, a, rng).next;
+        if let Some(t) = m.perturb(&moved, (a, o), rng) {
+            next.push(t);
+            added += 1;
+        }
     }
 }
 

@@ -6,7 +6,8 @@
 
 use super::agent::Agent;
 use super::belief::{Belief, Particles};
-use super::{PlannerKind, SearchParams, WithBelief};
+use super::search::rollout_action;
+use super::{PlannerKind, Rollout, SearchParams, WithBelief};
 use crate::error::Result;
 use crate::model::{Generative, ObjectFactored};
 use crate::params::Checked;
@@ -46,6 +47,14 @@ pub struct TrialResult {
     /// The largest memory the belief held over the episode, in bytes ([`Belief::memory_bytes`]).
     #[serde(default)]
     pub belief_bytes: usize,
+    /// Steps played by the rollout policy after the belief ran out of particles, under
+    /// [`Deprivation::Reference`](super::Deprivation::Reference) (written only when not 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rollout_steps: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Play one episode of at most `max_steps` steps with the planner `kind`.
@@ -169,10 +178,31 @@ impl<'a, M: Generative> Episode<'a, M> {
         let mut bytes = agent.belief.memory_bytes();
         let gamma = m.discount();
         let mut s = self.s.clone();
+        // Out of particles under the reference's rule: no more search.
+        let (mut stranded, mut rollout_steps, mut preferred) = (false, 0, Vec::new());
         while steps < self.max_steps && !m.is_terminal(&s) {
             let action = if random {
                 m.legal_actions(&s, &mut legal);
                 legal[self.rng.random_range(0..legal.len())]
+            } else if stranded {
+                // Silver's SelectRandom reads only the fully observable part of the state; our
+                // hidden-state rollout would read the rest, so it plays legal actions here.
+                let level = match params.rollout {
+                    Rollout::HiddenState => Rollout::Legal,
+                    r => r,
+                };
+                let Some(a) = rollout_action(
+                    m,
+                    level,
+                    &agent.knowledge,
+                    &s,
+                    (&mut legal, &mut preferred),
+                    &mut self.rng,
+                ) else {
+                    break;
+                };
+                rollout_steps += 1;
+                a
             } else {
                 let t0 = Instant::now();
                 let res = agent.plan(m, params, &mut self.rng);
@@ -187,11 +217,23 @@ impl<'a, M: Generative> Episode<'a, M> {
             // No tracking after a terminal step: there is nothing left to plan for, and the
             // search stores no particle in a terminal state, so tracking would count a
             // deprivation that is not one.
-            if !m.is_terminal(&step.next) && !random {
+            if stranded {
+                if params.uses_knowledge() {
+                    m.update_knowledge(&mut agent.knowledge, action, &step.obs, &step.next);
+                }
+            } else if !m.is_terminal(&step.next) && !random {
                 let info = agent.observe(m, action, &step.obs, params, &mut self.rng);
                 bytes = bytes.max(agent.belief.memory_bytes());
                 deprivations += usize::from(info.deprived);
                 fallbacks += usize::from(info.fallback);
+                if info.exhausted {
+                    stranded = true;
+                    // The exhausted belief knew nothing of this step: take its known part
+                    // from the real state, which is what the rollout policy may read.
+                    if params.uses_knowledge() {
+                        m.update_knowledge(&mut agent.knowledge, action, &step.obs, &step.next);
+                    }
+                }
             }
             s = step.next;
             steps += 1;
@@ -213,6 +255,7 @@ impl<'a, M: Generative> Episode<'a, M> {
             fallbacks,
             update_seconds: agent.update_seconds,
             belief_bytes: bytes,
+            rollout_steps,
         }
     }
 }

@@ -119,6 +119,35 @@ fn reuse_default() -> bool {
     true
 }
 
+/// POMCP's rule when the belief runs out of particles (particle deprivation: no particle of
+/// the tree child reproduced the real observation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Deprivation {
+    /// Silver's (the default): the belief is the tree child's particles plus the transforms,
+    /// nothing else. When that leaves it empty, the agent stops searching and plays its
+    /// rollout policy, at the run's rollout knowledge level, on the fully observable part of
+    /// the state, to the end of the episode (`MCTS::Update` returning false, and
+    /// `EXPERIMENT::Run`'s `SelectRandom` loop). The record counts those steps.
+    #[default]
+    Reference,
+    /// Ours: rejection-sample up to the particle count (at most `rejection_tries` tries),
+    /// and if that finds none, keep the prediction that ignores the observation and plan on.
+    Rescue,
+}
+
+impl Deprivation {
+    /// The rule of every record written before the choice existed.
+    pub fn rescue() -> Self {
+        Deprivation::Rescue
+    }
+
+    /// Whether this is [`Deprivation::Rescue`] (then the field is not written).
+    pub fn is_rescue(&self) -> bool {
+        *self == Deprivation::Rescue
+    }
+}
+
 /// Search parameters, validated once and shared by both planners.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SearchParams {
@@ -158,7 +187,17 @@ pub struct SearchParams {
     /// transforms. `None`: the reference's rule.
     #[serde(default)]
     pub fill_to: Option<usize>,
-    /// POMCP: tries of rejection sampling when no particle matches the observation.
+    /// POMCP: what happens when no particle of the tree child matches the observation
+    /// ([`Deprivation`]). A record without the field ran under [`Deprivation::Rescue`] (every
+    /// record written before the choice existed), so the field is written only for the
+    /// reference's rule.
+    #[serde(
+        default = "Deprivation::rescue",
+        skip_serializing_if = "Deprivation::is_rescue"
+    )]
+    pub on_deprivation: Deprivation,
+    /// POMCP with [`Deprivation::Rescue`]: tries of rejection sampling when no particle
+    /// matches the observation.
     pub rejection_tries: usize,
     /// POMCP: tries per wanted transform before giving up; `None`: the reference's
     /// [`TRANSFORM_ATTEMPTS`] ([`Self::transform_attempts`]).
@@ -174,8 +213,9 @@ pub const TIMED_PARTICLES: usize = 1000;
 
 impl SearchParams {
     /// Defaults around a budget: `c` = 1, depth by accuracy 0.01, legal tree and rollout
-    /// knowledge, a smart prior of 10 visits at value 1 (Silver's), and the reference's particle
-    /// budget (as many particles as simulations, a sixteenth of that in transforms). The
+    /// knowledge, a smart prior of 10 visits at value 1 (Silver's), the reference's particle
+    /// budget (as many particles as simulations, a sixteenth of that in transforms) and its
+    /// deprivation rule ([`Deprivation::Reference`]). The
     /// discount is the model's ([`crate::model::Pomdp::discount`]).
     pub fn new(budget: Budget) -> Self {
         Self {
@@ -191,6 +231,7 @@ impl SearchParams {
             particles: None,
             transforms: None,
             fill_to: None,
+            on_deprivation: Deprivation::Reference,
             rejection_tries: 20_000,
             transform_attempts: None,
         }

@@ -328,20 +328,16 @@ impl<M: Generative> Sim<'_, M> {
             if m.is_terminal(&s) {
                 break;
             }
-            self.offered(&s, params.rollout == Rollout::Pure);
-            if self.legal.is_empty() {
+            let Some(a) = rollout_action(
+                m,
+                params.rollout,
+                &self.knowledge,
+                &s,
+                (&mut self.legal, &mut self.preferred),
+                rng,
+            ) else {
                 break;
-            }
-            let chosen = match params.rollout {
-                Rollout::HiddenState => m.hidden_state_action(&s, &self.legal, rng),
-                Rollout::Smart => {
-                    m.preferred_actions(&self.knowledge, &s, &self.legal, &mut self.preferred);
-                    (!self.preferred.is_empty())
-                        .then(|| self.preferred[rng.random_range(0..self.preferred.len())])
-                }
-                Rollout::Pure | Rollout::Legal => None,
             };
-            let a = chosen.unwrap_or_else(|| self.legal[rng.random_range(0..self.legal.len())]);
             let step = m.step(&s, a, rng);
             self.learn(a, &step.obs, &step.next);
             total += disc * step.reward;
@@ -350,6 +346,38 @@ impl<M: Generative> Sim<'_, M> {
         }
         total
     }
+}
+
+/// The rollout policy's action in `s` at knowledge level `rollout`, given the history summary
+/// `knowledge`: a preferred action at random (smart), the hidden-state policy's, or a legal
+/// (pure: any) action at random; `None` when no action is offered. `buffers` are scratch
+/// space for the legal and preferred actions.
+pub fn rollout_action<M: Generative, R: Rng + ?Sized>(
+    m: &M,
+    rollout: Rollout,
+    knowledge: &[i32],
+    s: &M::State,
+    (legal, preferred): (&mut Vec<ActionId>, &mut Vec<ActionId>),
+    rng: &mut R,
+) -> Option<ActionId> {
+    if rollout == Rollout::Pure {
+        legal.clear();
+        legal.extend(0..m.num_actions());
+    } else {
+        m.legal_actions(s, legal);
+    }
+    if legal.is_empty() {
+        return None;
+    }
+    let chosen = match rollout {
+        Rollout::HiddenState => m.hidden_state_action(s, legal, rng),
+        Rollout::Smart => {
+            m.preferred_actions(knowledge, s, legal, preferred);
+            (!preferred.is_empty()).then(|| preferred[rng.random_range(0..preferred.len())])
+        }
+        Rollout::Pure | Rollout::Legal => None,
+    };
+    Some(chosen.unwrap_or_else(|| legal[rng.random_range(0..legal.len())]))
 }
 
 /// UCB1: an untried action first (chosen at random), else the largest

@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 use crate::experiment::plan::{self, CdapSpec, PlanDomain, PlanParams, PlanRecord};
 use crate::experiment::runner::RunOptions;
 use crate::io::{read_json, write_json_atomic, Header};
-use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
+use crate::planner::{Budget, Deprivation, Knowledge, PlannerKind, Rollout, SearchParams};
 use crate::plot::{render, Fig4Figure, ScalingFigure, ScalingPoint};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -65,6 +65,10 @@ pub struct Series {
     /// the label when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ucb: Option<f64>,
+    /// POMCP's deprivation rule for this line (default: our rescue, which every committed
+    /// point ran under); `reference` adds `-ref` to the stem.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_deprivation: Option<Deprivation>,
 }
 
 impl Series {
@@ -81,8 +85,12 @@ impl Series {
             Knowledge::Smart => k("-tree-smart"),
         };
         let ucb = self.ucb.map_or(String::new(), |c| format!("-c{c}"));
+        let rule = match self.on_deprivation {
+            Some(Deprivation::Reference) => "-ref",
+            _ => "",
+        };
         format!(
-            "{}-{planner}-{}{tree}-{}{ucb}",
+            "{}-{planner}-{}{tree}-{}{ucb}{rule}",
             self.domain_stem(),
             rollout_name(self.rollout),
             if self.reuse { "reuse" } else { "noreuse" }
@@ -442,6 +450,9 @@ pub fn point_params(
     search.tree = s.tree;
     search.rollout = s.rollout;
     search.reuse = s.reuse;
+    // Every committed Figure 4 point ran under our rescue from deprivation; a series opts in
+    // to the reference's rule with "on_deprivation": "reference".
+    search.on_deprivation = s.on_deprivation.unwrap_or(Deprivation::Rescue);
     let (noise_base, noise_slope) = def.noise.unwrap_or((0.5, 0.1));
     PlanParams {
         domain: s.domain,

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::experiment::plan::{MosSpec, PlanDomain, PlanParams};
 use crate::io::{read_json, Header};
 use crate::planner::episode::Baseline;
-use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
+use crate::planner::{Budget, Deprivation, Knowledge, PlannerKind, Rollout, SearchParams};
 use crate::plot::{render, MosFigure, ScalingFigure, ScalingPoint};
 use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
@@ -63,6 +63,9 @@ pub struct MosCondition {
     /// UCB1 constant for this line (default: the definition's `ucb`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ucb: Option<f64>,
+    /// POMCP's deprivation rule (default: our rescue, which every committed point ran under).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_deprivation: Option<Deprivation>,
 }
 
 /// The reduced scale for `--quick`.
@@ -228,6 +231,9 @@ pub fn point_params(
     search.rollout = def.rollout;
     search.transforms = c.transforms;
     search.transform_attempts = c.transform_attempts;
+    // Every committed MOS point ran under our rescue from deprivation; a condition opts in to
+    // the reference's rule with "on_deprivation": "reference".
+    search.on_deprivation = c.on_deprivation.unwrap_or(Deprivation::Rescue);
     PlanParams {
         domain: PlanDomain::Mos,
         size: None,
