@@ -98,6 +98,8 @@ fn files_are_checked_before_anything_is_written() {
         ("validate --factors 1,1 --n 10 --trials 2 --horizon 1 --json v.json", "twice"),
         ("estimate --resume missing.json", "os error 2"),
         ("plan --domain tiger", "--planner"),
+        ("plan --domain tiger --planner pomcp --rejection-tries 5", "--rejection-tries"),
+        ("plan --domain tiger --planner pomcp --on-deprivation maybe", "reference, rescue"),
     ];
     for (args, needle) in cases {
         let args: Vec<&str> = args.split_whitespace().collect();
