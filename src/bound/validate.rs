@@ -52,7 +52,7 @@ use std::sync::Arc;
 pub const SCHEMA_VERSION: u32 = 4;
 
 /// Coordinate tag of the streams that estimate a bound's `R_hat` (trials use their index).
-const R_HAT_TAG: u64 = u64::MAX;
+pub(crate) const R_HAT_TAG: u64 = u64::MAX;
 
 /// Factor coordinate of the joint (product-model) training sets.
 const JOINT_TAG: usize = usize::MAX;
@@ -453,7 +453,7 @@ pub fn bound_forms_on<D: ObjectDomain>(
     Ok((paper(&p)?, paper_finite(&p, horizon)?, per_factor(&pf)?))
 }
 
-fn coords(
+pub(crate) fn coords(
     partition: &Partition,
     n: usize,
     trial: u64,
@@ -469,7 +469,7 @@ fn coords(
     ]
 }
 
-fn training<M: Generative>(
+pub(crate) fn training<M: Generative>(
     m: &M,
     seed: u64,
     n: usize,
@@ -745,65 +745,8 @@ pub fn run(
     opts: &RunOptions<'_, ValidateRecord>,
 ) -> Result<ValidateRecord> {
     let exp = ValidateRun::new(params, inst, seed)?;
-    with_domain!(inst, |d| check_cost_on(&exp.params, &d, seed))?;
+    crate::experiment::cost::check_validate(&exp.params, inst, seed)?;
     runner::run(&exp, opts)
-}
-
-/// Refuse, before any trial, a validation whose estimated memory (the sign draws over the
-/// largest n) or time (every trial's exact supremum, per n, factor and action) is above the
-/// [`Limits`](crate::limits::Limits) in force.
-fn check_cost_on<D: ObjectDomain>(
-    params: &Checked<ValidateParams>,
-    domain: &Arc<D>,
-    seed: u64,
-) -> Result<()> {
-    let l = crate::limits::Limits::current();
-    let threads = rayon::current_num_threads() as f64;
-    let what = "this validation";
-    let n_max = params.ns.iter().copied().max().unwrap_or(1);
-    let s = params.sigma_draws as f64;
-    l.memory(
-        what,
-        "--n x --sigma-draws",
-        threads * (s * n_max as f64 * 8.0 + n_max as f64 * 256.0),
-    )?;
-    // The deviation oracle's belief tree: about 18 KB per sample at H = 2, growing 16x per
-    // level (fitted to the toy's peak memory: 36 MB at n = 1000 and 179 MB at n = 10,000 for
-    // H = 2, 4.5 GB at n = 1000 for H = 4).
-    let levels = params.horizon.saturating_sub(2) as f64;
-    l.memory(
-        what,
-        "--n at --horizon",
-        n_max as f64 * 18e3 * 16f64.powf(levels),
-    )?;
-    let mut seconds = 0.0;
-    for p in &params.partitions {
-        let model = Factorisation::new(domain.clone(), p, RewardScale::Split)?;
-        for (i, f) in model.factors().iter().enumerate() {
-            for a in 0..f.num_actions() {
-                let ts = training(f, seed, n_max.min(64), &coords(p, n_max, R_HAT_TAG, i, a));
-                for &n in &params.ns {
-                    seconds += params.trials as f64
-                        * crate::experiment::estimate::exact_seconds(
-                            f,
-                            &ts,
-                            params.horizon,
-                            n as f64,
-                            s,
-                            params.max_nodes,
-                        )?;
-                }
-            }
-        }
-    }
-    // The exact suprema's estimate times 4H covers the deviation oracle as well (fitted to the
-    // toy: 2.4 s at n = 1000, 10 trials, H = 2; 720 s at n = 1000, 4 trials, H = 4).
-    let oracle = 4.0 * params.horizon.max(1) as f64;
-    l.time(
-        what,
-        "--trials x --n, at --horizon",
-        oracle * seconds / threads,
-    )
 }
 
 /// A validation as an [`Experiment`]: units are `(factorisation, n)`, run one after another

@@ -7,6 +7,7 @@
 //!
 //! A toy spec serialises as the instance itself, so records of the toy keep their layout.
 
+pub mod cost;
 pub mod estimate;
 pub mod figures;
 pub mod plan;
