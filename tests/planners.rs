@@ -220,9 +220,11 @@ fn rock_sample_rewards_and_legal_actions() {
     assert_eq!(first.reward, if good { 10.0 } else { -10.0 });
     assert_eq!(
         m.step(&first.next, SAMPLE, &mut rng).reward,
-        -10.0,
-        "a sampled rock is bad"
+        -100.0,
+        "sampling a sampled rock pays the reference's -100"
     );
+    m.legal_actions(&first.next, &mut legal);
+    assert!(!legal.contains(&SAMPLE), "a sampled rock is not offered");
     // Checks from afar are noisier.
     let near = m.object_likelihood(&s, CHECK + 1, &1, 1, 1);
     let far = m.object_likelihood(&s, CHECK + 3, &1, 3, 1);
@@ -232,7 +234,36 @@ fn rock_sample_rewards_and_legal_actions() {
     let out = m.step(&e, EAST, &mut rng);
     assert_eq!(out.reward, 10.0);
     assert!(m.is_terminal(&out.next));
-    let _ = NORTH;
+    // Silver's penalties, met only under pure knowledge: a move off the north, south or west
+    // edge stays put and pays -100, as does a Sample on no rock.
+    let corner = s.with_known(Robot {
+        x: 0,
+        y: 0,
+        ..*s.known()
+    });
+    let top = s.with_known(Robot {
+        x: 3,
+        y: 6,
+        ..*s.known()
+    });
+    for (state, a) in [
+        (&corner, SOUTH),
+        (&corner, 3),
+        (&top, NORTH),
+        (&top, SAMPLE),
+    ] {
+        let out = m.step(state, a, &mut rng);
+        assert_eq!(out.reward, -100.0, "action {a} at {:?}", state.known());
+        assert_eq!(
+            out.next.known(),
+            state.known(),
+            "action {a} moved the robot"
+        );
+    }
+    // The range covers them; legal moves off the edges are never offered.
+    assert_eq!(m.reward_bounds(), (-100.0, 10.0));
+    m.legal_actions(&corner, &mut legal);
+    assert!(!legal.contains(&SOUTH) && !legal.contains(&3) && !legal.contains(&SAMPLE));
 }
 
 mod toy {

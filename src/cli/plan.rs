@@ -98,7 +98,8 @@ pub struct PlanArgs {
     /// Smart tree knowledge: the prior value of a preferred action.
     #[arg(long, default_value_t = 1.0, value_parser = number, allow_negative_numbers = true)]
     pub smart_value: f64,
-    /// UCB1 exploration constant [default: the domain's reward range].
+    /// UCB1 exploration constant [default: the domain's reward range; Rock Sample: 20, the
+    /// reference's, which leaves out the -100 that pure knowledge can meet].
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub ucb: Option<f64>,
     /// Rollout knowledge: pure, legal, smart (preferred actions from the history summary), or
@@ -214,9 +215,11 @@ pub fn run(a: PlanArgs) -> Result<()> {
         }
         PlanDomain::Rocksample | PlanDomain::JointRocksample => {
             let (m, n) = parse_size(a.size.as_deref().unwrap_or("11,11"))?;
-            let rs = RockSample::new(m, n, a.domain == PlanDomain::JointRocksample, a.seed)?;
-            let (lo, hi) = rs.joint_model().reward_bounds();
-            (Some((m, n)), hi - lo)
+            // The size is checked here, before the model is built. The UCB default is the
+            // reference's `RewardRange = 20` (rocksample.cpp): a sample's -10 to +10; the -100
+            // of the actions that legal knowledge never offers is left out.
+            RockSample::new(m, n, a.domain == PlanDomain::JointRocksample, a.seed)?;
+            (Some((m, n)), 20.0)
         }
     };
     let mut search = SearchParams::new(budget);

@@ -3,9 +3,12 @@
 //! A robot on an `m x m` grid knows its cell; `n` rocks are good or bad, uniformly and
 //! independently. Actions: North, East, South, West, Sample, and `Check(i)` per rock (Joint
 //! RS: one `CheckAll` that reads every rock, each with its own accuracy, as a vector).
-//! - Moving east off the grid pays +10 and ends the episode; moves off other edges are not
-//!   offered. Sample is offered only on a rock's cell (our choice: sampling an empty cell is
-//!   not an action); a good rock pays +10 and turns bad, a bad rock pays -10.
+//! - Moving east off the grid pays +10 and ends the episode. Sampling a good rock pays +10
+//!   and turns it bad; a bad rock pays -10.
+//! - As in Silver's `rocksample.cpp` (`ROCKSAMPLE::Step`): a move off the north, south or
+//!   west edge leaves the robot in place and pays -100; a Sample where there is no rock, or
+//!   on a rock already sampled, pays -100. Legal and smart knowledge never offer these
+//!   actions (as the reference's `GenerateLegal`), so only pure knowledge meets them.
 //! - A check reads correctly with probability `(1 + 2^(-d/20)) / 2` at Euclidean distance `d`.
 //! - `gamma = 0.95`; RS(7,8) and RS(11,11) use the standard layouts, other sizes a seeded one.
 //! - Smart knowledge ([`ObjectDomain::preferred_actions`]) reads a per-rock history summary.
@@ -41,6 +44,9 @@ pub const WEST: ActionId = 3;
 pub const SAMPLE: ActionId = 4;
 /// The first check action.
 pub const CHECK: ActionId = 5;
+/// What Silver's Rock Sample pays for a move off the grid (but east) or a Sample on no rock
+/// or a sampled one.
+pub const PENALTY: f64 = -100.0;
 
 /// The known part: the robot's cell, and whether it has exited.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -134,6 +140,18 @@ impl RockSample {
 
     fn cell(&self, r: &Robot) -> usize {
         r.y as usize * self.size + r.x as usize
+    }
+
+    /// Whether `a` is one of the reference's -100 actions at `r`: a move off the north,
+    /// south or west edge, or a Sample on no rock or on one already sampled.
+    fn penalised(&self, r: &Robot, a: ActionId) -> bool {
+        match a {
+            NORTH => (r.y as usize) + 1 >= self.size,
+            SOUTH => r.y == 0,
+            WEST => r.x == 0,
+            SAMPLE => self.rock_here(r).is_none_or(|i| r.collected >> i & 1 == 1),
+            _ => false,
+        }
     }
 
     fn rock_here(&self, r: &Robot) -> Option<usize> {
@@ -270,21 +288,27 @@ impl ObjectDomain for RockSample {
     fn deterministic(&self) -> bool {
         true
     }
-    /// The exit reward, split over the factors.
+    /// The exit's +10 and the reference's -100 for an off-grid move or a Sample on no rock
+    /// or a sampled one, split over the factors (all known from the robot's part).
     fn shared_reward(&self, r: &Robot, a: ActionId) -> f64 {
-        if !r.exited && a == EAST && (r.x as usize) + 1 == self.size {
+        if r.exited {
+            0.0
+        } else if a == EAST && (r.x as usize) + 1 == self.size {
             10.0
+        } else if self.penalised(r, a) {
+            PENALTY
         } else {
             0.0
         }
     }
-    /// Sampling one of the group's rocks: +10 if good, -10 if bad.
+    /// Sampling one of the group's rocks not yet sampled: +10 if good, -10 if bad.
     fn group_reward(&self, r: &Robot, a: ActionId, group: &[usize], values: &[Value]) -> f64 {
         if r.exited || a != SAMPLE {
             return 0.0;
         }
         match self
             .rock_here(r)
+            .filter(|&i| r.collected >> i & 1 == 0)
             .and_then(|i| group.iter().position(|&j| j == i))
         {
             Some(k) if values[k] == 1 => 10.0,
@@ -299,12 +323,14 @@ impl ObjectDomain for RockSample {
             variance: 0.0,
         })
     }
+    /// One of exit, penalty and sample happens per step, so the range is their union.
     fn reward_bounds(&self, group: &[usize], factors: usize) -> (f64, f64) {
         let exit = 10.0 / factors as f64;
+        let penalty = PENALTY / factors as f64;
         if group.is_empty() {
-            (0.0, exit)
+            (penalty, exit)
         } else {
-            (-10.0, exit.max(10.0))
+            (penalty.min(-10.0), exit.max(10.0))
         }
     }
     /// A check reads each of the group's rocks it aims at correctly with probability
