@@ -9,7 +9,7 @@ use rademacher::model::{Explicit, Generative, ObjectFactored, Pomdp};
 use rademacher::params::ParamGuard;
 use rademacher::planner::belief::Factored;
 use rademacher::planner::episode::run_trials;
-use rademacher::planner::{Budget, PlannerKind, SearchParams};
+use rademacher::planner::{Budget, Filter, PlannerKind, SearchParams};
 use rademacher::rng::{stream, Purpose};
 use rademacher::stats::mean_se;
 use rand::RngExt;
@@ -604,13 +604,22 @@ fn pomcp_runs_on_a_model_that_is_not_object_factored() {
     let p = params(200, 20, 20.0).check().unwrap();
     for t in 0..4 {
         let a = run_trial(&m, PlannerKind::Pomcp, &p, 40, 9, t);
-        let b = run_pomcp_trial(&hidden, &p, 40, 9, t);
+        let b = run_pomcp_trial(&hidden, &p, 40, 9, t).unwrap();
         assert!(b.steps > 0);
         assert_eq!(
             (a.discounted_return, a.steps, a.sims, a.deprivations),
             (b.discounted_return, b.steps, b.sims, b.deprivations)
         );
     }
+    // The weighted filter needs the likelihood that only an object-factored model gives.
+    let mut w = params(200, 20, 20.0);
+    w.filter = Filter::Weighted { ess_threshold: 0.5 };
+    let w = w.check().unwrap();
+    let e = run_pomcp_trial(&hidden, &w, 40, 9, 0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("filter") && e.contains("likelihood"), "{e}");
+    assert!(run_trial(&m, PlannerKind::Pomcp, &w, 40, 9, 0).steps > 0);
 }
 
 /// The history summary never reads the hidden part of the state: along one real history,
@@ -716,7 +725,7 @@ fn an_exit_without_a_rare_observation_counts_no_deprivation() {
     use rademacher::planner::episode::run_pomcp_trial;
     let p = params(200, 10, 10.0).check().unwrap();
     for t in 0..5 {
-        let r = run_pomcp_trial(&Corridor, &p, 20, 3, t);
+        let r = run_pomcp_trial(&Corridor, &p, 20, 3, t).unwrap();
         assert_eq!(r.steps, 3, "trial {t} did not head for the exit");
         assert_eq!(r.deprivations, 0, "trial {t}");
     }

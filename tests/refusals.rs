@@ -95,6 +95,14 @@ fn files_are_checked_before_anything_is_written() {
         ("plan --domain tiger", "--planner"),
         ("plan --domain tiger --planner pomcp --rejection-tries 5", "--rejection-tries"),
         ("plan --domain tiger --planner pomcp --on-deprivation maybe", "reference, rescue"),
+        // Issue 21: the weighted filter and the time budget.
+        ("plan --domain tiger --planner pomcp --filter bootstrap --json p.json", "exact, weighted"),
+        ("plan --domain tiger --planner pomcp --filter weighted --ess-threshold 0 --json p.json", "(0, 1]"),
+        ("plan --domain tiger --planner pomcp --filter weighted --ess-threshold 1.01 --json p.json", "(0, 1]"),
+        ("plan --domain tiger --planner pomcp --filter weighted --ess-threshold nan --json p.json", "ess"),
+        ("plan --domain tiger --planner pomcp --ess-threshold 0.5 --json p.json", "--filter weighted"),
+        ("plan --domain tiger --planner oo-pomcp --filter weighted --json p.json", "--planner pomcp"),
+        ("plan --domain tiger --planner pomcp --time-ms 0 --json p.json", "time_ms"),
     ];
     for (args, needle) in cases {
         let args: Vec<&str> = args.split_whitespace().collect();

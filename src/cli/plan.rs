@@ -13,7 +13,7 @@ use crate::experiment::plan::{
 use crate::experiment::runner::RunOptions;
 use crate::model::Explicit;
 use crate::planner::episode::Baseline;
-use crate::planner::{Budget, Deprivation, Knowledge, PlannerKind, Rollout, SearchParams};
+use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -132,6 +132,15 @@ pub struct PlanArgs {
     /// With --on-deprivation rescue: rejection-sampling tries after a deprivation.
     #[arg(long, value_name = "N", value_parser = count, allow_negative_numbers = true)]
     pub rejection_tries: Option<usize>,
+    /// POMCP's belief filter: `exact` (Silver's: the tree child's particles, kept when they
+    /// reproduce the reading exactly) or `weighted` (ours: a bootstrap / SIR filter weighted
+    /// by the reading's likelihood, resampled when the effective sample size is low).
+    #[arg(long, value_enum, default_value = "exact")]
+    pub filter: FilterArg,
+    /// With --filter weighted: resample when the effective sample size falls below this
+    /// fraction of the particles, in (0, 1] [default: 0.5].
+    #[arg(long, value_name = "F", value_parser = number, allow_negative_numbers = true)]
+    pub ess_threshold: Option<f64>,
     /// POMCP, ours: refill the belief to N particles after each real step by rejection
     /// sampling, then perturbations, in place of the reference's fixed transforms.
     #[arg(long, value_name = "N", value_parser = count, allow_negative_numbers = true, conflicts_with = "transforms")]
@@ -168,6 +177,15 @@ fn parse_size(text: &str) -> Result<(usize, usize)> {
         },
         _ => bail!("--size '{text}' is not M,N: allowed two whole numbers, grid side and rocks, like 11,11"),
     }
+}
+
+/// POMCP's belief filter, as the flag spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FilterArg {
+    /// Silver's exact-match rejection filter in the tree.
+    Exact,
+    /// Ours: likelihood weights, systematic resampling.
+    Weighted,
 }
 
 /// POMCP's deprivation rule, as the flag spells it.
@@ -242,6 +260,18 @@ pub fn run(a: PlanArgs) -> Result<()> {
             bail!("--rejection-tries applies to --on-deprivation rescue (the reference's rule samples nothing)");
         }
         search.rejection_tries = n;
+    }
+    search.filter = match (a.filter, a.ess_threshold) {
+        (FilterArg::Exact, None) => Filter::Exact,
+        (FilterArg::Exact, Some(_)) => {
+            bail!("--ess-threshold applies to --filter weighted (the exact filter has no weights)")
+        }
+        (FilterArg::Weighted, t) => Filter::Weighted {
+            ess_threshold: t.unwrap_or(Filter::ESS_THRESHOLD),
+        },
+    };
+    if !search.filter.is_exact() && kind != PlannerKind::Pomcp {
+        bail!("--filter weighted applies to --planner pomcp (OO-POMCP's belief is exact)");
     }
     search.transform_attempts = a.transform_attempts;
     search.reuse = !a.no_reuse;

@@ -247,7 +247,7 @@ impl<S: Clone> Particles<S> {
 /// Silver's transforms: [`SearchParams::transform_count`] previous particles propagated through
 /// `a` and perturbed, each kept only as often as it reproduces `o`, with at most
 /// [`SearchParams::transform_attempts`] tries per transform.
-fn add_transforms<M: Generative, R: Rng + ?Sized>(
+pub(crate) fn add_transforms<M: Generative, R: Rng + ?Sized>(
     m: &M,
     next: &mut Vec<M::State>,
     previous: &[M::State],

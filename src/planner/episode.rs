@@ -112,17 +112,26 @@ pub fn run_baseline_trial<M: ObjectFactored>(
     kind.with_prior(m, params, episode)
 }
 
-/// Play one POMCP episode on any generative model (no object structure needed).
+/// Play one POMCP episode on any generative model (no object structure needed). The weighted
+/// filter needs the observation likelihood of an [`ObjectFactored`] model ([`run_trial`]), so
+/// it is refused here.
 pub fn run_pomcp_trial<M: Generative>(
     m: &M,
     params: &Checked<SearchParams>,
     max_steps: usize,
     seed: u64,
     trial: usize,
-) -> TrialResult {
+) -> Result<TrialResult> {
+    if !params.filter.is_exact() {
+        return Err(crate::Error::invalid(
+            "filter",
+            "weighted needs the model's observation likelihood (an object-factored model); \
+             this model is generative only: use the exact filter",
+        ));
+    }
     let mut episode = Episode::new(m, params, max_steps, seed, trial);
     let belief = Particles::initial(m, params.particle_count(), &mut episode.rng);
-    episode.play(belief)
+    Ok(episode.play(belief))
 }
 
 /// An episode's model, streams and true start state.

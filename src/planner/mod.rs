@@ -23,6 +23,7 @@ pub mod agent;
 pub mod belief;
 pub mod episode;
 pub mod search;
+pub mod weighted;
 
 use crate::error::{check_open, num, Error, Result};
 use crate::model::{Generative, ObjectFactored};
@@ -31,6 +32,7 @@ use crate::rng::Rng64;
 use belief::{Belief, Factored, Particles};
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
+use weighted::Weighted;
 
 /// How much search each real step gets.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -109,7 +111,12 @@ impl PlannerKind {
         f: F,
     ) -> F::Output {
         match self {
-            PlannerKind::Pomcp => f.run(|r| Particles::initial(m, params.particle_count(), r)),
+            PlannerKind::Pomcp => match params.filter {
+                Filter::Exact => f.run(|r| Particles::initial(m, params.particle_count(), r)),
+                Filter::Weighted { .. } => {
+                    f.run(|r| Weighted::initial(m, params.particle_count(), r))
+                }
+            },
             PlannerKind::OoPomcp => f.run(|r| Factored::initial(m, r)),
         }
     }
@@ -145,6 +152,41 @@ impl Deprivation {
     /// Whether this is [`Deprivation::Rescue`] (then the field is not written).
     pub fn is_rescue(&self) -> bool {
         *self == Deprivation::Rescue
+    }
+}
+
+/// POMCP's belief filter between real steps.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Filter {
+    /// Silver's (the default): the tree child's particles, the exact-match rejection filter
+    /// ([`Particles::track`]).
+    #[default]
+    Exact,
+    /// Ours: a bootstrap / SIR filter weighted by the observation likelihood, resampled
+    /// systematically when the effective sample size falls below `ess_threshold` (in
+    /// `(0, 1]`) times the particles ([`weighted`]).
+    Weighted {
+        /// The resampling threshold, as a fraction of the particles.
+        ess_threshold: f64,
+    },
+}
+
+impl Filter {
+    /// The default resampling threshold of the weighted filter.
+    pub const ESS_THRESHOLD: f64 = 0.5;
+
+    /// The weighted filter's threshold (`None` for the exact filter).
+    pub fn ess_threshold(&self) -> Option<f64> {
+        match *self {
+            Filter::Exact => None,
+            Filter::Weighted { ess_threshold } => Some(ess_threshold),
+        }
+    }
+
+    /// Whether this is [`Filter::Exact`] (then the field is not written).
+    pub fn is_exact(&self) -> bool {
+        *self == Filter::Exact
     }
 }
 
@@ -196,6 +238,9 @@ pub struct SearchParams {
         skip_serializing_if = "Deprivation::is_rescue"
     )]
     pub on_deprivation: Deprivation,
+    /// POMCP's belief filter ([`Filter`]); written only when not the reference's exact one.
+    #[serde(default, skip_serializing_if = "Filter::is_exact")]
+    pub filter: Filter,
     /// POMCP with [`Deprivation::Rescue`]: tries of rejection sampling when no particle
     /// matches the observation.
     pub rejection_tries: usize,
@@ -232,6 +277,7 @@ impl SearchParams {
             transforms: None,
             fill_to: None,
             on_deprivation: Deprivation::Reference,
+            filter: Filter::Exact,
             rejection_tries: 20_000,
             transform_attempts: None,
         }
@@ -302,6 +348,17 @@ impl ParamGuard for SearchParams {
         }
         if self.fill_to == Some(0) {
             return Err(Error::range("fill_to", 0, "at least 1"));
+        }
+        if let Some(t) = self.filter.ess_threshold() {
+            if !(t > 0.0 && t <= 1.0) {
+                return Err(Error::range("ess_threshold", num(t), "in (0, 1]"));
+            }
+            if self.fill_to.is_some() {
+                return Err(Error::invalid(
+                    "fill_to",
+                    "applies to the exact filter, not the weighted one",
+                ));
+            }
         }
         if self.transform_attempts == Some(0) {
             return Err(Error::range("transform_attempts", 0, "at least 1"));
