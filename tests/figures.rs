@@ -332,6 +332,7 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize, ucb: Option<f64>) {
             reuse: false,
             ucb,
             on_deprivation: None,
+            filter: None,
         }],
         reference: vec![Reference {
             domain: PlanDomain::Rocksample,

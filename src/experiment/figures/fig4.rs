@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 use crate::experiment::plan::{self, CdapSpec, PlanDomain, PlanParams, PlanRecord};
 use crate::experiment::runner::RunOptions;
 use crate::io::{read_json, write_json_atomic, Header};
-use crate::planner::{Budget, Deprivation, Knowledge, PlannerKind, Rollout, SearchParams};
+use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
 use crate::plot::{render, Fig4Figure, ScalingFigure, ScalingPoint};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -69,6 +69,47 @@ pub struct Series {
     /// point ran under); `reference` adds `-ref` to the stem.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub on_deprivation: Option<Deprivation>,
+    /// POMCP's belief filter for this line (default: the reference's exact one); the
+    /// weighted filter adds `-weighted` to the stem.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<Filter>,
+}
+
+/// The stem suffix of a POMCP line's belief: `-ref` for the reference's deprivation rule,
+/// `-weighted` for the weighted filter (nothing for the rescue and the exact filter, the
+/// committed points' settings).
+pub fn belief_stem(rule: Option<Deprivation>, filter: Option<Filter>) -> String {
+    let rule = match rule {
+        Some(Deprivation::Reference) => "-ref",
+        _ => "",
+    };
+    let filter = match filter {
+        Some(Filter::Weighted { .. }) => "-weighted",
+        _ => "",
+    };
+    format!("{filter}{rule}")
+}
+
+/// The label part of a POMCP line's belief: `, weighted filter` for that filter, then the
+/// deprivation rule, `, reference rule` or `, rescue` (a line that names none ran under the
+/// rescue); nothing for OO-POMCP, whose exact belief uses neither.
+pub fn belief_label(
+    planner: PlannerKind,
+    rule: Option<Deprivation>,
+    filter: Option<Filter>,
+) -> String {
+    if planner != PlannerKind::Pomcp {
+        return String::new();
+    }
+    let mut out = String::new();
+    if let Some(Filter::Weighted { .. }) = filter {
+        out += ", weighted filter";
+    }
+    out += match rule {
+        Some(Deprivation::Reference) => ", reference rule",
+        _ => ", rescue",
+    };
+    out
 }
 
 impl Series {
@@ -85,10 +126,7 @@ impl Series {
             Knowledge::Smart => k("-tree-smart"),
         };
         let ucb = self.ucb.map_or(String::new(), |c| format!("-c{c}"));
-        let rule = match self.on_deprivation {
-            Some(Deprivation::Reference) => "-ref",
-            _ => "",
-        };
+        let rule = belief_stem(self.on_deprivation, self.filter);
         format!(
             "{}-{planner}-{}{tree}-{}{ucb}{rule}",
             self.domain_stem(),
@@ -122,10 +160,11 @@ impl Series {
     /// `smart rollout, c = 5` (the constant only where the line sets its own).
     pub fn settings(&self) -> String {
         format!(
-            "{} rollout{}{}",
+            "{} rollout{}{}{}",
             rollout_name(self.rollout),
             if self.reuse { "" } else { ", no reuse" },
-            self.ucb.map_or(String::new(), |c| format!(", c = {c}"))
+            self.ucb.map_or(String::new(), |c| format!(", c = {c}")),
+            belief_label(self.planner, self.on_deprivation, self.filter)
         )
     }
 
@@ -337,9 +376,9 @@ impl Fig4Record {
         })
     }
 
-    /// A sweep against pedestrians: a row per count, a column per series and budget, and the
-    /// paired OO-POMCP - POMCP z beside each budget's columns (`None` for other sweeps). A
-    /// point short of its trials says how many it has.
+    /// A sweep against pedestrians: a table per budget, a row per count, a column per series,
+    /// and beside them the paired OO-POMCP - POMCP z for each POMCP line that has an OO-POMCP
+    /// twin (`None` for other sweeps). A point short of its trials says how many it has.
     pub fn pivot(&self) -> Option<String> {
         let def = &self.definition;
         if def.pedestrians.is_empty() {
@@ -349,20 +388,33 @@ impl Fig4Record {
             (self.points.iter())
                 .find(|p| p.series == i && p.sims == sims && p.pedestrians == Some(n))
         };
-        let mut head = String::from("| pedestrians |");
-        let mut rule = String::from("|---|");
+        let name = |s: &Series| {
+            format!(
+                "{}{}",
+                s.planner.name(),
+                belief_label(s.planner, s.on_deprivation, s.filter)
+            )
+        };
+        // (POMCP line, its OO-POMCP twin) pairs.
+        let twins: Vec<(usize, usize)> = (0..def.series.len())
+            .flat_map(|i| (0..def.series.len()).map(move |j| (i, j)))
+            .filter(|&(i, j)| paired::pomcp_twin(&def.series[i], &def.series[j]))
+            .collect();
+        let mut out = String::new();
         for &sims in &def.sims {
+            let mut head = format!("{sims} sims per step\n\n| pedestrians |");
+            let mut rule = String::from("|---|");
             for s in &def.series {
-                head += &format!(" {}, {sims} sims |", s.planner.name());
+                head += &format!(" {} |", name(s));
                 rule += "---|";
             }
-            head += " paired z |";
-            rule += "---|";
-        }
-        let mut out = format!("{head}\n{rule}\n");
-        for &n in &def.pedestrians {
-            out += &format!("| {n} |");
-            for &sims in &def.sims {
+            for &(i, _) in &twins {
+                head += &format!(" paired z vs {} |", name(&def.series[i]));
+                rule += "---|";
+            }
+            out += &format!("{head}\n{rule}\n");
+            for &n in &def.pedestrians {
+                out += &format!("| {n} |");
                 for i in 0..def.series.len() {
                     out += &match point(i, sims, n) {
                         None => " - |".to_string(),
@@ -375,13 +427,15 @@ impl Fig4Record {
                         Some(p) => format!(" {:.1} ± {:.1} |", p.mean, p.se),
                     };
                 }
-                let records: Vec<&str> = (0..def.series.len())
-                    .filter_map(|i| point(i, sims, n).map(|p| p.record.as_str()))
-                    .collect();
-                let z = (self.paired.iter())
-                    .find(|c| records.contains(&c.a.as_str()) && records.contains(&c.b.as_str()))
-                    .and_then(|c| c.z);
-                out += &z.map_or(" - |".into(), |z| format!(" {z:+.1} |"));
+                for &(i, j) in &twins {
+                    let z = point(i, sims, n).zip(point(j, sims, n)).and_then(|(a, b)| {
+                        (self.paired.iter())
+                            .find(|c| c.a == a.record && c.b == b.record)
+                            .and_then(|c| c.z)
+                    });
+                    out += &z.map_or(" - |".into(), |z| format!(" {z:+.1} |"));
+                }
+                out += "\n";
             }
             out += "\n";
         }
@@ -453,6 +507,7 @@ pub fn point_params(
     // Every committed Figure 4 point ran under our rescue from deprivation; a series opts in
     // to the reference's rule with "on_deprivation": "reference".
     search.on_deprivation = s.on_deprivation.unwrap_or(Deprivation::Rescue);
+    search.filter = s.filter.unwrap_or_default();
     let (noise_base, noise_slope) = def.noise.unwrap_or((0.5, 0.1));
     PlanParams {
         domain: s.domain,

@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 use crate::experiment::plan::{MosSpec, PlanDomain, PlanParams};
 use crate::io::{read_json, Header};
 use crate::planner::episode::Baseline;
-use crate::planner::{Budget, Deprivation, Knowledge, PlannerKind, Rollout, SearchParams};
+use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
 use crate::plot::{render, MosFigure, ScalingFigure, ScalingPoint};
 use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
@@ -66,6 +66,9 @@ pub struct MosCondition {
     /// POMCP's deprivation rule (default: our rescue, which every committed point ran under).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub on_deprivation: Option<Deprivation>,
+    /// POMCP's belief filter (default: the reference's exact one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<Filter>,
 }
 
 /// The reduced scale for `--quick`.
@@ -234,6 +237,7 @@ pub fn point_params(
     // Every committed MOS point ran under our rescue from deprivation; a condition opts in to
     // the reference's rule with "on_deprivation": "reference".
     search.on_deprivation = c.on_deprivation.unwrap_or(Deprivation::Rescue);
+    search.filter = c.filter.unwrap_or_default();
     PlanParams {
         domain: PlanDomain::Mos,
         size: None,

@@ -76,12 +76,17 @@ pub fn paired(what: String, a: &PointTrials, b: &PointTrials) -> Option<Paired> 
     })
 }
 
-/// The series `s` with the other planner.
-fn with_pomcp(s: &Series) -> Series {
-    Series {
-        planner: PlannerKind::Pomcp,
-        ..s.clone()
-    }
+/// Whether `a` is a POMCP twin of the OO-POMCP series `b`: the same line in everything but
+/// the planner and POMCP's belief (the deprivation rule and the filter, which OO-POMCP's
+/// exact belief does not use).
+pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
+    a.planner == PlannerKind::Pomcp
+        && Series {
+            planner: PlannerKind::OoPomcp,
+            on_deprivation: b.on_deprivation,
+            filter: b.filter,
+            ..a.clone()
+        } == *b
 }
 
 fn at(sims: u64, peds: Option<usize>) -> String {
@@ -101,17 +106,19 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
         if s.planner != PlannerKind::OoPomcp {
             continue;
         }
-        let twin = with_pomcp(s);
-        let a = points
-            .iter()
-            .find(|a| series[a.series] == twin && (a.sims, a.count) == (b.sims, b.count));
-        let what = format!(
-            "{}, {}, {}: OO-POMCP - POMCP",
-            s.panel(),
-            s.settings(),
-            at(b.sims, b.count)
-        );
-        out.extend(a.and_then(|a| paired(what, a, b)));
+        let twins = (points.iter())
+            .filter(|a| pomcp_twin(&series[a.series], s) && (a.sims, a.count) == (b.sims, b.count));
+        for a in twins {
+            let pomcp = &series[a.series];
+            let what = format!(
+                "{}, {}, {}: OO-POMCP - POMCP{}",
+                s.panel(),
+                s.settings(),
+                at(b.sims, b.count),
+                super::fig4::belief_label(pomcp.planner, pomcp.on_deprivation, pomcp.filter)
+            );
+            out.extend(paired(what, a, b));
+        }
     }
     if !by_budget {
         return out;
