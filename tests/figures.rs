@@ -318,6 +318,7 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize, ucb: Option<f64>) {
         seed: 3,
         trials,
         sims: sims.to_vec(),
+        budget: Default::default(),
         gamma: 0.95,
         ucb: 20.0,
         accuracy: 0.01,
@@ -527,6 +528,19 @@ fn committed_fig4_definitions_run_at_quick_scale() {
         assert!(rec.complete, "{name}");
         let texts: &[&str] = if name == fig4::CDAP {
             &["20 simulations", "100 simulations", "pedestrians"]
+        } else if name == fig4::CDAP_TIME {
+            // Equal decision time: every point ran under a time budget, its belief update
+            // charged to it.
+            for p in &rec.points {
+                let point = c.analysis.join("results/quick").join(&p.record);
+                let r = rademacher::experiment::plan::load_record(&point).unwrap();
+                assert!(matches!(
+                    r.params.search.budget,
+                    rademacher::planner::Budget::Time(_)
+                ));
+                assert!(p.record.contains("ms-n"), "{}", p.record);
+            }
+            &["2 ms per step", "5 ms per step", "pedestrians"]
         } else if name == fig4::SCALING {
             &["belief update per real step", "slope"]
         } else {

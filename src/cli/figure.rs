@@ -11,7 +11,7 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct FigureArgs {
     /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all (those seven);
-    /// or fig4-rocksample, fig4-cdap, scaling, fig4-mos, scaling-mos, mos-ucb, mos-ucb-pomcp (hours at full
+    /// or fig4-rocksample, fig4-cdap, fig4-cdap-time, scaling, fig4-mos, fig4-mos-time, scaling-mos, mos-ucb, mos-ucb-pomcp (hours at full
     /// scale, never part of all).
     pub name: String,
     /// Redraw from existing result file(s) without recomputing (fig2a: sampled and/or exact).
@@ -36,7 +36,7 @@ pub struct FigureArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
-    /// fig4-rocksample, fig4-cdap, scaling, fig4-mos, scaling-mos, mos-ucb, mos-ucb-pomcp: redraw the summary, table and figure from the point records
+    /// fig4-rocksample, fig4-cdap, fig4-cdap-time, scaling, fig4-mos, fig4-mos-time, scaling-mos, mos-ucb, mos-ucb-pomcp: redraw the summary, table and figure from the point records
     /// present, running nothing.
     #[arg(long)]
     pub no_run: bool,

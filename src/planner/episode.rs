@@ -7,7 +7,7 @@
 use super::agent::Agent;
 use super::belief::{Belief, Particles};
 use super::search::rollout_action;
-use super::{PlannerKind, Rollout, SearchParams, WithBelief};
+use super::{Budget, PlannerKind, Rollout, SearchParams, WithBelief};
 use crate::error::Result;
 use crate::model::{Generative, ObjectFactored};
 use crate::params::Checked;
@@ -15,7 +15,7 @@ use crate::rng::{stream, Purpose, Rng64};
 use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// One trial's outcome.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -184,6 +184,8 @@ impl<'a, M: Generative> Episode<'a, M> {
         let (mut ret, mut undiscounted, mut disc) = (0.0, 0.0, 1.0);
         let (mut steps, mut sims, mut deprivations, mut fallbacks) = (0, 0, 0, 0);
         let mut planning = 0.0;
+        // The last belief update's time, charged to a time budget's next search.
+        let mut charge = Duration::ZERO;
         let mut bytes = agent.belief.memory_bytes();
         let gamma = m.discount();
         let mut s = self.s.clone();
@@ -214,7 +216,18 @@ impl<'a, M: Generative> Episode<'a, M> {
                 a
             } else {
                 let t0 = Instant::now();
-                let res = agent.plan(m, params, &mut self.rng);
+                let res = match params.budget {
+                    // The decision time: the update after the last real step is charged to
+                    // the budget, and the search gets the rest.
+                    Budget::Time(d) => {
+                        let rest = Checked::new(SearchParams {
+                            budget: Budget::Time(d.saturating_sub(charge)),
+                            ..**params
+                        });
+                        agent.plan(m, &rest, &mut self.rng)
+                    }
+                    Budget::Sims(_) => agent.plan(m, params, &mut self.rng),
+                };
                 planning += t0.elapsed().as_secs_f64();
                 sims += res.sims;
                 res.action
@@ -231,7 +244,9 @@ impl<'a, M: Generative> Episode<'a, M> {
                     m.update_knowledge(&mut agent.knowledge, action, &step.obs, &step.next);
                 }
             } else if !m.is_terminal(&step.next) && !random {
+                let before = agent.update_seconds;
                 let info = agent.observe(m, action, &step.obs, params, &mut self.rng);
+                charge = Duration::from_secs_f64((agent.update_seconds - before).max(0.0));
                 bytes = bytes.max(agent.belief.memory_bytes());
                 deprivations += usize::from(info.deprived);
                 fallbacks += usize::from(info.fallback);

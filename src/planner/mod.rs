@@ -40,7 +40,9 @@ use weighted::Weighted;
 pub enum Budget {
     /// A number of simulations.
     Sims(u64),
-    /// Wall-clock time per step.
+    /// Wall-clock decision time per step: the belief update after the previous real step is
+    /// charged to it and the search gets the rest, at least 16 simulations
+    /// ([`episode`]; a search called on its own gets all of it).
     Time(Duration),
 }
 

@@ -34,7 +34,8 @@ impl Fig4Figure<'_> {
             }
             sims.sort_unstable();
             sims.dedup();
-            return sims.iter().map(|s| format!("{s} simulations")).collect();
+            let unit = self.record.definition.budget;
+            return sims.iter().map(|&s| unit.long(s)).collect();
         }
         for s in &self.record.definition.series {
             if !v.contains(&s.panel()) {
@@ -45,7 +46,7 @@ impl Fig4Figure<'_> {
     }
     fn panel_of(&self, p: &Fig4Point) -> String {
         if self.cdap() {
-            format!("{} simulations", p.sims)
+            self.record.definition.budget.long(p.sims)
         } else {
             self.record.definition.series[p.series].panel()
         }

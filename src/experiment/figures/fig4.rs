@@ -33,12 +33,14 @@ pub const NAME: &str = "fig4-rocksample";
 pub const CDAP: &str = "fig4-cdap";
 /// The scaling study's name: CDAP against pedestrians, drawn as times and memory.
 pub const SCALING: &str = "scaling";
+/// CDAP at equal decision time per step (`"budget": "ms"`).
+pub const CDAP_TIME: &str = "fig4-cdap-time";
 /// The sweeps.
-pub const SWEEPS: [&str; 3] = [NAME, CDAP, SCALING];
+pub const SWEEPS: [&str; 4] = [NAME, CDAP, SCALING, CDAP_TIME];
 
 /// Whether a sweep's x axis is the number of pedestrians.
 fn on_pedestrians(name: &str) -> bool {
-    name == CDAP || name == SCALING
+    name == CDAP || name == SCALING || name == CDAP_TIME
 }
 
 /// Schema version of the summary record.
@@ -210,6 +212,41 @@ pub struct Reference {
     pub runs: usize,
 }
 
+/// What a definition's `sims` count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum BudgetUnit {
+    /// Simulations per step (the default).
+    #[default]
+    Sims,
+    /// Milliseconds of decision time per step: `plan --time-ms`, the belief update charged
+    /// to it ([`Budget::Time`]). POMCP then holds [`crate::planner::TIMED_PARTICLES`]
+    /// particles.
+    Ms,
+}
+
+impl BudgetUnit {
+    fn is_sims(&self) -> bool {
+        *self == BudgetUnit::Sims
+    }
+
+    /// `1000 sims` or `50 ms`.
+    pub fn show(&self, x: u64) -> String {
+        match self {
+            BudgetUnit::Sims => format!("{x} sims"),
+            BudgetUnit::Ms => format!("{x} ms"),
+        }
+    }
+
+    /// The long form, for panel titles: `1000 simulations` or `50 ms per step`.
+    pub fn long(&self, x: u64) -> String {
+        match self {
+            BudgetUnit::Sims => format!("{x} simulations"),
+            BudgetUnit::Ms => format!("{x} ms per step"),
+        }
+    }
+}
+
 /// The reduced scale for `--quick`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -235,8 +272,11 @@ pub struct Fig4Def {
     pub seed: u64,
     /// Trials per point.
     pub trials: usize,
-    /// Simulation budgets.
+    /// Budgets, in simulations per step, or under `"budget": "ms"` in milliseconds.
     pub sims: Vec<u64>,
+    /// What `sims` counts (default: simulations).
+    #[serde(default, skip_serializing_if = "BudgetUnit::is_sims")]
+    pub budget: BudgetUnit,
     /// CDAP: pedestrian counts (x axis); empty for Rock Sample.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub pedestrians: Vec<usize>,
@@ -295,6 +335,13 @@ pub struct Fig4Point {
     pub belief_bytes: f64,
     /// The matching reference, if any: `(mean - reference) / combined SE`.
     pub z_vs_reference: Option<f64>,
+}
+
+impl Fig4Point {
+    /// The mean decision time per real step: planning plus the belief update.
+    pub fn decision_seconds(&self) -> f64 {
+        self.seconds_per_step + self.update_seconds_per_step
+    }
 }
 
 /// The summary record, `results/fig4-rocksample.json`.
@@ -377,8 +424,9 @@ impl Fig4Record {
     }
 
     /// A sweep against pedestrians: a table per budget, a row per count, a column per series,
-    /// and beside them the paired OO-POMCP - POMCP z for each POMCP line that has an OO-POMCP
-    /// twin (`None` for other sweeps). A point short of its trials says how many it has.
+    /// and beside them, for each POMCP line that has an OO-POMCP twin, the paired OO-POMCP -
+    /// POMCP z and the ratio of their decision times per step (planning plus update) (`None`
+    /// for other sweeps). A point short of its trials says how many it has.
     pub fn pivot(&self) -> Option<String> {
         let def = &self.definition;
         if def.pedestrians.is_empty() {
@@ -388,32 +436,53 @@ impl Fig4Record {
             (self.points.iter())
                 .find(|p| p.series == i && p.sims == sims && p.pedestrians == Some(n))
         };
-        let name = |s: &Series| {
-            format!(
-                "{}{}",
-                s.planner.name(),
-                belief_label(s.planner, s.on_deprivation, s.filter)
-            )
+        // POMCP's belief in a word: rescue, reference, weighted (under the reference rule).
+        let short = |s: &Series| match (s.filter, s.on_deprivation) {
+            (Some(Filter::Weighted { .. }), Some(Deprivation::Reference)) => "weighted",
+            (Some(Filter::Weighted { .. }), _) => "weighted, rescue",
+            (_, Some(Deprivation::Reference)) => "reference",
+            _ => "rescue",
+        };
+        let name = |s: &Series| match s.planner {
+            PlannerKind::Pomcp => format!("POMCP ({})", short(s)),
+            p => p.name().to_string(),
         };
         // (POMCP line, its OO-POMCP twin) pairs.
         let twins: Vec<(usize, usize)> = (0..def.series.len())
             .flat_map(|i| (0..def.series.len()).map(move |j| (i, j)))
             .filter(|&(i, j)| paired::pomcp_twin(&def.series[i], &def.series[j]))
             .collect();
+        // The budgets and counts of the points present (a quick run's are not the
+        // definition's), in the definition's order when none are.
+        let present = |f: fn(&Fig4Point) -> Option<u64>, all: Vec<u64>| {
+            let mut v: Vec<u64> = self.points.iter().filter_map(f).collect();
+            v.sort_unstable();
+            v.dedup();
+            if v.is_empty() {
+                all
+            } else {
+                v
+            }
+        };
+        let budgets = present(|p| Some(p.sims), def.sims.clone());
+        let counts = present(
+            |p| p.pedestrians.map(|n| n as u64),
+            def.pedestrians.iter().map(|&n| n as u64).collect(),
+        );
         let mut out = String::new();
-        for &sims in &def.sims {
-            let mut head = format!("{sims} sims per step\n\n| pedestrians |");
+        for &sims in &budgets {
+            let mut head = format!("{} per step\n\n| pedestrians |", def.budget.show(sims));
             let mut rule = String::from("|---|");
             for s in &def.series {
                 head += &format!(" {} |", name(s));
                 rule += "---|";
             }
             for &(i, _) in &twins {
-                head += &format!(" paired z vs {} |", name(&def.series[i]));
-                rule += "---|";
+                head += &format!(" z, {0} | time, {0} / OO |", short(&def.series[i]));
+                rule += "---|---|";
             }
             out += &format!("{head}\n{rule}\n");
-            for &n in &def.pedestrians {
+            for n in counts.iter().map(|&n| n as usize) {
                 out += &format!("| {n} |");
                 for i in 0..def.series.len() {
                     out += &match point(i, sims, n) {
@@ -434,6 +503,11 @@ impl Fig4Record {
                             .and_then(|c| c.z)
                     });
                     out += &z.map_or(" - |".into(), |z| format!(" {z:+.1} |"));
+                    let ratio = point(i, sims, n)
+                        .zip(point(j, sims, n))
+                        .map(|(a, b)| a.decision_seconds() / b.decision_seconds())
+                        .filter(|r| r.is_finite());
+                    out += &ratio.map_or(" - |".into(), |r| format!(" {r:.2} |"));
                 }
                 out += "\n";
             }
@@ -447,7 +521,7 @@ impl Fig4Record {
     pub fn table(&self) -> String {
         let mut out = self.pivot().map_or(String::new(), |p| p + "\n");
         out += &String::from(
-            "| series | sims | trials | discounted return | reference | z (combined SE) | steps | sims/s | deprivations |\n|---|---|---|---|---|---|---|---|---|\n",
+            "| series | budget | trials | discounted return | reference | z (combined SE) | steps | sims/s | ms per step (planning + update) | deprivations |\n|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for p in &self.points {
             let s = &self.definition.series[p.series];
@@ -459,9 +533,9 @@ impl Fig4Record {
                 .pedestrians
                 .map_or(String::new(), |n| format!(", pedestrians = {n}"));
             out += &format!(
-                "| {}{peds} | {} | {}{} | {:.2} ± {:.2} | {reference} | {z} | {:.1} | {:.0} | {} |\n",
+                "| {}{peds} | {} | {}{} | {:.2} ± {:.2} | {reference} | {z} | {:.1} | {:.0} | {:.2} + {:.2} | {} |\n",
                 s.label(),
-                p.sims,
+                self.definition.budget.show(p.sims),
                 p.trials_done,
                 if p.trials_done < p.trials {
                     format!(" of {}", p.trials)
@@ -472,6 +546,8 @@ impl Fig4Record {
                 p.se,
                 p.steps_mean,
                 p.sims_per_second_mean,
+                1e3 * p.seconds_per_step,
+                1e3 * p.update_seconds_per_step,
                 p.deprivations_total
             );
         }
@@ -498,7 +574,10 @@ pub fn point_params(
     (sims, pedestrians): At,
     trials: usize,
 ) -> PlanParams {
-    let mut search = SearchParams::new(Budget::Sims(sims));
+    let mut search = SearchParams::new(match def.budget {
+        BudgetUnit::Sims => Budget::Sims(sims),
+        BudgetUnit::Ms => Budget::Time(std::time::Duration::from_millis(sims)),
+    });
     search.ucb = s.ucb.unwrap_or(def.ucb);
     search.accuracy = def.accuracy;
     search.tree = s.tree;
@@ -591,10 +670,14 @@ fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, At)>) {
     (trials, out)
 }
 
-fn point_file(s: &Series, (sims, peds): At) -> String {
+fn point_file(def: &Fig4Def, s: &Series, (sims, peds): At) -> String {
+    let unit = match def.budget {
+        BudgetUnit::Sims => "",
+        BudgetUnit::Ms => "ms",
+    };
     match peds {
-        Some(n) => format!("{}-{sims}-n{n}", s.stem()),
-        None => format!("{}-{sims}", s.stem()),
+        Some(n) => format!("{}-{sims}{unit}-n{n}", s.stem()),
+        None => format!("{}-{sims}{unit}", s.stem()),
     }
 }
 
@@ -610,7 +693,7 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
     for &(i, x) in &order {
         let s = &def.series[i];
         let params = point_params(&def, s, x, trials);
-        let file = point_record_name(&point_file(s, x), ctx);
+        let file = point_record_name(&point_file(&def, s, x), ctx);
         let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
         let what = format!("{name}: {}{peds} at {} simulations", s.label(), x.0);
         let path = run_point(&params, def.seed, &dir.join(file), ctx, &what)?;
@@ -696,7 +779,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     let mut complete = true;
     for (i, x) in order {
         let s = &def.series[i];
-        let file = format!("{}.json", point_file(s, x));
+        let file = format!("{}.json", point_file(&def, s, x));
         let params = point_params(&def, s, x, trials);
         let rec = load_point(&dir.join(&file), &params, def.seed);
         let Some((rec, sum)) = rec.and_then(|r| r.summary.clone().map(|s| (r, s))) else {

@@ -11,7 +11,7 @@
 //! of the figure is `trials_per_map x maps` episodes. After every point the summary
 //! `results/fig4-mos.json`, the table `results/fig4-mos.md` and the figure are rewritten.
 
-use super::fig4::{load_point, point_record_name, run_point, write_summary};
+use super::fig4::{load_point, point_record_name, run_point, write_summary, BudgetUnit};
 use super::paired::{self, Paired, PointTrials};
 use super::{check_name, Context};
 use crate::error::{Error, Result};
@@ -34,8 +34,10 @@ pub const UCB_SCAN: &str = "mos-ucb";
 pub const UCB_SCAN_POMCP: &str = "mos-ucb-pomcp";
 /// The UCB1 scans, drawn with the planner and the seed in the title.
 pub const UCB_SCANS: [&str; 2] = [UCB_SCAN, UCB_SCAN_POMCP];
+/// MOS at equal decision time per step (`"budget": "ms"`).
+pub const TIME: &str = "fig4-mos-time";
 /// The sweeps.
-pub const SWEEPS: [&str; 4] = [NAME, SCALING, UCB_SCAN, UCB_SCAN_POMCP];
+pub const SWEEPS: [&str; 5] = [NAME, SCALING, UCB_SCAN, UCB_SCAN_POMCP, TIME];
 /// Schema version of the summary record.
 pub const SCHEMA_VERSION: u32 = 1;
 
@@ -71,6 +73,10 @@ pub struct MosCondition {
     pub filter: Option<Filter>,
 }
 
+fn is_sims(u: &BudgetUnit) -> bool {
+    *u == BudgetUnit::Sims
+}
+
 /// The reduced scale for `--quick`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -104,8 +110,11 @@ pub struct MosDef {
     pub maps: Vec<String>,
     /// Object counts (x axis).
     pub objects: Vec<usize>,
-    /// Simulations per step.
+    /// Simulations per step, or under `"budget": "ms"` milliseconds of decision time.
     pub sims: u64,
+    /// What `sims` counts (default: simulations).
+    #[serde(default, skip_serializing_if = "is_sims")]
+    pub budget: BudgetUnit,
     /// Most steps per episode.
     pub steps: usize,
     /// Planning discount.
@@ -174,13 +183,13 @@ pub struct MosRecord {
 impl MosRecord {
     /// The markdown table, a row per point.
     pub fn table(&self) -> String {
-        let mut out = String::from("| condition | objects | trials | return (undiscounted) | steps | per map |\n|---|---|---|---|---|---|\n");
+        let mut out = String::from("| condition | objects | trials | return (undiscounted) | steps | ms per step (planning + update) | per map |\n|---|---|---|---|---|---|---|\n");
         for p in &self.points {
             let maps: Vec<String> = (p.per_map.iter())
                 .map(|(m, mean, se, _)| format!("{m} {mean:.0} ± {se:.0}"))
                 .collect();
             out += &format!(
-                "| {} | {} | {}{} | {:.0} ± {:.0} | {:.1} | {} |\n",
+                "| {} | {} | {}{} | {:.0} ± {:.0} | {:.1} | {:.2} + {:.2} | {} |\n",
                 self.definition.conditions[p.condition].label,
                 p.objects,
                 p.trials_done,
@@ -192,6 +201,8 @@ impl MosRecord {
                 p.mean,
                 p.se,
                 p.steps_mean,
+                1e3 * p.seconds_per_step,
+                1e3 * p.update_seconds_per_step,
                 maps.join("; ")
             );
         }
@@ -227,7 +238,10 @@ pub fn point_params(
     quick: bool,
 ) -> PlanParams {
     let (trials, _, _, sims, steps) = scale(def, quick);
-    let mut search = SearchParams::new(Budget::Sims(sims));
+    let mut search = SearchParams::new(match def.budget {
+        BudgetUnit::Sims => Budget::Sims(sims),
+        BudgetUnit::Ms => Budget::Time(std::time::Duration::from_millis(sims)),
+    });
     search.ucb = c.ucb.unwrap_or(def.ucb);
     search.max_depth = Some(def.max_depth);
     search.tree = def.tree;

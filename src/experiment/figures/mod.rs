@@ -51,9 +51,11 @@ pub const FIGURES: [&str; 7] = [
 ];
 
 /// Figures that take hours and are made only by name, never by `all`.
-pub const LONG_FIGURES: [&str; 7] = [
+pub const LONG_FIGURES: [&str; 9] = [
     fig4::NAME,
     fig4::CDAP,
+    fig4::CDAP_TIME,
+    fig4_mos::TIME,
     fig4::SCALING,
     fig4_mos::NAME,
     fig4_mos::SCALING,
