@@ -812,3 +812,46 @@ fn reference_particle_budget_and_transforms() {
     assert_eq!(belief.states.len(), child.len() + 64);
     assert!(belief.states.iter().all(|s| s.values()[1] == 1));
 }
+
+/// Oracle for Rock Sample's list-free legal draw: from the same stream it draws the action
+/// that listing the legal actions and picking one with `random_range(0..len)` draws, at every
+/// cell, every set of sampled rocks tried, single and joint checks.
+#[test]
+fn rock_sample_random_legal_action_equals_listing_and_picking() {
+    use rademacher::model::object::ObjectDomain;
+    for (m, n, joint) in [(7, 8, false), (11, 11, false), (5, 3, true), (4, 1, false)] {
+        let d = RockSample::new(m, n, joint, 2).unwrap();
+        let mut draw = stream(5, Purpose::Validation, &[m as u64, joint as u64]);
+        let mut buf = Vec::new();
+        for x in 0..m as u8 {
+            for y in 0..m as u8 {
+                for _ in 0..6 {
+                    let collected = draw.random_range(0..1u32 << n) as u16;
+                    let r = Robot {
+                        x,
+                        y,
+                        exited: false,
+                        collected,
+                    };
+                    let seed = draw.random_range(0..u64::MAX);
+                    let mut a = stream(seed, Purpose::Validation, &[]);
+                    let mut b = a.clone();
+                    d.legal_actions(&r, &mut buf);
+                    let want = buf[b.random_range(0..buf.len())];
+                    assert_eq!(
+                        d.random_legal_action(&r, &mut Vec::new(), &mut a),
+                        Some(want)
+                    );
+                    assert_eq!(a.random_range(0..1u64 << 40), b.random_range(0..1u64 << 40));
+                }
+            }
+        }
+        let gone = Robot {
+            x: 0,
+            y: 0,
+            exited: true,
+            collected: 0,
+        };
+        assert_eq!(d.random_legal_action(&gone, &mut buf, &mut draw), None);
+    }
+}

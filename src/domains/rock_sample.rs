@@ -26,6 +26,7 @@
 use crate::error::{Error, Result};
 use crate::model::object::{scatter_bits, ObjState, ObjectDomain, ObjectModel, Value};
 use crate::model::{ActionId, RewardNoise};
+use rand::distr::Bernoulli;
 use rand::{Rng, RngExt};
 use serde::Serialize;
 use std::sync::Arc;
@@ -79,6 +80,9 @@ pub struct RockSample {
     rock_at: Vec<Option<u8>>,
     /// `accuracy[cell][i]`: the probability a check from `cell` reads rock `i` correctly.
     accuracy: Vec<Vec<f64>>,
+    /// The same as draws: `reading[cell * rocks + i]` is `Bernoulli(accuracy[cell][i])`, the
+    /// distribution `random_bool` builds on every call, built once.
+    reading: Vec<Bernoulli>,
 }
 
 impl RockSample {
@@ -100,7 +104,11 @@ impl RockSample {
         let (start, layout) = super::rock_layout::layout(size, rocks, layout_seed);
         let rock_at = super::rock_layout::rock_index(size, &layout);
         let accuracy = super::rock_layout::check_accuracy(size, &layout);
+        let reading = (accuracy.iter().flatten())
+            .map(|&p| Bernoulli::new(p).map_err(|_| Error::range("check accuracy", p, "in [0, 1]")))
+            .collect::<Result<Vec<_>>>()?;
         Ok(Self {
+            reading,
             size,
             rocks: layout,
             start,
@@ -198,6 +206,16 @@ impl RockSample {
     }
 }
 
+/// Where rock `i` sits in `group`: at `i` itself in the joint model's `0..n` (checked first),
+/// else by search.
+fn slot(group: &[usize], i: usize) -> Option<usize> {
+    if group.get(i) == Some(&i) {
+        Some(i)
+    } else {
+        group.iter().position(|&j| j == i)
+    }
+}
+
 impl ObjectDomain for RockSample {
     type Known = Robot;
     type Obs = u64;
@@ -281,7 +299,7 @@ impl ObjectDomain for RockSample {
         if a != SAMPLE || r.exited {
             return;
         }
-        if let Some(k) = (self.rock_here(r)).and_then(|i| group.iter().position(|&j| j == i)) {
+        if let Some(k) = (self.rock_here(r)).and_then(|i| slot(group, i)) {
             values[k] = 0;
         }
     }
@@ -309,7 +327,7 @@ impl ObjectDomain for RockSample {
         match self
             .rock_here(r)
             .filter(|&i| r.collected >> i & 1 == 0)
-            .and_then(|i| group.iter().position(|&j| j == i))
+            .and_then(|i| slot(group, i))
         {
             Some(k) if values[k] == 1 => 10.0,
             Some(_) => -10.0,
@@ -373,16 +391,23 @@ impl ObjectDomain for RockSample {
         if self.checked(a).is_none() || next.exited {
             return 0;
         }
-        let acc = &self.accuracy[self.cell(next)];
+        let n = self.rocks.len();
+        let acc = &self.reading[self.cell(next) * n..][..n];
+        if !self.joint {
+            // One rock read: the same single draw as the loop below, without the scan.
+            let i = a - CHECK;
+            let Some(k) = slot(group, i) else {
+                return 0;
+            };
+            let truth = values[k] == 1;
+            let good = if rng.sample(acc[i]) { truth } else { !truth };
+            return self.code(u64::from(good));
+        }
         let mut bits = 0u64;
         let mut read = 0;
         for (i, (k, j)) in self.read_by(a, next, group).enumerate() {
             let truth = values[k] == 1;
-            let good = if rng.random_bool(acc[j]) {
-                truth
-            } else {
-                !truth
-            };
+            let good = if rng.sample(acc[j]) { truth } else { !truth };
             bits |= u64::from(good) << i;
             read += 1;
         }
@@ -432,6 +457,42 @@ impl ObjectDomain for RockSample {
     }
     fn is_terminal(&self, r: &Robot) -> bool {
         r.exited
+    }
+    /// The same draw as listing [`ObjectDomain::legal_actions`] and picking one with
+    /// `random_range(0..count)`, without the list: count them, draw the index, walk the
+    /// list's order (the planners' legal rollout spends most of its time here otherwise).
+    fn random_legal_action<R: Rng + ?Sized>(
+        &self,
+        r: &Robot,
+        _buf: &mut Vec<ActionId>,
+        rng: &mut R,
+    ) -> Option<ActionId> {
+        if r.exited {
+            return None;
+        }
+        // The legal list is sorted by action id (North 0 ... Sample 4, Check(i) 5 + i), so it
+        // is a bit set over the ids, and the k-th action listed is its k-th set bit.
+        let n = self.rocks.len();
+        let open = !u32::from(r.collected) & ((1u32 << n) - 1);
+        let bit = |on: bool, a: ActionId| u32::from(on) << a;
+        let mut legal = bit((r.y as usize) + 1 < self.size, NORTH)
+            | bit(true, EAST)
+            | bit(r.y > 0, SOUTH)
+            | bit(r.x > 0, WEST)
+            | bit(
+                self.rock_here(r).is_some_and(|i| open >> i & 1 == 1),
+                SAMPLE,
+            );
+        legal |= if self.joint {
+            bit(open != 0, CHECK)
+        } else {
+            open << CHECK
+        };
+        let k = rng.random_range(0..legal.count_ones() as usize);
+        for _ in 0..k {
+            legal &= legal - 1;
+        }
+        Some(legal.trailing_zeros() as usize)
     }
     /// Moves that stay on the grid (or exit east), Sample on a rock's cell, and the checks.
     fn legal_actions(&self, r: &Robot, out: &mut Vec<ActionId>) {

@@ -21,7 +21,7 @@ pub mod check;
 pub mod object;
 pub mod partition;
 
-use rand::Rng;
+use rand::{Rng, RngExt};
 use std::fmt::Debug;
 use std::hash::Hash;
 
@@ -89,6 +89,20 @@ pub trait Generative: Pomdp {
     fn legal_actions(&self, _s: &Self::State, out: &mut Vec<ActionId>) {
         out.clear();
         out.extend(0..self.num_actions());
+    }
+
+    /// A uniformly random action among [`Generative::legal_actions`] of `s`, drawn with one
+    /// `random_range(0..count)` from `rng`, or `None` when none is offered: the legal
+    /// rollout's step. `buf` is scratch space. A domain may override it to draw without
+    /// listing, provided it draws the same action from the same stream (the listed order).
+    fn random_legal_action<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        buf: &mut Vec<ActionId>,
+        rng: &mut R,
+    ) -> Option<ActionId> {
+        self.legal_actions(s, buf);
+        (!buf.is_empty()).then(|| buf[rng.random_range(0..buf.len())])
     }
 
     /// A rollout action that reads the simulated state `s`, hidden part included, among

@@ -346,6 +346,18 @@ pub trait ObjectDomain: Sync + Send {
         out.clear();
         out.extend(0..self.num_actions());
     }
+    /// A uniformly random legal action ([`Generative::random_legal_action`]): one
+    /// `random_range(0..count)` over [`ObjectDomain::legal_actions`]' list, in its order.
+    /// Default: list them and pick.
+    fn random_legal_action<R: Rng + ?Sized>(
+        &self,
+        k: &Self::Known,
+        buf: &mut Vec<ActionId>,
+        rng: &mut R,
+    ) -> Option<ActionId> {
+        self.legal_actions(k, buf);
+        (!buf.is_empty()).then(|| buf[rng.random_range(0..buf.len())])
+    }
     /// A rollout action that reads the simulated state, hidden objects included
     /// ([`Generative::hidden_state_action`]); `values` holds every object, by index (it is
     /// offered for the joint model only).
@@ -600,6 +612,14 @@ impl<D: ObjectDomain> Generative for FactorModel<D> {
     }
     fn legal_actions(&self, s: &Self::State, out: &mut Vec<ActionId>) {
         self.domain.legal_actions(s.known(), out)
+    }
+    fn random_legal_action<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        buf: &mut Vec<ActionId>,
+        rng: &mut R,
+    ) -> Option<ActionId> {
+        self.domain.random_legal_action(s.known(), buf, rng)
     }
     fn hidden_state_action<R: Rng + ?Sized>(
         &self,
@@ -942,6 +962,14 @@ impl<D: ObjectDomain> Generative for ObjectModel<D> {
     }
     fn legal_actions(&self, s: &Self::State, out: &mut Vec<ActionId>) {
         self.model.legal_actions(s, out)
+    }
+    fn random_legal_action<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        buf: &mut Vec<ActionId>,
+        rng: &mut R,
+    ) -> Option<ActionId> {
+        self.model.random_legal_action(s, buf, rng)
     }
     fn hidden_state_action<R: Rng + ?Sized>(
         &self,

@@ -360,11 +360,14 @@ pub fn rollout_action<M: Generative, R: Rng + ?Sized>(
     (legal, preferred): (&mut Vec<ActionId>, &mut Vec<ActionId>),
     rng: &mut R,
 ) -> Option<ActionId> {
-    if rollout == Rollout::Pure {
-        legal.clear();
-        legal.extend(0..m.num_actions());
-    } else {
-        m.legal_actions(s, legal);
+    match rollout {
+        Rollout::Pure => {
+            legal.clear();
+            legal.extend(0..m.num_actions());
+        }
+        // One draw among the legal actions, without listing them where the domain can.
+        Rollout::Legal => return m.random_legal_action(s, legal, rng),
+        _ => m.legal_actions(s, legal),
     }
     if legal.is_empty() {
         return None;
