@@ -477,3 +477,33 @@ fn plan_records_refuse_unknown_fields_and_every_committed_one_loads() {
         .to_string();
     assert!(e.contains("trials[0].surprise"), "{e}");
 }
+
+/// `bench/reference_pomcp.py` refuses a reference source path that is not a folder, that has
+/// no POMCP source, or that does not build, in one line with exit 2, before building the
+/// crate or running anything.
+#[test]
+fn the_reference_bench_refuses_a_source_that_does_not_build() {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("bench/reference_pomcp.py");
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let broken = dir.path().join("broken");
+    std::fs::create_dir_all(broken.join("src")).unwrap();
+    std::fs::write(broken.join("src/mcts.cpp"), "this is not C++\n").unwrap();
+    let cases = [
+        (dir.path().join("missing"), "is not a folder"),
+        (empty, "has no src/mcts.cpp"),
+        (broken, "does not build"),
+    ];
+    for (src, needle) in cases {
+        let out = std::process::Command::new("python3")
+            .arg(&script)
+            .arg(&src)
+            .output()
+            .expect("python3 runs the bench script");
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(2), "{src:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{src:?}: one line: {err}");
+        assert!(err.contains(needle), "{src:?}: '{needle}' not in: {err}");
+    }
+}

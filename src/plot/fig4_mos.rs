@@ -40,6 +40,8 @@ impl Figure for MosFigure<'_> {
         let what = if UCB_SCANS.contains(&def.figure.as_str()) {
             let planner = def.conditions[0].planner.name();
             format!("MOS, {planner}, UCB1 c scan, seed {}", def.seed)
+        } else if def.budget == crate::experiment::figures::fig4::BudgetUnit::Ms {
+            format!("MOS at {} ms per step", def.sims)
         } else {
             "MOS".to_string()
         };
