@@ -80,15 +80,7 @@ where
         M: ObjectFactored,
     {
         let w = 1.0 / self.states.len() as f64;
-        let mut out: Vec<Vec<f64>> = (0..m.num_objects())
-            .map(|j| vec![0.0; m.object_domain(j)])
-            .collect();
-        for s in &self.states {
-            for (j, row) in out.iter_mut().enumerate() {
-                row[m.object_value(s, j)] += w;
-            }
-        }
-        out
+        weighted_marginals(m, self.states.iter().map(|s| (s, w)))
     }
     fn known(&self) -> Option<&M::State> {
         self.states.first()
@@ -242,6 +234,25 @@ impl<S: Clone> Particles<S> {
         self.states = next;
         info
     }
+}
+
+/// `marginals[j][v]`: the total weight of the states whose object `j` has value `v`.
+pub(crate) fn weighted_marginals<'a, M: ObjectFactored>(
+    m: &M,
+    states: impl Iterator<Item = (&'a M::State, f64)>,
+) -> Vec<Vec<f64>>
+where
+    M::State: 'a,
+{
+    let mut out: Vec<Vec<f64>> = (0..m.num_objects())
+        .map(|j| vec![0.0; m.object_domain(j)])
+        .collect();
+    for (s, w) in states {
+        for (j, row) in out.iter_mut().enumerate() {
+            row[m.object_value(s, j)] += w;
+        }
+    }
+    out
 }
 
 /// Silver's transforms: [`SearchParams::transform_count`] previous particles propagated through

@@ -36,7 +36,7 @@
 //! - Kitagawa (1996), *Monte Carlo filter and smoother for non-Gaussian nonlinear state space
 //!   models* (systematic resampling).
 
-use super::belief::{add_transforms, Belief, TrackInfo};
+use super::belief::{add_transforms, weighted_marginals, Belief, TrackInfo};
 use super::{Deprivation, SearchParams};
 use crate::model::{ActionId, Generative, ObjectFactored};
 use crate::params::Checked;
@@ -202,15 +202,7 @@ where
         self.track(m, a, o, params, rng)
     }
     fn object_marginals(&self, m: &M) -> Vec<Vec<f64>> {
-        let mut out: Vec<Vec<f64>> = (0..m.num_objects())
-            .map(|j| vec![0.0; m.object_domain(j)])
-            .collect();
-        for (s, &w) in self.states.iter().zip(&self.weights) {
-            for (j, row) in out.iter_mut().enumerate() {
-                row[m.object_value(s, j)] += w;
-            }
-        }
-        out
+        weighted_marginals(m, self.states.iter().zip(self.weights.iter().copied()))
     }
     fn known(&self) -> Option<&M::State> {
         self.states.first()
