@@ -6,7 +6,8 @@ Usage:
 
 SRC is a source tree of Silver's POMCP, for example the OliverShao/POMCP copy (a folder
 holding src/mcts.cpp). The script ships none of its code: it builds SRC/src/*.cpp with g++
--O3 -DNDEBUG (the reference's own CXXFLAGS, less -g and the warnings) and Boost
+-O3 -DNDEBUG (the reference's own CXXFLAGS, less -g and the warnings; on x86-64 also
+-march=x86-64-v2, the instruction set the crate is built for) and Boost
 program_options into a temporary folder, and builds this crate with `cargo build --release`.
 
 Workload (issue 21): Rock Sample (11,11), 1024 simulations per step, depth and episode length
@@ -28,6 +29,7 @@ import argparse
 import json
 import os
 import pathlib
+import platform
 import re
 import shutil
 import subprocess
@@ -36,6 +38,8 @@ import tempfile
 import time
 
 SIMS = 1024
+# The crate builds for x86-64-v2 on x86-64 (.cargo/config.toml), so the reference gets the same.
+MARCH = ["-march=x86-64-v2"] if platform.machine() in ("x86_64", "AMD64") else []
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 KNOWLEDGE = {
     "legal": (["--treeknowledge", "1", "--rolloutknowledge", "1"],
@@ -57,7 +61,7 @@ def build_reference(src, out_dir):
     if shutil.which("g++") is None:
         fail("g++ not found: allowed a machine with g++ and libboost-program-options-dev")
     exe = out_dir / "pomcp"
-    cmd = ["g++", "-O3", "-DNDEBUG", "-o", str(exe)] + [str(f) for f in files] + ["-lboost_program_options"]
+    cmd = ["g++", "-O3", "-DNDEBUG"] + MARCH + ["-o", str(exe)] + [str(f) for f in files] + ["-lboost_program_options"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         first = next((l for l in r.stderr.splitlines() if "error" in l), r.stderr.strip()[:200])
@@ -171,7 +175,7 @@ def main():
         crate = build_crate()
         cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "unknown CPU")
         print(f"# reference_pomcp.py, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {cpu}, {os.cpu_count()} cores")
-        print(f"# reference built from {src.resolve()} with g++ -O3 -DNDEBUG; rademacher {crate}")
+        print(f"# reference built from {src.resolve()} with g++ -O3 -DNDEBUG {' '.join(MARCH)}; rademacher {crate}")
         for k in (["legal", "smart"] if a.knowledge == "both" else [a.knowledge]):
             bench(ref, crate, k, a.runs, a.rounds, tmp)
 

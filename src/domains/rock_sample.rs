@@ -206,6 +206,22 @@ impl RockSample {
     }
 }
 
+/// The position of the `k`-th set bit of `x` (from 0, lowest first; `k < x.count_ones()`),
+/// by halving on popcounts: five steps without data-dependent branches, where clearing the
+/// lowest bit `k` times mispredicts its loop exit on most legal rollout steps.
+fn nth_set_bit(mut x: u32, mut k: u32) -> u32 {
+    debug_assert!(k < x.count_ones());
+    let mut pos = 0;
+    for width in [16u32, 8, 4, 2, 1] {
+        let low = (x & ((1u32 << width) - 1)).count_ones();
+        let up = u32::from(k >= low);
+        k -= low * up;
+        x >>= width * up;
+        pos += width * up;
+    }
+    pos
+}
+
 /// Where rock `i` sits in `group`: at `i` itself in the joint model's `0..n` (checked first),
 /// else by search.
 fn slot(group: &[usize], i: usize) -> Option<usize> {
@@ -258,6 +274,7 @@ impl ObjectDomain for RockSample {
         Value::from(rng.random_bool(0.5))
     }
     /// Moving east off the grid exits; after that nothing moves.
+    #[inline]
     fn known_step(&self, r: &Robot, a: ActionId) -> Robot {
         let mut t = *r;
         if r.exited {
@@ -288,6 +305,7 @@ impl ObjectDomain for RockSample {
         out.push((if sampled { 0 } else { v }, 1.0));
     }
     /// Only a sample moves an object: the rock under the robot turns bad.
+    #[inline]
     fn sample_objects<R: Rng + ?Sized>(
         &self,
         r: &Robot,
@@ -308,6 +326,7 @@ impl ObjectDomain for RockSample {
     }
     /// The exit's +10 and the reference's -100 for an off-grid move or a Sample on no rock
     /// or a sampled one, split over the factors (all known from the robot's part).
+    #[inline]
     fn shared_reward(&self, r: &Robot, a: ActionId) -> f64 {
         if r.exited {
             0.0
@@ -320,6 +339,7 @@ impl ObjectDomain for RockSample {
         }
     }
     /// Sampling one of the group's rocks not yet sampled: +10 if good, -10 if bad.
+    #[inline]
     fn group_reward(&self, r: &Robot, a: ActionId, group: &[usize], values: &[Value]) -> f64 {
         if r.exited || a != SAMPLE {
             return 0.0;
@@ -380,6 +400,7 @@ impl ObjectDomain for RockSample {
             }
         }
     }
+    #[inline]
     fn sample_observation<R: Rng + ?Sized>(
         &self,
         next: &Robot,
@@ -455,12 +476,14 @@ impl ObjectDomain for RockSample {
             1.0 - acc
         }
     }
+    #[inline]
     fn is_terminal(&self, r: &Robot) -> bool {
         r.exited
     }
     /// The same draw as listing [`ObjectDomain::legal_actions`] and picking one with
     /// `random_range(0..count)`, without the list: count them, draw the index, walk the
     /// list's order (the planners' legal rollout spends most of its time here otherwise).
+    #[inline]
     fn random_legal_action<R: Rng + ?Sized>(
         &self,
         r: &Robot,
@@ -489,10 +512,7 @@ impl ObjectDomain for RockSample {
             open << CHECK
         };
         let k = rng.random_range(0..legal.count_ones() as usize);
-        for _ in 0..k {
-            legal &= legal - 1;
-        }
-        Some(legal.trailing_zeros() as usize)
+        Some(nth_set_bit(legal, k as u32) as usize)
     }
     /// Moves that stay on the grid (or exit east), Sample on a rock's cell, and the checks.
     fn legal_actions(&self, r: &Robot, out: &mut Vec<ActionId>) {
@@ -579,5 +599,28 @@ impl ObjectDomain for RockSample {
     fn perturb<R: Rng + ?Sized>(&self, values: &mut [Value], rng: &mut R) -> bool {
         values[rng.random_range(0..values.len())] ^= 1;
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::nth_set_bit;
+
+    /// The oracle: clear the lowest set bit `k` times, then read the lowest.
+    fn by_clearing(mut x: u32, k: u32) -> u32 {
+        for _ in 0..k {
+            x &= x - 1;
+        }
+        x.trailing_zeros()
+    }
+
+    #[test]
+    fn nth_set_bit_matches_clearing_the_lowest_bits() {
+        let high = [u32::MAX, 0x8000_0001, 0xF0F0_F0F0, 0x1234_5678, 1 << 31];
+        for x in (1..1u32 << 16).chain(high) {
+            for k in 0..x.count_ones() {
+                assert_eq!(nth_set_bit(x, k), by_clearing(x, k), "x = {x:#x}, k = {k}");
+            }
+        }
     }
 }

@@ -515,9 +515,16 @@ impl<D: ObjectDomain> Pomdp for FactorModel<D> {
 impl<D: ObjectDomain> Explicit for FactorModel<D> {
     fn expected_reward(&self, s: &Self::State, a: ActionId) -> f64 {
         let d = &self.domain;
-        (d.shared_reward(s.known(), a) / self.factors as f64
-            + d.group_reward(s.known(), a, &self.group, s.values()))
-            * self.scale
+        // Dividing by 1 and multiplying by 1 are exact, so the joint model's common case skips
+        // them (a division's latency is a tenth of a legal rollout step) with the same bits.
+        let shared = d.shared_reward(s.known(), a);
+        let shared = if self.factors == 1 {
+            shared
+        } else {
+            shared / self.factors as f64
+        };
+        let r = shared + d.group_reward(s.known(), a, &self.group, s.values());
+        if self.scale == 1.0 { r } else { r * self.scale }
     }
     fn transitions(&self, s: &Self::State, a: ActionId, out: &mut Vec<(Self::State, f64)>) {
         self.next_states(s, a, out);

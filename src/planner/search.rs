@@ -8,7 +8,7 @@ use super::{Budget, Knowledge, Rollout, SearchParams};
 use crate::model::{ActionId, Generative};
 use crate::params::Checked;
 use rand::{Rng, RngExt};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::time::Instant;
 
 /// An action edge.
@@ -109,7 +109,7 @@ impl<S: Clone, O: Copy + Eq + std::hash::Hash> Tree<S, O> {
             return;
         };
         let mut old = std::mem::take(&mut self.nodes);
-        let mut map: HashMap<usize, usize> = HashMap::new();
+        let mut map: HashMap<usize, usize> = HashMap::default();
         let mut order = vec![start];
         map.insert(start, 0);
         let mut i = 0;
@@ -291,7 +291,7 @@ impl<M: Generative> Sim<'_, M> {
                         action,
                         visits: if smart { params.smart_visits } else { 0 },
                         value: if smart { params.smart_value } else { 0.0 },
-                        children: HashMap::new(),
+                        children: HashMap::default(),
                     }
                 })
                 .collect();
@@ -323,7 +323,7 @@ impl<M: Generative> Sim<'_, M> {
     /// The rollout policy's actions to the depth limit.
     fn rollout<R: Rng + ?Sized>(&mut self, mut s: M::State, depth: usize, rng: &mut R) -> f64 {
         let (m, params) = (self.m, self.params);
-        let (mut total, mut disc) = (0.0, 1.0);
+        let (mut total, mut disc, gamma) = (0.0, 1.0, m.discount());
         for _ in depth..self.limit {
             if m.is_terminal(&s) {
                 break;
@@ -341,7 +341,7 @@ impl<M: Generative> Sim<'_, M> {
             let step = m.step(&s, a, rng);
             self.learn(a, &step.obs, &step.next);
             total += disc * step.reward;
-            disc *= m.discount();
+            disc *= gamma;
             s = step.next;
         }
         total
