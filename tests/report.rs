@@ -261,12 +261,8 @@ fn t3_t4_validation() {
             .coverage_of(Variant::Joint(JointForm::Bernstein))
             .unwrap();
         if r.n == 1000 {
-            assert!(
-                bern.ratio_to_p95 < 10.0,
-                "|C|={}: {}",
-                r.factors,
-                bern.ratio_to_p95
-            );
+            let ratio = bern.ratio_to_p95.expect("the deviation's p95 is positive at n = 1000");
+            assert!(ratio < 10.0, "|C|={}: {ratio}", r.factors);
         }
         let above = r.joint.exceedance_complexity_only.paper;
         if r.factors == 4 {

@@ -342,8 +342,11 @@ pub struct Coverage {
     pub rate: f64,
     /// Clopper-Pearson 95% interval of the exceedance probability.
     pub ci95: [f64; 2],
-    /// `bound_mean` over the 95th percentile of the joint deviation.
-    pub ratio_to_p95: f64,
+    /// `bound_mean` over the 95th percentile of the joint deviation; absent when that
+    /// percentile is 0 (at horizon 0 or 1 the deviation can be 0 in every trial, and the ratio
+    /// is then undefined, not large).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ratio_to_p95: Option<f64>,
 }
 
 /// The joint deviation of one row.
@@ -703,7 +706,7 @@ fn joint_summary(
             trials: nt,
             rate: exceeded as f64 / nt as f64,
             ci95: [lo, hi],
-            ratio_to_p95: bound_mean / p95,
+            ratio_to_p95: (p95 > 0.0).then(|| bound_mean / p95),
         });
     }
     let r_hat_mean = trials

@@ -138,10 +138,11 @@ fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
         for v in Variant::ALL {
             if let Some(c) = j.coverage_of(v) {
                 out!(
-                    "    {:<50} {:>10.3}  x{:>7.2}  exceeded {:>3}/{:<3} [{:.3}, {:.3}]",
+                    "    {:<50} {:>10.3}  {:>8}  exceeded {:>3}/{:<3} [{:.3}, {:.3}]",
                     v.label(),
                     c.bound_mean,
-                    c.ratio_to_p95,
+                    c.ratio_to_p95
+                        .map_or_else(|| "(p95 0)".to_string(), |x| format!("x{x:>7.2}")),
                     c.exceeded,
                     c.trials,
                     c.ci95[0],

@@ -78,6 +78,21 @@ pub trait Generative: Pomdp {
         rng: &mut R,
     ) -> Step<Self::State, Self::Obs>;
 
+    /// [`Generative::step`] with `s` replaced by `s'`: the rollout's step, which keeps no
+    /// earlier state. It must draw the same `(s', o, r)` from the same stream as `step`.
+    /// Default: `step`, then the move. The object models override it to update the state
+    /// where it lies, which saves a copy of the whole state per rollout step.
+    fn step_in_place<R: Rng + ?Sized>(
+        &self,
+        s: &mut Self::State,
+        a: ActionId,
+        rng: &mut R,
+    ) -> (Self::Obs, f64) {
+        let Step { next, obs, reward } = self.step(s, a, rng);
+        *s = next;
+        (obs, reward)
+    }
+
     /// Whether `s` is terminal (no further reward). Default: never.
     fn is_terminal(&self, _s: &Self::State) -> bool {
         false

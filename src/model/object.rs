@@ -613,6 +613,22 @@ impl<D: ObjectDomain> Generative for FactorModel<D> {
         let reward = self.expected_reward(s, a) + self.domain.sample_noise(rng) * self.scale;
         Step { next, obs, reward }
     }
+    /// `step`'s draws in `step`'s order (objects, reading, noise), on the state where it lies.
+    fn step_in_place<R: Rng + ?Sized>(
+        &self,
+        s: &mut Self::State,
+        a: ActionId,
+        rng: &mut R,
+    ) -> (D::Obs, f64) {
+        let d = &self.domain;
+        let expected = self.expected_reward(s, a);
+        let known = d.known_step(s.known(), a);
+        let before = s.known;
+        s.known = known;
+        d.sample_objects(&before, a, &self.group, s.values_mut(), rng);
+        let obs = d.sample_observation(s.known(), a, &self.group, s.values(), rng);
+        (obs, expected + d.sample_noise(rng) * self.scale)
+    }
     fn is_terminal(&self, s: &Self::State) -> bool {
         self.domain
             .is_terminal_state(s.known(), &self.group, s.values())
@@ -963,6 +979,14 @@ impl<D: ObjectDomain> Generative for ObjectModel<D> {
         rng: &mut R,
     ) -> Step<Self::State, D::Obs> {
         self.model.step(s, a, rng)
+    }
+    fn step_in_place<R: Rng + ?Sized>(
+        &self,
+        s: &mut Self::State,
+        a: ActionId,
+        rng: &mut R,
+    ) -> (D::Obs, f64) {
+        self.model.step_in_place(s, a, rng)
     }
     fn is_terminal(&self, s: &Self::State) -> bool {
         self.model.is_terminal(s)

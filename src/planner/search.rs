@@ -338,11 +338,10 @@ impl<M: Generative> Sim<'_, M> {
             ) else {
                 break;
             };
-            let step = m.step(&s, a, rng);
-            self.learn(a, &step.obs, &step.next);
-            total += disc * step.reward;
+            let (obs, reward) = m.step_in_place(&mut s, a, rng);
+            self.learn(a, &obs, &s);
+            total += disc * reward;
             disc *= gamma;
-            s = step.next;
         }
         total
     }
