@@ -8,11 +8,14 @@ use assert_cmd::Command;
 /// The two domains' flags: the toy (the default) and a small Rock Sample.
 const DOMAINS: [&[&str]; 2] = [&[], &["--domain", "rocksample", "--size", "4,4"]];
 
+/// A command's record, written to stdout (`--json -`); `bound` has no progress to quiet.
 fn record(args: &[&str]) -> serde_json::Value {
+    let quiet = if args[0] == "bound" { &[][..] } else { &["--quiet"][..] };
     let out = Command::cargo_bin("rademacher")
         .unwrap()
         .args(args)
-        .args(["--quiet", "--json", "-"])
+        .args(quiet)
+        .args(["--json", "-"])
         .output()
         .unwrap();
     assert!(
@@ -100,8 +103,6 @@ fn estimate_at_horizons_0_and_1() {
                 "20",
                 "--trees",
                 "20",
-                "--instances",
-                "2",
             ],
         );
         all_finite(&record(&args), "estimate");
