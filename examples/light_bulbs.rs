@@ -13,7 +13,8 @@
 //! ```
 
 use rademacher::bound::calculator::{joint_rows_on, JointParams};
-use rademacher::bound::validate::{validate_row_on, ValidateParams};
+use rademacher::bound::joint::JointForm;
+use rademacher::bound::validate::{validate_row_on, ValidateParams, Variant};
 use rademacher::experiment::estimate::{estimate_unit_on, EstimateParams, SupMode};
 use rademacher::model::object::{ObjectDomain, ObjectModel, Value};
 use rademacher::model::partition::Partition;
@@ -195,15 +196,13 @@ pub fn run(quick: bool) -> anyhow::Result<()> {
     .check_for(4)?;
     for p in &partitions {
         let r = validate_row_on(&bulbs, 1.0, p, ns[0], &validate, seed)?;
-        let best = r
-            .joint
-            .coverage
-            .iter()
-            .filter(|c| c.valid_for_joint_class)
-            .min_by(|a, b| a.bound_mean.total_cmp(&b.bound_mean));
-        if let Some(c) = best {
+        // One form chosen before looking (the Bernstein form, the tightest from n = 100 on the
+        // toy), so it holds at delta alone; the smallest of several would need delta split
+        // over them (`rademacher::bound::joint::tightest`).
+        let chosen = r.joint.coverage_of(Variant::Joint(JointForm::Bernstein));
+        if let Some(c) = chosen {
             println!(
-                "|C| = {}: p95 joint deviation {:.3}; tightest valid bound {:.3}, exceeded {}/{}",
+                "|C| = {}: p95 joint deviation {:.3}; joint Bernstein bound (valid) {:.3}, exceeded {}/{}",
                 p.len(),
                 r.joint.deviation_p95,
                 c.bound_mean,

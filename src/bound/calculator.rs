@@ -1,9 +1,19 @@
 //! # The bound calculator behind `rademacher bound`
 //!
-//! Inputs come either from an `estimate` record (one row per factorisation and horizon, each
-//! bound averaged over the record's instances) or from numbers given directly. Every row holds
-//! the three variants at each requested `n`, both terms apart, and, for a target error, the
-//! smallest `n` that reaches it.
+//! Inputs come either from an `estimate` record (one row per factorisation and horizon) or
+//! from numbers given directly. Every row holds the three variants at each requested `n`, both
+//! terms apart, and, for a target error, the smallest `n` that reaches it.
+//!
+//! Two things a reader of a row must know:
+//! - **Per instance, never averaged.** With several instances a row holds, for each variant,
+//!   the largest bound over them (and the largest `n` for the target): a bound that holds for
+//!   each instance at `delta`. An average of bounds is not a bound for any one instance.
+//! - **Plug-in or not.** Theorem 1 at `n` wants `R_hat` measured on those `n` samples. An
+//!   estimate record measures it on `k` samples (its `samples`), so a row at `n != k` is a
+//!   *plug-in estimate* of the bound, labelled `plug_in` with `r_hat_samples = k`; only the row
+//!   at `n = k` uses the `R_hat` its theorem names. Numbers given directly are plug-in unless
+//!   `r_hat_samples` is given and equals `n`. (`rademacher validate` measures `R_hat` at every
+//!   `n` it reports.)
 //!
 //! The joint-class forms ([`joint_rows`]) cannot take an `R_hat` measured elsewhere: the theorem
 //! wants it on the same `n` samples whose deviation it bounds. `rademacher bound --joint`
@@ -18,7 +28,7 @@ use crate::model::partition::Partition;
 use serde::{Deserialize, Serialize};
 
 /// Schema version of bound records.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// A variant at one `n`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -41,11 +51,16 @@ pub struct BoundRow {
     pub horizon: Option<usize>,
     /// Sample size.
     pub n: u64,
-    /// Instances averaged (1 for numbers).
+    /// Instances the row is the largest over (1 for numbers).
     pub instances: usize,
+    /// The samples `R_hat` was measured on (`None`: not given).
+    pub r_hat_samples: Option<usize>,
+    /// True unless `R_hat` was measured on this row's `n` samples: the row is then a plug-in
+    /// estimate of the bound, not the bound Theorem 1 states at `n`.
+    pub plug_in: bool,
     /// `K` used by Eq. (7).
     pub k_states: f64,
-    /// `R_hat_max` used by Eq. (7).
+    /// `R_hat_max` used by Eq. (7) (the largest over instances).
     pub r_hat_max: f64,
     /// Eq. (7) verbatim.
     pub paper: VariantAt,
@@ -102,17 +117,26 @@ pub struct Numbers {
     pub k_states: f64,
     /// The factorisation, when given.
     pub partition: Option<Partition>,
+    /// The samples `R_hat` was measured on, when given.
+    #[serde(default)]
+    pub r_hat_samples: Option<usize>,
 }
 
-/// The mean of several bound forms with the same log term: `bound(n)` of the mean form is the
-/// mean of the bounds, since both terms are linear in complexity and scale.
-fn mean_form(forms: &[BoundForm]) -> BoundForm {
-    let k = forms.len() as f64;
-    BoundForm {
-        complexity: forms.iter().map(|f| f.complexity).sum::<f64>() / k,
-        scale: forms.iter().map(|f| f.scale).sum::<f64>() / k,
-        log_term: forms[0].log_term,
+/// The largest of several instances' bounds at `n`, and the largest `n` any of them needs for
+/// the target (`None` when one never reaches it): a statement that holds for each instance.
+fn worst_at(forms: &[BoundForm], n: u64, target: Option<f64>) -> Result<VariantAt> {
+    let mut worst: Option<VariantAt> = None;
+    let mut needed = Some(0u64);
+    for f in forms {
+        let v = at(f, n, target)?;
+        needed = needed.zip(v.n_for_target).map(|(a, b)| a.max(b));
+        if worst.is_none_or(|w| v.terms.total > w.terms.total) {
+            worst = Some(v);
+        }
     }
+    let mut w = worst.ok_or_else(|| Error::invalid("bound", "no instance to bound"))?;
+    w.n_for_target = if target.is_some() { needed } else { None };
+    Ok(w)
 }
 
 fn at(form: &BoundForm, n: u64, target: Option<f64>) -> Result<VariantAt> {
@@ -183,7 +207,8 @@ pub fn from_estimate(rec: &EstimateRecord, params: &BoundParams) -> Result<Vec<B
                     horizon: Some(h),
                 })?);
             }
-            let (mp, mf, mr) = (mean_form(&fp), mean_form(&ff), mean_form(&fr));
+            let k = rec.params.samples;
+            let r_hat_max = fp.iter().map(|f| f.complexity / 2.0).fold(0.0, f64::max);
             for &n in &params.ns {
                 rows.push(BoundRow {
                     partition: Some(p.clone()),
@@ -191,11 +216,13 @@ pub fn from_estimate(rec: &EstimateRecord, params: &BoundParams) -> Result<Vec<B
                     horizon: Some(h),
                     n,
                     instances: units.len(),
+                    r_hat_samples: Some(k),
+                    plug_in: n != k as u64,
                     k_states,
-                    r_hat_max: mp.complexity / 2.0,
-                    paper: at(&mp, n, params.target_error)?,
-                    paper_finite: Some(at(&mf, n, params.target_error)?),
-                    per_factor: Some(at(&mr, n, params.target_error)?),
+                    r_hat_max,
+                    paper: worst_at(&fp, n, params.target_error)?,
+                    paper_finite: Some(worst_at(&ff, n, params.target_error)?),
+                    per_factor: Some(worst_at(&fr, n, params.target_error)?),
                 });
             }
         }
@@ -245,6 +272,8 @@ pub fn from_numbers(x: &Numbers, params: &BoundParams) -> Result<Vec<BoundRow>> 
                 horizon: params.horizon,
                 n,
                 instances: 1,
+                r_hat_samples: x.r_hat_samples,
+                plug_in: x.r_hat_samples.is_none_or(|k| k as u64 != n),
                 k_states: x.k_states,
                 r_hat_max: x.r_hat,
                 paper: at(&fp, n, params.target_error)?,
@@ -278,8 +307,10 @@ pub struct JointRow {
         super::joint::ClassEnvelope,
         super::joint::SameSampleRademacher,
     )>,
-    /// Each form, in [`super::joint::JointForm::ALL`] order.
+    /// Each form, in [`super::joint::JointForm::ALL`] order, each at `delta`.
     pub forms: Vec<(super::joint::JointForm, BoundTerms)>,
+    /// The smallest form as one statement at `delta` (each form at `delta / 3`).
+    pub tightest: super::joint::Tightest,
 }
 
 /// The joint-class forms of the toy's `M_C` for each partition and `n` (module docs); the
@@ -337,6 +368,7 @@ pub fn joint_rows_on<D: crate::model::object::ObjectDomain>(
                 [p.key(), n as u64, horizon as u64, u64::MAX],
                 max_nodes,
             )?;
+            let tightest = super::joint::tightest(&per_action, delta)?;
             rows.push(JointRow {
                 partition: p.clone(),
                 factors: p.len(),
@@ -344,6 +376,7 @@ pub fn joint_rows_on<D: crate::model::object::ObjectDomain>(
                 n,
                 per_action,
                 forms,
+                tightest,
             });
         }
     }
@@ -351,7 +384,7 @@ pub fn joint_rows_on<D: crate::model::object::ObjectDomain>(
 }
 
 /// Schema version of joint bound records (kind `bound-joint`).
-pub const JOINT_SCHEMA_VERSION: u32 = 1;
+pub const JOINT_SCHEMA_VERSION: u32 = 2;
 
 /// What `rademacher bound --joint` was asked.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

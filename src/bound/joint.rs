@@ -304,6 +304,51 @@ impl JointForm {
     }
 }
 
+/// The smallest of the three forms, as one statement at `delta`: a union bound over the forms,
+/// so each is evaluated at `delta / 3` (the record says so in `delta_each`). Taking the
+/// minimum of forms each computed at `delta` would hold only at `3 delta`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tightest {
+    /// The failure probability each form was evaluated at: `delta / 3`.
+    pub delta_each: f64,
+    /// The form that was smallest for the action with the largest bound.
+    pub form: JointForm,
+    /// `max_a min_f bound_{f,a}(delta / 3)`.
+    pub terms: BoundTerms,
+}
+
+/// [`Tightest`] over root actions: for every action the smallest form at `delta / 3`, then
+/// the largest over actions (each form's own union over the actions is inside it).
+pub fn tightest(
+    per_action: &[(ClassEnvelope, SameSampleRademacher)],
+    delta: f64,
+) -> Result<Tightest> {
+    check_delta(delta)?;
+    let actions = per_action.len();
+    let delta_each = delta / JointForm::ALL.len() as f64;
+    let mut worst: Option<(JointForm, BoundTerms)> = None;
+    for (env, r) in per_action {
+        let mut best: Option<(JointForm, BoundTerms)> = None;
+        for f in JointForm::ALL {
+            let t = joint_bound(f, env, r, actions, delta_each)?;
+            if best.is_none_or(|(_, b)| t.total < b.total) {
+                best = Some((f, t));
+            }
+        }
+        let best = best.expect("three forms");
+        if worst.is_none_or(|(_, w)| best.1.total > w.total) {
+            worst = Some(best);
+        }
+    }
+    let (form, terms) =
+        worst.ok_or_else(|| Error::range("actions", 0, "a whole number >= 1"))?;
+    Ok(Tightest {
+        delta_each,
+        form,
+        terms,
+    })
+}
+
 /// One form's value for one root action: `env` of the action's class, `r` its same-sample
 /// `R_hat` estimate, `actions` the union's `|A|`.
 pub fn joint_bound(

@@ -28,7 +28,8 @@
 //! joint policy tree acts on every factor's readings, so the functions it induces on factor `i`
 //! form a richer class than factor `i`'s own trees, and `R_hat_{i,a}` measured on the latter
 //! does not cover it. [`validate`] measures the joint deviation over the product model and
-//! finds it above the sum of per-factor suprema, so this form is **not** a proof for `M_C`'s
+//! finds it above the sum of per-factor suprema from n = 100 on for |C| = 2 and 3 and from
+//! n = 300 for |C| = 4 (at n = 10 it is below), so this form is **not** a proof for `M_C`'s
 //! class; every table and figure labels it so.
 //!
 //! ## Valid for M_C's own class ([`joint`])

@@ -24,6 +24,10 @@ pub struct BoundArgs {
     /// R_hat (the max over factors and actions; each factor's, for the per-factor form).
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub r_hat: Option<f64>,
+    /// The samples R_hat was measured on: a row at that n is the bound Theorem 1 states there;
+    /// every other row (and every row without this flag) is labelled a plug-in estimate.
+    #[arg(long, value_parser = count, allow_negative_numbers = true, requires = "r_hat")]
+    pub r_hat_samples: Option<usize>,
     /// R_max, the reward range (each factor's, for the per-factor form).
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub r_max: Option<f64>,
@@ -158,6 +162,7 @@ pub fn run(a: BoundArgs) -> Result<()> {
                 actions: a.actions.unwrap_or_default(),
                 k_states,
                 partition,
+                r_hat_samples: a.r_hat_samples,
             };
             let rows = from_numbers(&x, &params)?;
             params.numbers = Some(x);
@@ -217,24 +222,36 @@ fn print_table(r: &BoundRecord) -> std::io::Result<()> {
             None => String::new(),
         }
     );
+    out!("None of these three forms is a proof for M_C's own trees (README, \"Theorem 1\"); at |C| = 1 Eq. (7) and the per-factor form are, apart from R_hat's Monte Carlo error, which they do not budget. For forms that are proofs, use --joint.");
+    let (rows, plug) = (r.rows.len(), r.rows.iter().filter(|x| x.plug_in).count());
+    if plug > 0 {
+        let k = r.rows.iter().find_map(|x| x.r_hat_samples);
+        out!(
+            "plug-in: {plug} of {rows} rows (marked *) use an R_hat measured on {} samples, not on the row's n: they estimate the bound at n, they are not it",
+            k.map_or("an unstated number of".into(), |k| k.to_string())
+        );
+    }
+    if r.rows.iter().any(|x| x.instances > 1) {
+        out!("each cell is the largest over the instances, so it holds for each instance at delta (never their average)");
+    }
     out!(
-        "{:>3} {:<9} {:>2} {:>7} {:>9} | {:^31} | {:^31} | {:^31}",
+        "{:>3} {:<9} {:>2} {:>8} {:>9} | {:^31} | {:^31} | {:^31}",
         "|C|",
         "partition",
         "H",
         "n",
         "K",
-        "Eq. (7) verbatim",
-        "Eq. (7), horizon-H range",
-        "per-factor (not valid for M_C)"
+        "Eq. (7) verbatim: not valid",
+        "Eq. (7), H-range: not valid",
+        "per-factor: not valid"
     );
     for row in &r.rows {
         out!(
-            "{:>3} {:<9} {:>2} {:>7} {:>9} | {} | {} | {}",
+            "{:>3} {:<9} {:>2} {:>8} {:>9} | {} | {} | {}",
             row.factors.map_or("-".into(), |f| f.to_string()),
             row.partition.as_ref().map_or("-".into(), |p| p.to_string()),
             row.horizon.map_or("-".into(), |h| h.to_string()),
-            row.n,
+            format!("{}{}", row.n, if row.plug_in { "*" } else { "" }),
             format!("{:.0}", row.k_states),
             cell(&Some(row.paper), target),
             cell(&row.paper_finite, target),
@@ -338,6 +355,22 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
                     cells[0],
                     cells[1],
                     cells[2]
+                );
+            }
+            out!(
+                "The smallest of the three, as one statement at delta = {} (a union bound over the forms: each at delta/3 = {:.4}; each form alone above holds at delta):",
+                a.delta,
+                a.delta / 3.0
+            );
+            for row in rows {
+                let t = &row.tightest;
+                out!(
+                    "{:>3} {:<9} {:>7}  {:.3} ({} at delta/3)",
+                    row.factors,
+                    row.partition.to_string(),
+                    row.n,
+                    t.terms.total,
+                    t.form.label()
                 );
             }
             if let Some(p) = other {
