@@ -188,7 +188,7 @@ fn bound_and_validate_render() {
         numbers: None,
     };
     let rec = BoundRecord {
-        header: Header::new("bound", 1, 1),
+        header: Header::new("bound", rademacher::bound::calculator::SCHEMA_VERSION, 1),
         rows: from_estimate(&est, &params).unwrap(),
         params,
     };

@@ -49,7 +49,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Schema version of validation records.
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// Coordinate tag of the streams that estimate a bound's `R_hat` (trials use their index).
 pub(crate) const R_HAT_TAG: u64 = u64::MAX;
@@ -321,7 +321,7 @@ impl Variant {
 }
 
 /// One variant held to the joint deviation over a row's trials.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Coverage {
     /// The variant.
     pub variant: Variant,
@@ -347,6 +347,59 @@ pub struct Coverage {
     /// is then undefined, not large).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ratio_to_p95: Option<f64>,
+    /// How much room the bound has: the factor `c` it could be scaled by and still cover the
+    /// joint deviation at the row's `delta`, and the exceedance of `c x bound` on a grid.
+    pub calibration: Calibration,
+}
+
+/// A bound's slack against the joint deviation over a row's trials. A trial exceeds `c x
+/// bound` when some action's deviation is above `c` times that action's bound, that is when
+/// `q_t = max_a J_{t,a} / B_{t,a} > c`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// The smallest `c` whose exceedance rate is at most `delta`: the `(floor(delta T) + 1)`-th
+    /// largest `q_t` over the `T` trials (0 when `floor(delta T) >= T`). At most 1 exactly when
+    /// the bound itself covers at `delta`; a `c` of 1/5 says the bound could be divided by 5
+    /// before it fails on these trials. Absent when no finite `c` covers (a zero bound under a
+    /// positive deviation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c_min: Option<f64>,
+    /// `1 / c_min`, the factor the bound could be divided by (absent when `c_min` is 0 or
+    /// absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slack: Option<f64>,
+    /// Exceedance of `c x bound` at each `c` of [`CALIBRATION_GRID`]: `(c, trials exceeded,
+    /// Clopper-Pearson 95% interval of the rate)`.
+    pub grid: Vec<(f64, usize, [f64; 2])>,
+}
+
+/// The factors `c` at which [`Calibration::grid`] reports the exceedance of `c x bound`.
+pub const CALIBRATION_GRID: [f64; 12] =
+    [0.005, 0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0];
+
+impl Calibration {
+    /// From the per-trial ratios `q_t` (module docs of [`Calibration`]) at failure rate `delta`.
+    pub fn of(ratios: &[f64], delta: f64) -> Self {
+        let t = ratios.len();
+        let mut desc = ratios.to_vec();
+        desc.sort_by(|a, b| b.total_cmp(a));
+        let allowed = (delta * t as f64).floor() as usize;
+        let c_min = desc.get(allowed).copied().unwrap_or(0.0).max(0.0);
+        let c_min = c_min.is_finite().then_some(c_min);
+        let grid = CALIBRATION_GRID
+            .iter()
+            .map(|&c| {
+                let k = ratios.iter().filter(|&&q| q > c).count();
+                let (lo, hi) = crate::stats::clopper_pearson(k, t, 0.95);
+                (c, k, [lo, hi])
+            })
+            .collect();
+        Self {
+            c_min,
+            slack: c_min.filter(|&c| c > 0.0).map(|c| 1.0 / c),
+            grid,
+        }
+    }
 }
 
 /// The joint deviation of one row.
@@ -669,6 +722,7 @@ fn joint_summary(
     let mut coverage = Vec::new();
     for v in Variant::ALL {
         let (mut exceeded, mut sum, mut sum_c, mut sum_r) = (0, 0.0, 0.0, 0.0);
+        let mut ratios = Vec::with_capacity(nt);
         for t in trials {
             let per_action: Vec<BoundTerms> = match v {
                 Variant::Paper => vec![fixed.paper; actions],
@@ -685,6 +739,17 @@ fn joint_summary(
             {
                 exceeded += 1;
             }
+            ratios.push(
+                t.deviation
+                    .iter()
+                    .zip(&per_action)
+                    .map(|(&d, b)| match (d > 0.0, b.total > 0.0) {
+                        (false, _) => 0.0,
+                        (true, true) => d / b.total,
+                        (true, false) => f64::INFINITY,
+                    })
+                    .fold(0.0, f64::max),
+            );
             let top = per_action
                 .iter()
                 .copied()
@@ -707,6 +772,7 @@ fn joint_summary(
             rate: exceeded as f64 / nt as f64,
             ci95: [lo, hi],
             ratio_to_p95: (p95 > 0.0).then(|| bound_mean / p95),
+            calibration: Calibration::of(&ratios, delta),
         });
     }
     let r_hat_mean = trials
@@ -852,4 +918,54 @@ pub fn load_record(path: &std::path::Path) -> Result<ValidateRecord> {
     let header = crate::io::read_header(path)?;
     header.expect(path, "validate", SCHEMA_VERSION)?;
     crate::io::read_json(path, "a validation record")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Calibration;
+    use proptest::prelude::*;
+
+    /// Brute force: the smallest candidate `c` (0 or a trial's ratio) whose exceedance count
+    /// is at most `floor(delta T)`.
+    fn c_min_by_scan(q: &[f64], delta: f64) -> f64 {
+        let allowed = (delta * q.len() as f64).floor() as usize;
+        std::iter::once(0.0)
+            .chain(q.iter().copied())
+            .filter(|&c| q.iter().filter(|&&x| x > c).count() <= allowed)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    proptest! {
+        #[test]
+        fn c_min_is_the_smallest_covering_factor(
+            q in prop::collection::vec(0.0f64..2.0, 1..60),
+            delta in 0.001f64..0.5,
+        ) {
+            let cal = Calibration::of(&q, delta);
+            let c = cal.c_min.unwrap();
+            prop_assert_eq!(c, c_min_by_scan(&q, delta));
+            // Scaled by c the bound covers at delta; any smaller c that is a ratio does not.
+            let allowed = (delta * q.len() as f64).floor() as usize;
+            prop_assert!(q.iter().filter(|&&x| x > c).count() <= allowed);
+            if c > 0.0 {
+                prop_assert!(q.iter().filter(|&&x| x >= c).count() > allowed);
+            }
+        }
+    }
+
+    #[test]
+    fn slack_and_grid_on_a_hand_case() {
+        // 20 trials, delta 0.05: one trial may exceed. Ratios 0.01..0.20.
+        let q: Vec<f64> = (1..=20).map(|i| i as f64 / 100.0).collect();
+        let cal = Calibration::of(&q, 0.05);
+        assert_eq!(cal.c_min, Some(0.19));
+        assert!((cal.slack.unwrap() - 1.0 / 0.19).abs() < 1e-12);
+        let at = |c: f64| cal.grid.iter().find(|g| g.0 == c).unwrap().1;
+        assert_eq!(at(0.1), 10);
+        assert_eq!(at(0.2), 0);
+        assert_eq!(at(0.02), 18);
+        // No trial: nothing to calibrate against, c = 0 covers.
+        assert_eq!(Calibration::of(&[], 0.05).c_min, Some(0.0));
+        assert_eq!(Calibration::of(&[f64::INFINITY], 0.05).c_min, None);
+    }
 }

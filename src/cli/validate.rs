@@ -127,7 +127,7 @@ fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
         "Exact joint deviation J = max_a sup_pi |Q - Q_hat| over the trees of M_C (Theorem 1's left side), {} trials, H = {}, delta = {}, seed {}",
         r.params.trials, r.params.horizon, r.params.delta, r.header.seed
     );
-    out!("D: the per-factor deviation max_a sum_i sup_pi |Q_i - Q_hat_i|. For each variant: its mean value / p95 of J, and the exceedance rate with its 95% Clopper-Pearson interval.");
+    out!("D: the per-factor deviation max_a sum_i sup_pi |Q_i - Q_hat_i|. For each variant: its mean value / p95 of J, the exceedance rate with its 95% Clopper-Pearson interval, and its slack: the factor it could be divided by and still cover J at delta on these trials.");
     out!("Only the joint forms are proofs for M_C's class; Eq. (7) and the per-factor form are not (README, \"Theorem 1\").");
     for row in &r.rows {
         let j = &row.joint;
@@ -138,7 +138,7 @@ fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
         for v in Variant::ALL {
             if let Some(c) = j.coverage_of(v) {
                 out!(
-                    "    {:<50} {:>10.3}  {:>8}  exceeded {:>3}/{:<3} [{:.3}, {:.3}]",
+                    "    {:<50} {:>10.3}  {:>8}  exceeded {:>3}/{:<3} [{:.3}, {:.3}]  slack {}",
                     v.label(),
                     c.bound_mean,
                     c.ratio_to_p95
@@ -146,7 +146,10 @@ fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
                     c.exceeded,
                     c.trials,
                     c.ci95[0],
-                    c.ci95[1]
+                    c.ci95[1],
+                    c.calibration
+                        .slack
+                        .map_or_else(|| "-".to_string(), |x| format!("/{x:.1}"))
                 );
             }
         }

@@ -18,6 +18,7 @@
 //! - plotters 0.3 (`ChartBuilder`, `BitMapBackend`, `SVGBackend`).
 
 mod bound;
+mod calibration;
 mod fig2a;
 mod fig4;
 mod fig4_mos;
@@ -27,6 +28,7 @@ mod scaling;
 mod validate;
 
 pub use bound::BoundFigure;
+pub use calibration::CalibrationFigure;
 pub use fig2a::Fig2a;
 pub use fig4::Fig4Figure;
 pub use fig4_mos::MosFigure;

@@ -723,12 +723,7 @@ pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             },
             &stem,
         ),
-        "validate" => render(
-            &ValidateFigure {
-                record: &validate_record(ctx)?,
-            },
-            &stem,
-        ),
+        "validate" => draw_validate(&validate_record(ctx)?, &stem),
         "planner-error" => render(
             &PlannerErrorFigure {
                 record: &planner_error_record(ctx)?,
@@ -749,6 +744,18 @@ pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             format!("one of {}, all", FIGURES.join(", ")),
         )),
     }
+}
+
+/// The validation figure at `stem`, and beside it the calibration figure (exceedance of
+/// `c x bound` against `c`) at `stem` + `-calibration`.
+fn draw_validate(rec: &ValidateRecord, stem: &Path) -> Result<(PathBuf, PathBuf)> {
+    let mut cal = stem.as_os_str().to_owned();
+    cal.push("-calibration");
+    render(
+        &crate::plot::CalibrationFigure { record: rec },
+        Path::new(&cal),
+    )?;
+    render(&ValidateFigure { record: rec }, stem)
 }
 
 /// Redraw a figure from existing result files, without computing anything.
@@ -805,7 +812,7 @@ pub fn redraw(name: &str, from: &[PathBuf], ctx: &Context) -> Result<(PathBuf, P
             let rec = validate::load_record(p)?;
             let exp = validate::ValidateRun::of_record(&rec)?;
             runner::check_input(&exp, &rec, &format!("--from {}", p.display()), false)?;
-            render(&ValidateFigure { record: &rec }, &stem)
+            draw_validate(&rec, &stem)
         }
         "planner-error" => {
             let p = one()?;
