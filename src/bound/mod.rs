@@ -59,6 +59,7 @@
 
 pub mod calculator;
 pub mod joint;
+pub mod samples;
 pub mod planner_error;
 pub mod validate;
 

@@ -914,6 +914,29 @@ impl Experiment for ValidateRun {
 }
 
 /// Read a validation record, checking its kind and schema version.
+/// The samples of `M_C` that trial 0 of every row drew, per root action, with their sign
+/// keys: `bound --joint --samples` on this file gives trial 0's joint bounds exactly.
+pub fn export_trial_samples(
+    params: &Checked<ValidateParams>,
+    instance: &DomainSpec,
+    seed: u64,
+) -> Result<super::samples::JointSamples> {
+    let groups: Vec<(Partition, usize)> = params
+        .partitions
+        .iter()
+        .flat_map(|p| params.ns.iter().map(move |&n| (p.clone(), n)))
+        .collect();
+    crate::with_domain!(instance, |d| super::samples::export(
+        &d,
+        instance,
+        &groups,
+        params.horizon,
+        seed,
+        |p, n, a| coords(p, n, 0, JOINT_TAG, a)
+    ))
+}
+
+/// Read a validation record (its header first).
 pub fn load_record(path: &std::path::Path) -> Result<ValidateRecord> {
     let header = crate::io::read_header(path)?;
     header.expect(path, "validate", SCHEMA_VERSION)?;

@@ -81,6 +81,12 @@ pub struct BoundArgs {
     /// With --joint: an instance file written by `rademacher instance`.
     #[arg(long, value_name = "FILE", requires = "joint")]
     pub instance: Option<PathBuf>,
+    /// With --joint: take the samples of M_C from FILE (a `joint-samples` file, as
+    /// `validate --export-samples` writes) instead of drawing them; the file gives the
+    /// partitions, n, horizon and the sign seed, and its samples are checked against the
+    /// model asked (--domain, --instance).
+    #[arg(long, value_name = "FILE", requires = "joint", conflicts_with_all = ["factors", "ns", "horizon"])]
+    pub samples: Option<PathBuf>,
     /// With --joint: the domain.
     #[command(flatten)]
     pub domain: super::args::DomainArgs,
@@ -270,6 +276,9 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
             a.sigma_draws
         );
     }
+    if let Some(path) = &a.samples {
+        return run_joint_from_samples(a, path);
+    }
     let horizon = a.horizon.unwrap_or(2);
     if horizon > 4 {
         bail!("--horizon = {horizon} is out of range: allowed 0..=4 with --joint");
@@ -308,13 +317,58 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
         instance: inst,
         rows,
     };
+    print_joint(a, &record)
+}
+
+/// `rademacher bound --joint --samples FILE`.
+fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
+    use crate::bound::calculator::{JointParams, JointRecord, JOINT_SCHEMA_VERSION};
+    use crate::bound::samples;
+    let file = samples::load(path)?;
+    let model = super::args::ModelArgs::from_instance(a.instance.clone());
+    let (specs, _, _) = a.domain.resolve(&model, Some(1), 1, a.seed)?;
+    let inst = specs.into_iter().next().expect("one instance");
+    let what = format!("--samples {}", path.display());
+    if file.instance != inst {
+        bail!("{what} holds samples of another model than the one asked (its instance differs from the --domain/--instance given; the file names its own in \"instance\")");
+    }
+    if file.horizon > 4 {
+        bail!("{what}: horizon = {} is out of range: allowed 0..=4 with --joint", file.horizon);
+    }
+    let rows = crate::with_domain!(&inst, |d| samples::joint_rows_from(
+        &d,
+        &file,
+        &what,
+        a.sigma_draws,
+        a.delta,
+        crate::experiment::estimate::DEFAULT_MAX_NODES,
+    ))?;
+    let record = JointRecord {
+        header: Header::new("bound-joint", JOINT_SCHEMA_VERSION, file.header.seed),
+        params: JointParams {
+            ns: rows.iter().map(|r| r.n).collect(),
+            delta: a.delta,
+            horizon: file.horizon,
+            sigma_draws: a.sigma_draws,
+            instance_file: a.instance.as_ref().map(|p| p.display().to_string()),
+        },
+        instance: inst,
+        rows,
+    };
+    print_joint(a, &record)
+}
+
+/// The joint record to stdout (`--json -`) or as a table, and to `--json FILE`.
+fn print_joint(a: &BoundArgs, record: &crate::bound::calculator::JointRecord) -> Result<()> {
+    let horizon = record.params.horizon;
+    let seed = record.header.seed;
     let rows = &record.rows;
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => crate::io::print_json(&record)?,
+        Some(p) if p.as_os_str() == "-" => crate::io::print_json(record)?,
         other => {
             out!(
-                "Theorem 1 for M_C's own trees (valid), H = {horizon}, delta = {}, seed {}: complexity + range = total, the max over root actions; same-sample R_hat from n samples, {} sign draws",
-                a.delta, a.seed, a.sigma_draws
+                "Theorem 1 for M_C's own trees (valid), H = {horizon}, delta = {}, seed {seed}: complexity + range = total, the max over root actions; same-sample R_hat from n samples, {} sign draws",
+                a.delta, a.sigma_draws
             );
             out!(
                 "{:>3} {:<9} {:>7}  {:>9} {:>9} | {:^31} | {:^31} | {:^31}",
@@ -374,7 +428,7 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
                 );
             }
             if let Some(p) = other {
-                write_json_atomic(p, &record)?;
+                write_json_atomic(p, record)?;
                 eprintln!("wrote {}", p.display());
             }
         }

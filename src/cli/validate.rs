@@ -41,6 +41,10 @@ pub struct ValidateArgs {
     /// Write the JSON record to FILE (`-` for stdout).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Also write the samples of M_C that trial 0 of each row drew (a `joint-samples` file,
+    /// read back by `bound --joint --samples`).
+    #[arg(long, value_name = "FILE")]
+    pub export_samples: Option<PathBuf>,
     /// Check a planner's real error instead: max_a |Q_hat - Q*| of its root estimates against
     /// n simulations (repeat or list for several planners).
     #[arg(long, value_enum, value_delimiter = ',')]
@@ -91,7 +95,10 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         max_nodes: a.max_nodes,
         instance_file,
     };
-    params.check_for(objects)?;
+    let params = params.check_for(objects)?;
+    if let Some(p) = &a.export_samples {
+        crate::io::check_output(p)?;
+    }
     let to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
     let path = a
         .json
@@ -110,6 +117,11 @@ pub fn run(a: ValidateArgs) -> Result<()> {
             quiet: a.quiet,
         },
     )?;
+    if let Some(p) = &a.export_samples {
+        let file = crate::bound::validate::export_trial_samples(&params, &instances[0], a.seed)?;
+        crate::io::write_json_atomic(p, &file)?;
+        eprintln!("wrote {}", p.display());
+    }
     if to_stdout {
         crate::io::print_json(&record)?;
     } else {

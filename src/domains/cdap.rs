@@ -34,7 +34,7 @@ use crate::error::{Error, Result};
 use crate::model::object::{ObjState, ObjectDomain, ObjectModel, Value};
 use crate::model::{ActionId, RewardNoise};
 use rand::{Rng, RngExt};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, Normal};
 use std::sync::Arc;
 
@@ -64,7 +64,7 @@ pub const GOAL_REWARD: f64 = 100.0;
 pub const STEP_COST: f64 = -1.0;
 
 /// The known part: the car's column and whether it has reached the goal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Car {
     /// Column, 0..25.
     pub col: u8,

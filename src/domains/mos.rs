@@ -40,7 +40,7 @@ use crate::model::object::{ObjectDomain, ObjectModel, Value, MAX_OBJECTS};
 use crate::model::ActionId;
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// The sensor's range, in cells.
@@ -59,7 +59,7 @@ pub const FIND: ActionId = 8;
 pub const ROOM_MOVES: ActionId = 9;
 
 /// The robot: its cell.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Robot {
     /// Free-cell index.
     pub cell: u16,

@@ -28,7 +28,7 @@ use crate::model::object::{scatter_bits, ObjState, ObjectDomain, ObjectModel, Va
 use crate::model::{ActionId, RewardNoise};
 use rand::distr::Bernoulli;
 use rand::{Rng, RngExt};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Most rocks (the rock qualities are a `u32` bit set; a joint reading is a `2^n` vector).
@@ -50,7 +50,7 @@ pub const CHECK: ActionId = 5;
 pub const PENALTY: f64 = -100.0;
 
 /// The known part: the robot's cell, and whether it has exited.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Robot {
     /// Column.
     pub x: u8,

@@ -46,6 +46,7 @@ use super::partition::Partition;
 use super::{ActionId, Explicit, Factored, Generative, ObjectFactored, Pomdp, RewardNoise, Step};
 use crate::error::{Error, Result};
 use rand::{Rng, RngExt};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::fmt::Debug;
 use std::hash::Hash;
@@ -127,6 +128,24 @@ impl<K: Serialize> Serialize for ObjState<K> {
     }
 }
 
+impl<'de, K: Copy + Deserialize<'de>> Deserialize<'de> for ObjState<K> {
+    fn deserialize<De: serde::Deserializer<'de>>(de: De) -> std::result::Result<Self, De::Error> {
+        #[derive(Deserialize)]
+        struct Repr<K> {
+            known: K,
+            values: Vec<Value>,
+        }
+        let r = Repr::<K>::deserialize(de)?;
+        if r.values.len() > MAX_OBJECTS {
+            return Err(serde::de::Error::custom(format!(
+                "a state of {} objects: allowed at most {MAX_OBJECTS}",
+                r.values.len()
+            )));
+        }
+        Ok(Self::new(r.known, &r.values))
+    }
+}
+
 /// A bit-vector reading of a group (bit `k` for the group's `k`-th object) moved to the
 /// objects' own bits, for [`ObjectDomain::place`].
 pub fn scatter_bits(group: &[usize], z: u64) -> u64 {
@@ -159,10 +178,10 @@ impl RewardScale {
 /// An object-factored domain, stated once (module docs). `group` arguments list object
 /// indices; `values` are those objects' values in the same order.
 pub trait ObjectDomain: Sync + Send {
-    /// The known part of a state.
-    type Known: Copy + Eq + Hash + Ord + Debug + Send + Sync + Serialize;
+    /// The known part of a state (serde both ways, so samples can be exported and read back).
+    type Known: Copy + Eq + Hash + Ord + Debug + Send + Sync + Serialize + DeserializeOwned;
     /// A reading (of a group, or placed into the joint reading).
-    type Obs: Copy + Eq + Hash + Ord + Debug + Send + Sync + Serialize;
+    type Obs: Copy + Eq + Hash + Ord + Debug + Send + Sync + Serialize + DeserializeOwned;
 
     /// Number of objects.
     fn num_objects(&self) -> usize;

@@ -7,10 +7,10 @@
 use crate::model::{ActionId, Generative};
 use crate::rng::{stream, Purpose};
 use rand::Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One sample `x = (c, r, o_0, c')`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sample<S, O> {
     /// The state `c ~ b_i`.
     pub state: S,
@@ -23,7 +23,7 @@ pub struct Sample<S, O> {
 }
 
 /// The training set of one factor and root action.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainingSet<S, O> {
     /// Factor index `i`.
     pub factor: usize,
