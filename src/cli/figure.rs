@@ -10,9 +10,10 @@ use std::path::PathBuf;
 /// Arguments of `rademacher figure`.
 #[derive(Debug, Args)]
 pub struct FigureArgs {
-    /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all (those seven);
+    /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all (those seven,
+    /// run, then every long figure below redrawn from its records, never run);
     /// or fig4-rocksample, fig4-cdap, fig4-cdap-time, scaling, fig4-mos, fig4-mos-time, scaling-mos, mos-ucb, mos-ucb-pomcp (hours at full
-    /// scale, never part of all).
+    /// scale; `all` only redraws them).
     pub name: String,
     /// Redraw from existing result file(s) without recomputing (fig2a: sampled and/or exact).
     #[arg(long, value_name = "FILE")]
@@ -117,5 +118,58 @@ pub fn run(a: FigureArgs) -> Result<()> {
             t.elapsed().as_secs_f64()
         );
     }
+    if a.name == "all" && a.from.is_empty() {
+        redraw_long_figures(&ctx)?;
+    }
     Ok(())
+}
+
+/// `figure all`'s second part: every hours-long figure redrawn from the records present, never
+/// run. Each line says how to rerun it and what its points cost when they were recorded.
+fn redraw_long_figures(ctx: &Context) -> Result<()> {
+    for name in LONG_FIGURES {
+        let summary = ctx.results().join(format!("{name}.json"));
+        if !summary.exists() && !ctx.results().join(name).is_dir() {
+            eprintln!("{name}: no records here; `rademacher figure {name}` runs it (hours at full scale)");
+            continue;
+        }
+        let (png, svg) = if fig4_mos::SWEEPS.contains(&name) {
+            fig4_mos::redraw(name, ctx)?
+        } else {
+            crate::experiment::figures::fig4::redraw(name, ctx)?
+        };
+        eprintln!(
+            "{name}: redrawn from its records into {} and {}; rerun with `rademacher figure {name}` ({})",
+            png.display(),
+            svg.display(),
+            recorded_cost(&summary)
+        );
+    }
+    Ok(())
+}
+
+/// What a long figure's points cost when recorded: the sum over points of trials x steps x
+/// (planning + update seconds per step), in one core's hours.
+fn recorded_cost(summary: &std::path::Path) -> String {
+    let Ok(v) = crate::io::read_json::<serde_json::Value>(summary, "a figure summary") else {
+        return "its cost is not recorded".into();
+    };
+    let seconds: f64 = v["points"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|p| {
+            let f = |k: &str| p[k].as_f64().unwrap_or(0.0);
+            f("trials_done") * f("steps_mean") * (f("seconds_per_step") + f("update_seconds_per_step"))
+        })
+        .sum();
+    let cost = if seconds >= 3600.0 {
+        format!("{:.1} hours", seconds / 3600.0)
+    } else {
+        match (seconds / 60.0).ceil() {
+            m if m <= 1.0 => "1 minute".into(),
+            m => format!("{m:.0} minutes"),
+        }
+    };
+    format!("about {cost} of one core's planning when recorded; the run skips finished points")
 }
