@@ -41,7 +41,12 @@ fn copy_dir(from: &Path, to: &Path) {
 fn figure_all_redraws_the_long_figures_from_their_records() {
     let dir = tempfile::tempdir().unwrap();
     let (analysis, figures) = (dir.path().join("analysis"), dir.path().join("figures"));
-    copy_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("analysis").as_path(), &analysis);
+    copy_dir(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("analysis")
+            .as_path(),
+        &analysis,
+    );
     let before = snapshot(&analysis);
     let out = Command::cargo_bin("rademacher")
         .unwrap()
@@ -72,6 +77,9 @@ fn figure_all_redraws_the_long_figures_from_their_records() {
         after.keys().collect::<Vec<_>>()
     );
     for (k, v) in &before {
-        assert!(after[k] == *v, "{k} differs from the committed file after figure all");
+        assert!(
+            after[k] == *v,
+            "{k} differs from the committed file after figure all"
+        );
     }
 }

@@ -61,7 +61,14 @@ fn samples_file_reproduces_validate_exactly() {
         let dir = tempfile::tempdir().unwrap();
         let (v, f) = validate_and_export(dir.path(), domain);
         let b = dir.path().join("b.json");
-        let mut args = vec!["bound", "--joint", "--samples", s(&f), "--sigma-draws", "30"];
+        let mut args = vec![
+            "bound",
+            "--joint",
+            "--samples",
+            s(&f),
+            "--sigma-draws",
+            "30",
+        ];
         args.extend_from_slice(domain);
         args.extend_from_slice(&["--json", s(&b)]);
         run(&args);
@@ -83,7 +90,11 @@ fn samples_file_reproduces_validate_exactly() {
                     .map(|x| x[1]["total"].as_f64().unwrap())
                     .unwrap();
                 // Bit for bit: the same samples, signs, envelopes and formula.
-                assert_eq!(c["bound_mean"].as_f64().unwrap(), total, "{domain:?} {form}");
+                assert_eq!(
+                    c["bound_mean"].as_f64().unwrap(),
+                    total,
+                    "{domain:?} {form}"
+                );
                 compared += 1;
             }
             assert_eq!(compared, 3);

@@ -261,7 +261,9 @@ fn t3_t4_validation() {
             .coverage_of(Variant::Joint(JointForm::Bernstein))
             .unwrap();
         if r.n == 1000 {
-            let ratio = bern.ratio_to_p95.expect("the deviation's p95 is positive at n = 1000");
+            let ratio = bern
+                .ratio_to_p95
+                .expect("the deviation's p95 is positive at n = 1000");
             assert!(ratio < 10.0, "|C|={}: {ratio}", r.factors);
         }
         let above = r.joint.exceedance_complexity_only.paper;

@@ -10,7 +10,11 @@ const DOMAINS: [&[&str]; 2] = [&[], &["--domain", "rocksample", "--size", "4,4"]
 
 /// A command's record, written to stdout (`--json -`); `bound` has no progress to quiet.
 fn record(args: &[&str]) -> serde_json::Value {
-    let quiet = if args[0] == "bound" { &[][..] } else { &["--quiet"][..] };
+    let quiet = if args[0] == "bound" {
+        &[][..]
+    } else {
+        &["--quiet"][..]
+    };
     let out = Command::cargo_bin("rademacher")
         .unwrap()
         .args(args)
@@ -33,10 +37,9 @@ fn all_finite(v: &serde_json::Value, path: &str) {
         serde_json::Value::Number(x) => {
             assert!(x.as_f64().is_some_and(f64::is_finite), "{path}: {x}")
         }
-        serde_json::Value::String(s) => assert!(
-            !matches!(s.as_str(), "NaN" | "inf" | "-inf"),
-            "{path}: {s}"
-        ),
+        serde_json::Value::String(s) => {
+            assert!(!matches!(s.as_str(), "NaN" | "inf" | "-inf"), "{path}: {s}")
+        }
         serde_json::Value::Array(a) => a
             .iter()
             .enumerate()

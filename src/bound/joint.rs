@@ -340,8 +340,7 @@ pub fn tightest(
             worst = Some(best);
         }
     }
-    let (form, terms) =
-        worst.ok_or_else(|| Error::range("actions", 0, "a whole number >= 1"))?;
+    let (form, terms) = worst.ok_or_else(|| Error::range("actions", 0, "a whole number >= 1"))?;
     Ok(Tightest {
         delta_each,
         form,

@@ -59,8 +59,8 @@
 
 pub mod calculator;
 pub mod joint;
-pub mod samples;
 pub mod planner_error;
+pub mod samples;
 pub mod validate;
 
 use crate::error::{check_half_open, Error, Result};

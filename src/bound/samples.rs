@@ -97,7 +97,8 @@ pub fn export<D: ObjectDomain>(
 ) -> Result<JointSamples> {
     let mut out = Vec::new();
     for (p, n) in groups {
-        let product = ProductModel::new(&Factorisation::new(domain.clone(), p, RewardScale::Split)?);
+        let product =
+            ProductModel::new(&Factorisation::new(domain.clone(), p, RewardScale::Split)?);
         let sets = (0..product.num_actions())
             .map(|a| {
                 let c = keys(p, *n, a);
@@ -107,7 +108,10 @@ pub fn export<D: ObjectDomain>(
                     .iter()
                     .map(|s| {
                         serde_json::to_value(s).map_err(|e| {
-                            Error::invalid("--export-samples", format!("cannot write a sample: {e}"))
+                            Error::invalid(
+                                "--export-samples",
+                                format!("cannot write a sample: {e}"),
+                            )
                         })
                     })
                     .collect::<Result<_>>()?;
@@ -145,7 +149,9 @@ pub fn joint_rows_from<D: ObjectDomain>(
     let h = file.horizon;
     let mut rows = Vec::new();
     for (gi, g) in file.groups.iter().enumerate() {
-        let at = |detail: String| Error::invalid(what, format!("group {gi} ({}): {detail}", g.partition));
+        let at = |detail: String| {
+            Error::invalid(what, format!("group {gi} ({}): {detail}", g.partition))
+        };
         if g.partition.objects() != domain.num_objects() {
             return Err(at(format!(
                 "the partition covers {} objects, the model has {}",
@@ -153,7 +159,11 @@ pub fn joint_rows_from<D: ObjectDomain>(
                 domain.num_objects()
             )));
         }
-        let product = ProductModel::new(&Factorisation::new(domain.clone(), &g.partition, RewardScale::Split)?);
+        let product = ProductModel::new(&Factorisation::new(
+            domain.clone(),
+            &g.partition,
+            RewardScale::Split,
+        )?);
         let actions = product.num_actions();
         if g.sets.len() != actions {
             return Err(at(format!(
@@ -165,7 +175,10 @@ pub fn joint_rows_from<D: ObjectDomain>(
         let mut per_action = Vec::with_capacity(actions);
         for (a, set) in g.sets.iter().enumerate() {
             if set.action != a {
-                return Err(at(format!("set {a} is of action {}: allowed the sets in action order", set.action)));
+                return Err(at(format!(
+                    "set {a} is of action {}: allowed the sets in action order",
+                    set.action
+                )));
             }
             if set.samples.is_empty() || set.samples.len() != n {
                 return Err(at(format!(
@@ -173,11 +186,19 @@ pub fn joint_rows_from<D: ObjectDomain>(
                     set.samples.len()
                 )));
             }
-            let ts = read_set(&product, domain, set, |k, d| at(format!("action {a}, sample {k}: {d}")))?;
-            let key = set.sign_key.unwrap_or_else(|| default_key(&g.partition, n, h, a));
-            let signs = SignDraws::monte_carlo(n, sigma_draws, &mut stream(seed, Purpose::Signs, &key))?;
+            let ts = read_set(&product, domain, set, |k, d| {
+                at(format!("action {a}, sample {k}: {d}"))
+            })?;
+            let key = set
+                .sign_key
+                .unwrap_or_else(|| default_key(&g.partition, n, h, a));
+            let signs =
+                SignDraws::monte_carlo(n, sigma_draws, &mut stream(seed, Purpose::Signs, &key))?;
             let env = class_envelope(&product, a, h, max_nodes)?;
-            per_action.push((env, same_sample_rademacher(&product, &ts, h, &signs, max_nodes)?));
+            per_action.push((
+                env,
+                same_sample_rademacher(&product, &ts, h, &signs, max_nodes)?,
+            ));
         }
         let forms = JointForm::ALL
             .iter()
@@ -220,37 +241,66 @@ fn read_set<D: ObjectDomain>(
     let (mut next_states, mut readings) = (Vec::new(), Vec::new());
     let mut samples = Vec::with_capacity(set.samples.len());
     for (k, v) in set.samples.iter().enumerate() {
-        let s: Sample<State<D>, D::Obs> = serde_json::from_value(v.clone())
-            .map_err(|e| err(k, format!("not a sample of this model's states and readings ({e})")))?;
+        let s: Sample<State<D>, D::Obs> = serde_json::from_value(v.clone()).map_err(|e| {
+            err(
+                k,
+                format!("not a sample of this model's states and readings ({e})"),
+            )
+        })?;
         for (what, st) in [("state", &s.state), ("next state", &s.next)] {
             if st.values().len() != objects {
-                return Err(err(k, format!("the {what} lists {} objects, the model has {objects}", st.values().len())));
+                return Err(err(
+                    k,
+                    format!(
+                        "the {what} lists {} objects, the model has {objects}",
+                        st.values().len()
+                    ),
+                ));
             }
-            if let Some(j) = (0..objects).find(|&j| st.values()[j] as usize >= domain.object_domain(j)) {
-                return Err(err(k, format!(
-                    "the {what}'s object {j} is {}: allowed 0..{}",
-                    st.values()[j],
-                    domain.object_domain(j)
-                )));
+            if let Some(j) =
+                (0..objects).find(|&j| st.values()[j] as usize >= domain.object_domain(j))
+            {
+                return Err(err(
+                    k,
+                    format!(
+                        "the {what}'s object {j} is {}: allowed 0..{}",
+                        st.values()[j],
+                        domain.object_domain(j)
+                    ),
+                ));
             }
         }
-        if *s.state.known() != domain.initial_known() || domain.prior_weight(&everyone, s.state.values()) <= 0.0 {
-            return Err(err(k, "the state is not in the support of the root belief (A1)".into()));
+        if *s.state.known() != domain.initial_known()
+            || domain.prior_weight(&everyone, s.state.values()) <= 0.0
+        {
+            return Err(err(
+                k,
+                "the state is not in the support of the root belief (A1)".into(),
+            ));
         }
         m.transitions(&s.state, set.action, &mut next_states);
         if !next_states.iter().any(|(x, p)| *x == s.next && *p > 0.0) {
-            return Err(err(k, "the next state has probability 0 after this action (A2)".into()));
+            return Err(err(
+                k,
+                "the next state has probability 0 after this action (A2)".into(),
+            ));
         }
         m.observations(set.action, &s.next, &mut readings);
         if !readings.iter().any(|(o, p)| *o == s.obs && *p > 0.0) {
-            return Err(err(k, "the reading has probability 0 at the next state (A2)".into()));
+            return Err(err(
+                k,
+                "the reading has probability 0 at the next state (A2)".into(),
+            ));
         }
         let expected = m.expected_reward(&s.state, set.action);
         if !s.reward.is_finite() || (s.reward - expected).abs() > noise + 1e-9 {
-            return Err(err(k, format!(
+            return Err(err(
+                k,
+                format!(
                 "the reward {} is not the expected {expected} within the noise bound {noise} (A3)",
                 s.reward
-            )));
+            ),
+            ));
         }
         samples.push(s);
     }

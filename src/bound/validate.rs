@@ -374,8 +374,9 @@ pub struct Calibration {
 }
 
 /// The factors `c` at which [`Calibration::grid`] reports the exceedance of `c x bound`.
-pub const CALIBRATION_GRID: [f64; 12] =
-    [0.005, 0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0];
+pub const CALIBRATION_GRID: [f64; 12] = [
+    0.005, 0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0,
+];
 
 impl Calibration {
     /// From the per-trial ratios `q_t` (module docs of [`Calibration`]) at failure rate `delta`.

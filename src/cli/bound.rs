@@ -333,7 +333,10 @@ fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
         bail!("{what} holds samples of another model than the one asked (its instance differs from the --domain/--instance given; the file names its own in \"instance\")");
     }
     if file.horizon > 4 {
-        bail!("{what}: horizon = {} is out of range: allowed 0..=4 with --joint", file.horizon);
+        bail!(
+            "{what}: horizon = {} is out of range: allowed 0..=4 with --joint",
+            file.horizon
+        );
     }
     let rows = crate::with_domain!(&inst, |d| samples::joint_rows_from(
         &d,

@@ -130,7 +130,9 @@ fn redraw_long_figures(ctx: &Context) -> Result<()> {
     for name in LONG_FIGURES {
         let summary = ctx.results().join(format!("{name}.json"));
         if !summary.exists() && !ctx.results().join(name).is_dir() {
-            eprintln!("{name}: no records here; `rademacher figure {name}` runs it (hours at full scale)");
+            eprintln!(
+                "{name}: no records here; `rademacher figure {name}` runs it (hours at full scale)"
+            );
             continue;
         }
         let (png, svg) = if fig4_mos::SWEEPS.contains(&name) {
@@ -160,7 +162,9 @@ fn recorded_cost(summary: &std::path::Path) -> String {
         .flatten()
         .map(|p| {
             let f = |k: &str| p[k].as_f64().unwrap_or(0.0);
-            f("trials_done") * f("steps_mean") * (f("seconds_per_step") + f("update_seconds_per_step"))
+            f("trials_done")
+                * f("steps_mean")
+                * (f("seconds_per_step") + f("update_seconds_per_step"))
         })
         .sum();
     let cost = if seconds >= 3600.0 {

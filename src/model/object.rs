@@ -543,7 +543,11 @@ impl<D: ObjectDomain> Explicit for FactorModel<D> {
             shared / self.factors as f64
         };
         let r = shared + d.group_reward(s.known(), a, &self.group, s.values());
-        if self.scale == 1.0 { r } else { r * self.scale }
+        if self.scale == 1.0 {
+            r
+        } else {
+            r * self.scale
+        }
     }
     fn transitions(&self, s: &Self::State, a: ActionId, out: &mut Vec<(Self::State, f64)>) {
         self.next_states(s, a, out);

@@ -41,7 +41,10 @@ impl Figure for BoundFigure<'_> {
         }
         let h = rows[0].horizon.map_or("-".into(), |h| h.to_string());
         let eps = self.record.params.target_error;
-        let plug = rows.iter().find(|r| r.plug_in).and_then(|r| r.r_hat_samples);
+        let plug = rows
+            .iter()
+            .find(|r| r.plug_in)
+            .and_then(|r| r.r_hat_samples);
         let title = format!(
             "Theorem 1 against n (H = {h}, delta = {}; max over {} instances){}{}",
             self.record.params.delta,
@@ -56,7 +59,9 @@ impl Figure for BoundFigure<'_> {
         let root = root.titled(&title, font(24.0)).map_err(draw_err)?;
         let variants: [(&str, Pick); 3] = [
             ("Eq. (7) verbatim (not valid for M_C)", |r| Some(r.paper)),
-            ("Eq. (7), horizon-H range (not valid for M_C)", |r| r.paper_finite),
+            ("Eq. (7), horizon-H range (not valid for M_C)", |r| {
+                r.paper_finite
+            }),
             ("per-factor (not valid for M_C)", |r| r.per_factor),
         ];
         let (n_lo, n_hi) = rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {

@@ -34,13 +34,19 @@ impl Figure for CalibrationFigure<'_> {
     fn size(&self) -> (u32, u32) {
         let p = self.rows().len().max(1);
         let cols = if p > 1 { 2 } else { 1 };
-        (760 * cols as u32, 80 + 520 * p.div_ceil(cols) as u32 + LEGEND_H)
+        (
+            760 * cols as u32,
+            80 + 520 * p.div_ceil(cols) as u32 + LEGEND_H,
+        )
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         let rows = self.rows();
         let Some(first) = rows.first() else {
-            return Err(Error::invalid("calibration figure", "the record has no rows"));
+            return Err(Error::invalid(
+                "calibration figure",
+                "the record has no rows",
+            ));
         };
         let delta = self.record.params.delta;
         let title = format!(
