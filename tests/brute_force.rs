@@ -94,6 +94,36 @@ fn exact_supremum_equals_brute_force_for_every_sign_vector() {
     assert!(checked > 50, "only {checked} training sets checked");
 }
 
+/// The empirical optimum of the planner-error check, `max_pi (1/k) sum_j f_pi(x_j)`, is the
+/// exact supremum under one all-plus sign vector: the largest row mean over every enumerated tree.
+#[test]
+fn empirical_optimum_is_the_largest_tree_mean() {
+    let mut checked = 0;
+    for (case, (n, l, m, h, actions)) in cases().into_iter().enumerate() {
+        let inst = instance(n, l, 7 + case as u64);
+        let model = factored(&inst, m);
+        for (i, f) in model.factors().iter().enumerate() {
+            for &a in &actions {
+                let mut rng = stream(3, Purpose::TrainingSet, &[case as u64, i as u64, a as u64]);
+                let ts = draw_training_set(f, i, a, 7, &mut rng);
+                let best = common::tree_f_values(f, &ts, h)
+                    .iter()
+                    .map(|row| row.iter().sum::<f64>() / row.len() as f64)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let (v, _) = exact_sup(f, &ts, h, &SignDraws::ones(7), u64::MAX).unwrap();
+                assert_eq!(v.len(), 1);
+                assert!(
+                    (v[0] - best).abs() <= 1e-9 * (1.0 + best.abs()),
+                    "case {case} factor {i} action {a}: exact {} brute {best}",
+                    v[0]
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 15, "only {checked} sets checked");
+}
+
 /// With more than `COMPACT_ABOVE` samples each node multiplies only its own sources' rows; the
 /// result must still equal the max over every enumerated tree.
 #[test]

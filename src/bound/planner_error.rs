@@ -52,7 +52,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Schema version of planner-error records.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Default largest `n` at which the joint-class forms are computed (the same-sample `R_hat`
 /// costs about `n` times the work of one induction).
@@ -161,6 +161,10 @@ pub struct BeliefPoint {
     pub paper: Vec<Variants>,
     /// Per `n`: the joint-class forms (max over actions), when `n <= max_joint_n`.
     pub joint: Vec<Option<Vec<(JointForm, BoundTerms)>>>,
+    /// Per `n` (where the joint forms are), per action: the empirical optimum
+    /// `max_pi Q_hat_pi(b, a)` on the joint forms' own samples.
+    #[serde(default)]
+    pub empirical: Vec<Option<Vec<f64>>>,
 }
 
 /// A joint-class form against the trials' errors.
@@ -209,6 +213,35 @@ pub struct PlannerErrorRow {
     pub belief_tv_mean: f64,
     /// Tracking steps where no particle (POMCP) or object prediction matched.
     pub deprivations: usize,
+    /// Per root action, the mean over trials of its root visits.
+    #[serde(default)]
+    pub visits_mean: Vec<f64>,
+    /// Per root action, the mean of `Q_hat - Q*` over the trials that visited it (signed: below
+    /// 0 when the planner's averages fall short of the optimum; `None` when never visited).
+    #[serde(default)]
+    pub signed_error_mean: Vec<Option<f64>>,
+}
+
+/// The empirical optimum at one `(t, n)`: `max_pi Q_hat_pi(b, a)` on the same `n` samples the
+/// joint forms were computed on, against `Q*(b, a)`. Since `Q*(b, a) = max_pi Q_pi(b, a)`,
+/// `|max_pi Q_hat_pi - Q*| <= sup_pi |Q_hat_pi - Q_pi|`, so every valid joint form bounds its
+/// error at `delta`: here the bound is a theorem about the estimator, unlike the planners'.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EmpiricalOptimumRow {
+    /// Real steps before the check.
+    pub steps: usize,
+    /// Samples per root action.
+    pub n: usize,
+    /// `max_a |max_pi Q_hat_pi(b, a) - Q*(b, a)|` per belief (one sample set each).
+    pub errors: Vec<f64>,
+    /// Their mean.
+    pub error_mean: f64,
+    /// Per root action, the mean of the signed error `max_pi Q_hat_pi - Q*` (at least 0 in
+    /// expectation: a maximum of unbiased means is biased up).
+    pub signed_error_mean: Vec<f64>,
+    /// Each joint form held to the errors: `(form, beliefs whose error exceeds its bound there,
+    /// Clopper-Pearson 95% interval of the rate)`.
+    pub exceedances: Vec<(JointForm, usize, [f64; 2])>,
 }
 
 /// A planner-error record.
@@ -225,6 +258,9 @@ pub struct PlannerErrorRecord {
     pub beliefs: Vec<BeliefPoint>,
     /// One row per number of steps, planner and `n`.
     pub rows: Vec<PlannerErrorRow>,
+    /// The empirical optimum per number of steps and `n` (where the joint forms are).
+    #[serde(default)]
+    pub empirical_optimum: Vec<EmpiricalOptimumRow>,
 }
 
 impl PlannerErrorRecord {
@@ -245,6 +281,7 @@ type Trajectory<D> = (
 
 /// What one trial measured.
 struct TrialOutcome {
+    root: Vec<(ActionId, u64, f64)>,
     error: f64,
     chosen_error: f64,
     regret: f64,
@@ -321,6 +358,7 @@ impl<D: ObjectDomain> WithBelief<ObjectModel<D>> for CheckedTrial<'_, D> {
             .find(|(a, _, _)| *a == res.action)
             .map_or(0.0, |x| x.2);
         TrialOutcome {
+            root: res.root.iter().map(|&(a, v, q)| (a, v as u64, q)).collect(),
             error: err,
             chosen_error: (chosen_q - qs[res.action]).abs(),
             regret: best - qs[res.action],
@@ -353,7 +391,9 @@ fn trajectories<D: ObjectDomain>(
     let mut prior = Vec::new();
     m.initial_distribution(&mut prior);
     if t == 0 {
-        return Ok(vec![(Vec::new(), prior)]);
+        // One copy per trial, so that the empirical optimum and the bounds are measured on as
+        // many independent sample sets at the prior as after real steps.
+        return Ok(vec![(Vec::new(), prior); count]);
     }
     (0..count as u64)
         .into_par_iter()
@@ -391,7 +431,7 @@ fn belief_point<D: ObjectDomain>(
         .map(|a| class_envelope(&at, a, h, u64::MAX))
         .collect::<Result<Vec<_>>>()?;
     let joint_partition = Partition::canonical(domain.num_objects(), 1)?;
-    let (mut paper, mut joint) = (Vec::new(), Vec::new());
+    let (mut paper, mut joint, mut empirical) = (Vec::new(), Vec::new(), Vec::new());
     for &n in &params.ns {
         let k = n.min(params.max_joint_n);
         let (per_action, forms) = joint_forms_at(
@@ -414,6 +454,28 @@ fn belief_point<D: ObjectDomain>(
             per_factor: fr.at(n as u64)?,
         });
         joint.push((k == n).then_some(forms));
+        empirical.push(if k == n {
+            let prefix = [steps as u64, trajectory as u64, k as u64, u64::MAX - 1];
+            let ones = crate::rademacher::SignDraws::ones(k);
+            Some(
+                (0..at.num_actions())
+                    .map(|a| {
+                        // The samples joint_forms_at drew for this action.
+                        let c = [prefix[0], prefix[1], prefix[2], prefix[3], a as u64];
+                        let ts = crate::rademacher::training::keyed_training_set(
+                            &at,
+                            seed,
+                            Purpose::Validation,
+                            k,
+                            &c,
+                        );
+                        Ok(crate::rademacher::exact::exact_sup(&at, &ts, h, &ones, u64::MAX)?.0[0])
+                    })
+                    .collect::<Result<Vec<f64>>>()?,
+            )
+        } else {
+            None
+        });
     }
     Ok(BeliefPoint {
         steps,
@@ -430,6 +492,7 @@ fn belief_point<D: ObjectDomain>(
         q_star,
         paper,
         joint,
+        empirical,
     })
 }
 
@@ -453,7 +516,7 @@ pub fn run_on<D: ObjectDomain>(
     let toy = ObjectModel::new(domain.clone());
     let h = params.horizon;
     let mut beliefs: Vec<BeliefPoint> = Vec::new();
-    let mut rows = Vec::new();
+    let (mut rows, mut empirical_optimum) = (Vec::new(), Vec::new());
     for &t in &params.steps {
         let trajs = trajectories(&toy, t, params.trials, seed)?;
         let marginals: Vec<Vec<Vec<f64>>> = trajs
@@ -549,12 +612,37 @@ pub fn run_on<D: ObjectDomain>(
                     belief_tv_mean: per_trial.iter().map(|x| x.tv).sum::<f64>()
                         / per_trial.len() as f64,
                     deprivations: per_trial.iter().map(|x| x.deprived).sum(),
+                    visits_mean: (0..toy.num_actions())
+                        .map(|a| {
+                            per_trial
+                                .iter()
+                                .map(|x| x.root.iter().find(|r| r.0 == a).map_or(0, |r| r.1) as f64)
+                                .sum::<f64>()
+                                / per_trial.len() as f64
+                        })
+                        .collect(),
+                    signed_error_mean: (0..toy.num_actions())
+                        .map(|a| {
+                            let d: Vec<f64> = per_trial
+                                .iter()
+                                .enumerate()
+                                .filter_map(|(i, x)| {
+                                    x.root
+                                        .iter()
+                                        .find(|r| r.0 == a && r.1 > 0)
+                                        .map(|r| r.2 - of_trial(i).q_star[a])
+                                })
+                                .collect();
+                            (!d.is_empty()).then(|| d.iter().sum::<f64>() / d.len() as f64)
+                        })
+                        .collect(),
                     errors,
                     bounds,
                     joint,
                 });
             }
         }
+        empirical_optimum.extend(empirical_rows(t, &params.ns, &points));
         beliefs.extend(points);
     }
     Ok(PlannerErrorRecord {
@@ -563,5 +651,53 @@ pub fn run_on<D: ObjectDomain>(
         instance: spec.clone(),
         beliefs,
         rows,
+        empirical_optimum,
     })
+}
+
+/// The empirical optimum's rows at `t` steps: per `n` where the joint forms are, its error at
+/// every belief against every form's bound there.
+fn empirical_rows(t: usize, ns: &[usize], points: &[BeliefPoint]) -> Vec<EmpiricalOptimumRow> {
+    let mut out = Vec::new();
+    for (ni, &n) in ns.iter().enumerate() {
+        let Some(forms) = points[0].joint[ni].as_ref() else {
+            continue;
+        };
+        let signed: Vec<Vec<f64>> = points
+            .iter()
+            .map(|p| {
+                let e = p.empirical[ni].as_ref().expect("computed with the joint forms");
+                e.iter().zip(&p.q_star).map(|(e, q)| e - q).collect()
+            })
+            .collect();
+        let errors: Vec<f64> = signed
+            .iter()
+            .map(|d| d.iter().map(|x| x.abs()).fold(0.0, f64::max))
+            .collect();
+        let actions = points[0].q_star.len();
+        let exceedances = forms
+            .iter()
+            .enumerate()
+            .map(|(fi, &(form, _))| {
+                let k = points
+                    .iter()
+                    .zip(&errors)
+                    .filter(|(p, e)| **e > p.joint[ni].as_ref().expect("computed")[fi].1.total)
+                    .count();
+                let (lo, hi) = crate::stats::clopper_pearson(k, points.len(), 0.95);
+                (form, k, [lo, hi])
+            })
+            .collect();
+        out.push(EmpiricalOptimumRow {
+            steps: t,
+            n,
+            error_mean: errors.iter().sum::<f64>() / errors.len() as f64,
+            signed_error_mean: (0..actions)
+                .map(|a| signed.iter().map(|d| d[a]).sum::<f64>() / signed.len() as f64)
+                .collect(),
+            errors,
+            exceedances,
+        });
+    }
+    out
 }

@@ -72,6 +72,17 @@ impl SignDraws {
         })
     }
 
+    /// One vector of `k` plus signs: the supremum over trees then is the largest sample mean,
+    /// `max_pi (1/k) sum_j f_pi(x_j)` (the empirical optimum of the planner-error check).
+    pub fn ones(k: usize) -> Self {
+        Self {
+            k,
+            draws: 1,
+            values: vec![1.0; k],
+            exact: false,
+        }
+    }
+
     /// All `2^k` sign vectors.
     pub fn exhaustive(k: usize) -> Result<Self> {
         if k > MAX_EXACT_K {
