@@ -398,3 +398,72 @@ fn joint_bound_record_and_bad_input() {
         Some(&bad),
     );
 }
+
+/// `bound --joint --target-error`: delta is split over the grid of n searched, and the n
+/// reported for each form is the smallest of the grid whose row reaches the target (an oracle
+/// scan over the record's rows); the split rows are larger than the same rows at delta.
+#[test]
+fn joint_inversion_splits_delta_over_the_grid() {
+    let dir = tempfile::tempdir().unwrap();
+    let (split, whole) = (dir.path().join("inv.json"), dir.path().join("whole.json"));
+    let base = [
+        "bound",
+        "--joint",
+        "--factors",
+        "1,4",
+        "--n",
+        "40,160,640,2560",
+        "--horizon",
+        "1",
+        "--sigma-draws",
+        "30",
+    ];
+    bin()
+        .args(base)
+        .args(["--target-error", "12", "--json"])
+        .arg(&split)
+        .assert()
+        .success();
+    bin().args(base).arg("--json").arg(&whole).assert().success();
+    let (v, w): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_str(&std::fs::read_to_string(&split).unwrap()).unwrap(),
+        serde_json::from_str(&std::fs::read_to_string(&whole).unwrap()).unwrap(),
+    );
+    assert_eq!(v["params"]["delta"], 0.05);
+    assert_eq!(v["params"]["rows_delta"], 0.05 / 4.0);
+    let inv = &v["inversion"];
+    assert_eq!(inv["delta_each"], 0.05 / 4.0);
+    let rows = v["rows"].as_array().unwrap();
+    for (r, rw) in rows.iter().zip(w["rows"].as_array().unwrap()) {
+        for (f, fw) in r["forms"].as_array().unwrap().iter().zip(rw["forms"].as_array().unwrap()) {
+            // Same samples and signs, a smaller delta: a larger bound.
+            assert!(f[1]["total"].as_f64() > fw[1]["total"].as_f64(), "{f} {fw}");
+        }
+    }
+    let mut reached = 0;
+    for p in inv["smallest"].as_array().unwrap() {
+        for (fi, entry) in p["forms"].as_array().unwrap().iter().enumerate() {
+            let oracle = rows
+                .iter()
+                .filter(|r| r["partition"] == p["partition"])
+                .filter(|r| r["forms"][fi][1]["total"].as_f64().unwrap() <= 12.0)
+                .map(|r| r["n"].as_u64().unwrap())
+                .min();
+            assert_eq!(entry[1].as_u64(), oracle, "{entry}");
+            reached += usize::from(oracle.is_some());
+        }
+    }
+    assert!(reached > 0, "the target is reached somewhere in the grid");
+    // A target error with a samples file, or a target that is no error, is refused.
+    let bad = dir.path().join("bad.json");
+    common::rejects(
+        &["bound", "--joint", "--samples", "x.json", "--target-error", "5"],
+        &["--target-error"],
+        Some(&bad),
+    );
+    common::rejects(
+        &["bound", "--joint", "--target-error", "0"],
+        &["target-error", "0"],
+        Some(&bad),
+    );
+}

@@ -399,6 +399,79 @@ pub struct JointParams {
     pub sigma_draws: usize,
     /// The instance file, when one was given (else instance 0 of the seed).
     pub instance_file: Option<String>,
+    /// The failure probability the rows were computed at, when it is not `delta` (an
+    /// inversion splits `delta` over the `n` it searches).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rows_delta: Option<f64>,
+}
+
+/// The inversion of the joint forms: the smallest `n` of a searched grid at which each form
+/// (computed on that `n`'s own samples) is at most a target error. Every `n` of the grid is a
+/// separate statement, so the rows are computed at `delta_each = delta / |grid|` (a union
+/// bound over the grid): "the form at the `n` reported is at most the target" then holds at
+/// `delta` whichever `n` the search returns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointInversion {
+    /// The target error.
+    pub target_error: f64,
+    /// The `n` searched.
+    pub grid: Vec<usize>,
+    /// `delta / |grid|`, what every row was computed at.
+    pub delta_each: f64,
+    /// Per partition, in the rows' order.
+    pub smallest: Vec<InversionRow>,
+}
+
+/// One partition's inversion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InversionRow {
+    /// The factorisation.
+    pub partition: Partition,
+    /// Per form, the smallest `n` of the grid reaching the target (`None`: none does).
+    pub forms: Vec<(super::joint::JointForm, Option<usize>)>,
+    /// The same for the smallest of the three (each at `delta_each / 3`).
+    pub tightest: Option<usize>,
+}
+
+/// The inversion of `rows` (computed at `delta / |grid|` over the grid of their `n`).
+pub fn invert_joint(rows: &[JointRow], target_error: f64, delta_each: f64) -> Result<JointInversion> {
+    if !(target_error.is_finite() && target_error > 0.0) {
+        return Err(Error::range("--target-error", target_error, "a finite number > 0"));
+    }
+    let mut grid: Vec<usize> = rows.iter().map(|r| r.n).collect();
+    grid.sort_unstable();
+    grid.dedup();
+    let mut smallest: Vec<InversionRow> = Vec::new();
+    for r in rows {
+        let reach = |total: f64| (total <= target_error).then_some(r.n);
+        let at = match smallest.iter_mut().find(|x| x.partition == r.partition) {
+            Some(x) => x,
+            None => {
+                smallest.push(InversionRow {
+                    partition: r.partition.clone(),
+                    forms: r.forms.iter().map(|(f, _)| (*f, None)).collect(),
+                    tightest: None,
+                });
+                smallest.last_mut().expect("just pushed")
+            }
+        };
+        for ((_, best), (_, t)) in at.forms.iter_mut().zip(&r.forms) {
+            *best = match (*best, reach(t.total)) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+        }
+        at.tightest = match (at.tightest, reach(r.tightest.terms.total)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+    }
+    Ok(JointInversion {
+        target_error,
+        grid,
+        delta_each,
+        smallest,
+    })
 }
 
 /// A joint bound record.
@@ -413,4 +486,7 @@ pub struct JointRecord {
     pub instance: crate::experiment::DomainSpec,
     /// The rows.
     pub rows: Vec<JointRow>,
+    /// The inversion, when a target error was given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inversion: Option<JointInversion>,
 }

@@ -67,7 +67,9 @@ pub struct BoundArgs {
     /// The joint-class forms, valid for M_C's own trees: draw n samples of M_C per root action
     /// from the toy instance, measure the same-sample R_hat (exact supremum) and the class
     /// envelope, and bound (with --factors, --horizon [default 2], --seed, --instance).
-    #[arg(long, conflicts_with_all = ["from", "r_hat", "r_max", "gamma", "actions", "k_states", "target_error"])]
+    /// With --target-error, the smallest n of a grid (--n, or 10, 20, 40, ..., 10240 when
+    /// --n is not given) at which each form reaches the target, delta split over the grid.
+    #[arg(long, conflicts_with_all = ["from", "r_hat", "r_max", "gamma", "actions", "k_states"])]
     pub joint: bool,
     /// With --joint: factor counts |C| (canonical partitions) [default: 1,2,3,4].
     #[arg(long, value_parser = count, value_delimiter = ',', allow_negative_numbers = true, requires = "joint")]
@@ -85,7 +87,7 @@ pub struct BoundArgs {
     /// `validate --export-samples` writes) instead of drawing them; the file gives the
     /// partitions, n, horizon and the sign seed, and its samples are checked against the
     /// model asked (--domain, --instance).
-    #[arg(long, value_name = "FILE", requires = "joint", conflicts_with_all = ["factors", "ns", "horizon"])]
+    #[arg(long, value_name = "FILE", requires = "joint", conflicts_with_all = ["factors", "ns", "horizon", "target_error"])]
     pub samples: Option<PathBuf>,
     /// With --joint: the domain.
     #[command(flatten)]
@@ -279,6 +281,9 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
     if let Some(path) = &a.samples {
         return run_joint_from_samples(a, path);
     }
+    if let Some(e) = a.target_error.filter(|e| !(e.is_finite() && *e > 0.0)) {
+        bail!("--target-error = {e} is out of range: allowed a finite number > 0");
+    }
     let horizon = a.horizon.unwrap_or(2);
     if horizon > 4 {
         bail!("--horizon = {horizon} is out of range: allowed 0..=4 with --joint");
@@ -297,12 +302,20 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
             .map(|m| Partition::canonical(objects, m))
             .collect::<crate::Result<_>>()?,
     };
+    // An inversion searches a grid of n: each is its own statement, so delta is split over
+    // the grid (calculator::JointInversion).
+    let ns = match a.target_error {
+        Some(_) if a.ns == [1000] => (0..11).map(|k| 10usize << k).collect(),
+        _ => a.ns.clone(),
+    };
+    let rows_delta = a.target_error.map(|_| a.delta / ns.len() as f64);
     let params = JointParams {
-        ns: a.ns.clone(),
-        delta: a.delta,
+        ns,
+        delta: rows_delta.unwrap_or(a.delta),
         horizon,
         sigma_draws: a.sigma_draws,
         instance_file: a.instance.as_ref().map(|p| p.display().to_string()),
+        rows_delta,
     };
     let rows = joint_rows(
         &inst,
@@ -311,11 +324,19 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
         a.seed,
         crate::experiment::estimate::DEFAULT_MAX_NODES,
     )?;
+    let inversion = match (a.target_error, rows_delta) {
+        (Some(eps), Some(d)) => Some(crate::bound::calculator::invert_joint(&rows, eps, d)?),
+        _ => None,
+    };
     let record = JointRecord {
         header: Header::new("bound-joint", JOINT_SCHEMA_VERSION, a.seed),
-        params,
+        params: JointParams {
+            delta: a.delta,
+            ..params
+        },
         instance: inst,
         rows,
+        inversion,
     };
     print_joint(a, &record)
 }
@@ -354,9 +375,11 @@ fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
             horizon: file.horizon,
             sigma_draws: a.sigma_draws,
             instance_file: a.instance.as_ref().map(|p| p.display().to_string()),
+            rows_delta: None,
         },
         instance: inst,
         rows,
+        inversion: None,
     };
     print_joint(a, &record)
 }
@@ -414,10 +437,14 @@ fn print_joint(a: &BoundArgs, record: &crate::bound::calculator::JointRecord) ->
                     cells[2]
                 );
             }
+            let at = record.params.rows_delta.unwrap_or(a.delta);
+            if let Some(d) = record.params.rows_delta {
+                out!("(every row above at delta / {} = {d:.5}: the inversion below searches {} values of n, a union bound over them)", record.params.ns.len(), record.params.ns.len());
+            }
             out!(
-                "The smallest of the three, as one statement at delta = {} (a union bound over the forms: each at delta/3 = {:.4}; each form alone above holds at delta):",
-                a.delta,
-                a.delta / 3.0
+                "The smallest of the three, as one statement at {} (a union bound over the forms: each at {:.5}; each form alone above holds at {at:.5}):",
+                if record.params.rows_delta.is_some() { "delta over the grid".to_string() } else { format!("delta = {}", a.delta) },
+                at / 3.0
             );
             for row in rows {
                 let t = &row.tightest;
@@ -429,6 +456,27 @@ fn print_joint(a: &BoundArgs, record: &crate::bound::calculator::JointRecord) ->
                     t.terms.total,
                     t.form.label()
                 );
+            }
+            if let Some(inv) = &record.inversion {
+                out!(
+                    "Smallest n of the grid {:?} with bound <= {} (each n at delta/{} = {:.5}; 'never': none in the grid):",
+                    inv.grid, inv.target_error, inv.grid.len(), inv.delta_each
+                );
+                let show = |n: Option<usize>| n.map_or("never".to_string(), |n| n.to_string());
+                for r in &inv.smallest {
+                    let forms: Vec<String> = r
+                        .forms
+                        .iter()
+                        .map(|(f, n)| format!("{} {}", f.label(), show(*n)))
+                        .collect();
+                    out!(
+                        "{:>3} {:<9}  {}; smallest of the three {}",
+                        r.partition.len(),
+                        r.partition.to_string(),
+                        forms.join(", "),
+                        show(r.tightest)
+                    );
+                }
             }
             if let Some(p) = other {
                 write_json_atomic(p, record)?;
