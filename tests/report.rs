@@ -245,16 +245,34 @@ fn t3_t4_validation() {
     use rademacher::bound::joint::JointForm;
     use rademacher::bound::validate::Variant;
     for r in &rec.rows {
+        // Each valid form covers at delta on these trials (at most floor(delta T) exceeded:
+        // c_min <= 1), and at n = 1000 its slack is in a window around the full-scale record's
+        // (validate.json: Bernstein 4.2 to 6.3, worst range 11.2 to 15.3 over |C| = 1..4), so a
+        // form off by a factor of 2 either way fails here.
         for c in r.joint.coverage.iter().filter(|c| c.valid_for_joint_class) {
+            let c_min = c.calibration.c_min.expect("finite bounds");
             assert!(
-                c.ci95[0] <= 0.05,
-                "|C|={} n={} {:?}: exceedance {} of {}",
+                c_min <= 1.0,
+                "|C|={} n={} {:?}: exceeded {} of {} (c_min {c_min})",
                 r.factors,
                 r.n,
                 c.variant,
                 c.exceeded,
                 c.trials
             );
+            if r.n == 1000 {
+                let slack = c.calibration.slack.expect("positive c_min");
+                let window = match c.variant {
+                    Variant::Joint(JointForm::Bernstein) => 3.0..9.0,
+                    _ => 7.0..25.0,
+                };
+                assert!(
+                    window.contains(&slack),
+                    "|C|={} {:?}: slack {slack} outside {window:?}",
+                    r.factors,
+                    c.variant
+                );
+            }
         }
         let bern = r
             .joint
