@@ -369,16 +369,35 @@ fn joint_bound_record_and_bad_input() {
     assert_eq!(v["seed"], 1);
     let rows = v["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 2);
-    for r in rows {
-        let forms = r["forms"].as_array().unwrap();
-        assert_eq!(forms.len(), 3);
-        for f in forms {
-            let t = &f[1];
-            let (c, total) = (
-                t["complexity"].as_f64().unwrap(),
-                t["total"].as_f64().unwrap(),
-            );
-            assert!(c >= 0.0 && total >= c, "{t}");
+    // Every form in the record is the library's joint_bound of the record's own per-action
+    // inputs, maximised over actions, bit for bit, and so is the smallest-of-three (each form
+    // at delta/3).
+    let rec: rademacher::bound::calculator::JointRecord =
+        serde_json::from_value(v.clone()).unwrap();
+    use rademacher::bound::joint::joint_bound;
+    for r in &rec.rows {
+        assert_eq!(r.forms.len(), 3);
+        let actions = r.per_action.len();
+        for (form, t) in &r.forms {
+            let again = r
+                .per_action
+                .iter()
+                .map(|(e, x)| joint_bound(*form, e, x, actions, 0.05).unwrap().total)
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(t.total, again, "{form:?}");
+            assert!(t.complexity >= 0.0 && t.total >= t.complexity);
+        }
+        let again = rademacher::bound::joint::tightest(&r.per_action, 0.05).unwrap();
+        assert_eq!(r.tightest, again);
+        assert_eq!(r.tightest.delta_each, 0.05 / 3.0);
+        // Each form at delta/3 is above the same form at delta, action by action.
+        for (e, x) in &r.per_action {
+            let at = |d: f64| {
+                joint_bound(r.tightest.form, e, x, actions, d)
+                    .unwrap()
+                    .total
+            };
+            assert!(at(0.05 / 3.0) > at(0.05));
         }
     }
     let bad = dir.path().join("bad.json");
@@ -424,7 +443,12 @@ fn joint_inversion_splits_delta_over_the_grid() {
         .arg(&split)
         .assert()
         .success();
-    bin().args(base).arg("--json").arg(&whole).assert().success();
+    bin()
+        .args(base)
+        .arg("--json")
+        .arg(&whole)
+        .assert()
+        .success();
     let (v, w): (serde_json::Value, serde_json::Value) = (
         serde_json::from_str(&std::fs::read_to_string(&split).unwrap()).unwrap(),
         serde_json::from_str(&std::fs::read_to_string(&whole).unwrap()).unwrap(),
@@ -435,7 +459,12 @@ fn joint_inversion_splits_delta_over_the_grid() {
     assert_eq!(inv["delta_each"], 0.05 / 4.0);
     let rows = v["rows"].as_array().unwrap();
     for (r, rw) in rows.iter().zip(w["rows"].as_array().unwrap()) {
-        for (f, fw) in r["forms"].as_array().unwrap().iter().zip(rw["forms"].as_array().unwrap()) {
+        for (f, fw) in r["forms"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(rw["forms"].as_array().unwrap())
+        {
             // Same samples and signs, a smaller delta: a larger bound.
             assert!(f[1]["total"].as_f64() > fw[1]["total"].as_f64(), "{f} {fw}");
         }
@@ -457,7 +486,14 @@ fn joint_inversion_splits_delta_over_the_grid() {
     // A target error with a samples file, or a target that is no error, is refused.
     let bad = dir.path().join("bad.json");
     common::rejects(
-        &["bound", "--joint", "--samples", "x.json", "--target-error", "5"],
+        &[
+            "bound",
+            "--joint",
+            "--samples",
+            "x.json",
+            "--target-error",
+            "5",
+        ],
         &["--target-error"],
         Some(&bad),
     );

@@ -190,6 +190,7 @@ fn bound_and_validate_render() {
     let rec = BoundRecord {
         header: Header::new("bound", rademacher::bound::calculator::SCHEMA_VERSION, 1),
         rows: from_estimate(&est, &params).unwrap(),
+        labels: Default::default(),
         params,
     };
     let path = dir.path().join("bound.json");

@@ -79,8 +79,33 @@ pub struct BoundRecord {
     pub header: Header,
     /// What was asked.
     pub params: BoundParams,
+    /// What each variant is, as a reader of the JSON should take it.
+    #[serde(default)]
+    pub labels: VariantLabels,
     /// The rows.
     pub rows: Vec<BoundRow>,
+}
+
+/// The validity of each variant of a bound record, stated in the record itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantLabels {
+    /// Eq. (7) verbatim.
+    pub paper: String,
+    /// Eq. (7) with the horizon-H range.
+    pub paper_finite: String,
+    /// The per-factor form.
+    pub per_factor: String,
+}
+
+impl Default for VariantLabels {
+    fn default() -> Self {
+        let not = "not valid for M_C's own trees (README, \"Theorem 1\"); at |C| = 1 valid apart from R_hat's unbudgeted Monte Carlo error, and only where R_hat was measured at the row's n (plug_in false)";
+        Self {
+            paper: format!("Eq. (7) verbatim: {not}"),
+            paper_finite: format!("Eq. (7) with the horizon-H range: {not}"),
+            per_factor: format!("per-factor form (the paper's argument made explicit): {not}"),
+        }
+    }
 }
 
 /// What was asked of the calculator.
@@ -434,9 +459,17 @@ pub struct InversionRow {
 }
 
 /// The inversion of `rows` (computed at `delta / |grid|` over the grid of their `n`).
-pub fn invert_joint(rows: &[JointRow], target_error: f64, delta_each: f64) -> Result<JointInversion> {
+pub fn invert_joint(
+    rows: &[JointRow],
+    target_error: f64,
+    delta_each: f64,
+) -> Result<JointInversion> {
     if !(target_error.is_finite() && target_error > 0.0) {
-        return Err(Error::range("--target-error", target_error, "a finite number > 0"));
+        return Err(Error::range(
+            "--target-error",
+            target_error,
+            "a finite number > 0",
+        ));
     }
     let mut grid: Vec<usize> = rows.iter().map(|r| r.n).collect();
     grid.sort_unstable();

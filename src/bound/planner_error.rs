@@ -666,7 +666,9 @@ fn empirical_rows(t: usize, ns: &[usize], points: &[BeliefPoint]) -> Vec<Empiric
         let signed: Vec<Vec<f64>> = points
             .iter()
             .map(|p| {
-                let e = p.empirical[ni].as_ref().expect("computed with the joint forms");
+                let e = p.empirical[ni]
+                    .as_ref()
+                    .expect("computed with the joint forms");
                 e.iter().zip(&p.q_star).map(|(e, q)| e - q).collect()
             })
             .collect();

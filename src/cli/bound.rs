@@ -180,6 +180,7 @@ pub fn run(a: BoundArgs) -> Result<()> {
     let record = BoundRecord {
         header: Header::new("bound", SCHEMA_VERSION, seed),
         params,
+        labels: Default::default(),
         rows,
     };
     match a.json.as_deref() {

@@ -616,6 +616,7 @@ pub fn bound_record(ctx: &Context) -> Result<BoundRecord> {
     let record = BoundRecord {
         header: Header::new("bound", BOUND_SCHEMA, source.header.seed),
         params,
+        labels: Default::default(),
         rows,
     };
     write_json_atomic(&ctx.results().join("bound.json"), &record)?;
