@@ -4,21 +4,11 @@
 
 mod common;
 
-use assert_cmd::Command;
 use serde_json::Value;
 use std::path::Path;
 
 fn run(args: &[&str]) {
-    let out = Command::cargo_bin("rademacher")
-        .unwrap()
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::succeeds(args);
 }
 
 fn read(p: &Path) -> Value {

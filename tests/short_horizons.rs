@@ -3,7 +3,7 @@
 //! At such horizons the joint deviation can be 0 in every trial, so a ratio to its 95th
 //! percentile is undefined: the record leaves it out instead of failing.
 
-use assert_cmd::Command;
+mod common;
 
 /// The two domains' flags: the toy (the default) and a small Rock Sample.
 const DOMAINS: [&[&str]; 2] = [&[], &["--domain", "rocksample", "--size", "4,4"]];
@@ -15,19 +15,14 @@ fn record(args: &[&str]) -> serde_json::Value {
     } else {
         &["--quiet"][..]
     };
-    let out = Command::cargo_bin("rademacher")
-        .unwrap()
-        .args(args)
-        .args(quiet)
-        .args(["--json", "-"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{args:?}: {e}"))
+    let args: Vec<&str> = args
+        .iter()
+        .chain(quiet)
+        .chain(&["--json", "-"])
+        .copied()
+        .collect();
+    let out = common::succeeds(&args);
+    serde_json::from_slice(&out).unwrap_or_else(|e| panic!("{args:?}: {e}"))
 }
 
 /// Every number in a record is finite (serde_json cannot hold anything else, but a record

@@ -443,18 +443,28 @@ pub fn joint_forms_at<M: Explicit + crate::model::Generative>(
             ))
         })
         .collect::<Result<Vec<_>>>()?;
-    let forms = JointForm::ALL
+    let forms = forms_over_actions(&per_action, delta)?;
+    Ok((per_action, forms))
+}
+
+/// Each form at `delta`, the largest over the root actions of its per-action bound (the union
+/// over actions is inside each form).
+pub fn forms_over_actions(
+    per_action: &[(ClassEnvelope, SameSampleRademacher)],
+    delta: f64,
+) -> Result<Vec<(JointForm, BoundTerms)>> {
+    let actions = per_action.len();
+    JointForm::ALL
         .iter()
         .map(|&f| {
-            let best = per_action
+            let worst = per_action
                 .iter()
                 .map(|(e, r)| joint_bound(f, e, r, actions, delta))
                 .collect::<Result<Vec<_>>>()?
                 .into_iter()
                 .max_by(|x, y| x.total.total_cmp(&y.total))
-                .expect("at least one action");
-            Ok((f, best))
+                .ok_or_else(|| Error::range("actions", 0, "a whole number >= 1"))?;
+            Ok((f, worst))
         })
-        .collect::<Result<Vec<_>>>()?;
-    Ok((per_action, forms))
+        .collect()
 }

@@ -26,7 +26,7 @@
 //! in one line naming the group, action, sample and what is wrong.
 
 use super::calculator::JointRow;
-use super::joint::{class_envelope, joint_bound, same_sample_rademacher, tightest, JointForm};
+use super::joint::{class_envelope, forms_over_actions, same_sample_rademacher, tightest};
 use crate::error::{Error, Result};
 use crate::experiment::DomainSpec;
 use crate::io::Header;
@@ -200,19 +200,7 @@ pub fn joint_rows_from<D: ObjectDomain>(
                 same_sample_rademacher(&product, &ts, h, &signs, max_nodes)?,
             ));
         }
-        let forms = JointForm::ALL
-            .iter()
-            .map(|&f| {
-                let worst = per_action
-                    .iter()
-                    .map(|(e, r)| joint_bound(f, e, r, actions, delta))
-                    .collect::<Result<Vec<_>>>()?
-                    .into_iter()
-                    .max_by(|x, y| x.total.total_cmp(&y.total))
-                    .expect("at least one action");
-                Ok((f, worst))
-            })
-            .collect::<Result<Vec<_>>>()?;
+        let forms = forms_over_actions(&per_action, delta)?;
         rows.push(JointRow {
             partition: g.partition.clone(),
             factors: g.partition.len(),

@@ -197,3 +197,18 @@ pub fn factored_update_equals_joint_bayes<D: rademacher::model::object::ObjectDo
         }
     }
 }
+
+/// Runs the CLI with `args`, expects success, and gives its stdout.
+pub fn succeeds(args: &[&str]) -> Vec<u8> {
+    let out = assert_cmd::Command::cargo_bin("rademacher")
+        .unwrap()
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
