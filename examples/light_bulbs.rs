@@ -173,6 +173,7 @@ pub fn run(quick: bool) -> anyhow::Result<()> {
         horizon: h,
         sigma_draws: 100,
         instance_file: None,
+        rows_delta: None,
     };
     for row in joint_rows_on(&bulbs, &partitions, &joint, seed, 10_000_000)? {
         for (form, t) in &row.forms {

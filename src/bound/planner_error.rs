@@ -358,7 +358,7 @@ impl<D: ObjectDomain> WithBelief<ObjectModel<D>> for CheckedTrial<'_, D> {
             .find(|(a, _, _)| *a == res.action)
             .map_or(0.0, |x| x.2);
         TrialOutcome {
-            root: res.root.iter().map(|&(a, v, q)| (a, v as u64, q)).collect(),
+            root: res.root.clone(),
             error: err,
             chosen_error: (chosen_q - qs[res.action]).abs(),
             regret: best - qs[res.action],
