@@ -2,7 +2,7 @@
 //!
 //! A thin layer over the library: clap parses, the library validates and computes, and every
 //! error is printed as one line with a non-zero exit. Standard output is written with
-//! [`out!`], whose write errors are returned, so a reader that closes the pipe early
+//! `out!`, whose write errors are returned, so a reader that closes the pipe early
 //! (`rademacher plan --json - | head`) ends the run quietly instead of panicking.
 
 /// `println!` that returns its write error (with `?`) instead of panicking.

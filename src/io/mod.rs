@@ -1,6 +1,6 @@
 //! # Files and progress
 //!
-//! - [`write`]: the output policy (atomic replacement of files, devices and FIFOs written in
+//! - [`write`](mod@write): the output policy (atomic replacement of files, devices and FIFOs written in
 //!   place, symlinks followed, temporary files always removed); [`write_json_atomic`] and
 //!   [`print_json`] write records through it.
 //! - [`read_json`]: read a JSON file into a type, naming the file in any error.
@@ -62,7 +62,7 @@ impl Header {
     }
 }
 
-/// Serialise `value` as pretty JSON to `path` under the [output policy](write) (`-` is standard
+/// Serialise `value` as pretty JSON to `path` under the [output policy](mod@write) (`-` is standard
 /// output), durably (synced to disk), after [`check_finite`]: no record is written that holds a
 /// non-finite number.
 pub fn write_json_atomic<T: Serialize + DeserializeOwned>(path: &Path, value: &T) -> Result<()> {
