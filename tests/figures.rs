@@ -152,6 +152,7 @@ fn heatmaps_render() {
         quick: false,
         data: grid("0/1/2/3"),
         scale_with: grid("0,1,2,3"),
+        scale_summary: None,
     };
     assert_eq!(rec.data.values.len(), 6);
     assert_eq!(rec.data.values[0].len(), 4);

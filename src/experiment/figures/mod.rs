@@ -485,6 +485,81 @@ pub struct HeatmapRecord {
     pub data: HeatmapData,
     /// The sibling's grid.
     pub scale_with: HeatmapData,
+    /// F4's reading over many instances: the spread per unit of reward range.
+    #[serde(default)]
+    pub scale_summary: Option<ScaleSummary>,
+}
+
+/// Instances in [`ScaleSummary`].
+pub const SCALE_SUMMARY_INSTANCES: usize = 20;
+
+/// The mean spread of `f_pi(x)` over trees (as drawn) divided by the factor's one-step reward
+/// range, for the drawn grid's model and its sibling's, on each of the first
+/// [`SCALE_SUMMARY_INSTANCES`] instances of the definition's seed (REPORT F4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScaleSummary {
+    /// Instances.
+    pub instances: usize,
+    /// The drawn grid's partition and factor.
+    pub partition: Partition,
+    /// The sibling's partition (factor 0).
+    pub scale_with_partition: Partition,
+    /// Per instance: (drawn, sibling) normalised mean spreads.
+    pub per_instance: Vec<(f64, f64)>,
+    /// Their means.
+    pub mean: (f64, f64),
+    /// Mean and standard error of the paired difference sibling - drawn.
+    pub difference: (f64, f64),
+    /// `difference.0 / difference.1`.
+    pub z: f64,
+    /// Instances where the sibling's is larger.
+    pub sibling_larger: usize,
+}
+
+fn scale_summary(def: &HeatmapDef, horizon: usize) -> Result<ScaleSummary> {
+    use crate::model::{Explicit, Factored};
+    let n = def.generation.objects;
+    let (part, sib) = (
+        Partition::parse(&def.partition, n)?,
+        Partition::parse(&def.scale_with_partition, n)?,
+    );
+    let insts = generate_instances(&def.generation, SCALE_SUMMARY_INSTANCES, def.seed)?;
+    let per_instance = insts
+        .iter()
+        .map(|i| {
+            let spread = |p: &Partition, factor: usize| -> Result<f64> {
+                let m = std::sync::Arc::new(i.clone()).factored(p)?;
+                let (lo, hi) = m.factors()[factor].reward_bounds();
+                let d = heatmap_data(
+                    i,
+                    p,
+                    factor,
+                    horizon,
+                    def.samples_per_action,
+                    def.trees,
+                    def.seed,
+                )?;
+                Ok(d.sd_mean() / (hi - lo))
+            };
+            Ok((spread(&part, def.factor)?, spread(&sib, 0)?))
+        })
+        .collect::<Result<Vec<(f64, f64)>>>()?;
+    let k = per_instance.len() as f64;
+    let mean = (
+        per_instance.iter().map(|x| x.0).sum::<f64>() / k,
+        per_instance.iter().map(|x| x.1).sum::<f64>() / k,
+    );
+    let difference = crate::stats::mean_se(per_instance.iter().map(|x| x.1 - x.0));
+    Ok(ScaleSummary {
+        instances: per_instance.len(),
+        partition: part,
+        scale_with_partition: sib,
+        sibling_larger: per_instance.iter().filter(|x| x.1 > x.0).count(),
+        z: difference.0 / difference.1,
+        mean,
+        difference,
+        per_instance,
+    })
 }
 
 /// Compute (or reuse) a heatmap record.
@@ -494,7 +569,7 @@ pub fn heatmap_record(name: &str, ctx: &Context) -> Result<HeatmapRecord> {
     let path = ctx.results().join(format!("{name}.json"));
     if !ctx.force && path.exists() {
         if let Ok(r) = read_json::<HeatmapRecord>(&path, "a heatmap record") {
-            if r.definition == def && r.quick == ctx.quick {
+            if r.definition == def && r.quick == ctx.quick && r.scale_summary.is_some() {
                 return Ok(r);
             }
         }
@@ -524,6 +599,7 @@ pub fn heatmap_record(name: &str, ctx: &Context) -> Result<HeatmapRecord> {
         quick: ctx.quick,
         data: grid(&def.partition, def.factor)?,
         scale_with: grid(&def.scale_with_partition, 0)?,
+        scale_summary: Some(scale_summary(&def, horizon)?),
         definition: def,
     };
     write_json_atomic(&path, &record)?;
