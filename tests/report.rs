@@ -73,7 +73,10 @@ fn f1_rises_with_horizon() {
     for r in [s, e] {
         for m in 1..=4 {
             for h in 1..=3 {
-                assert!(row(r, m, h).0 > row(r, m, h - 1).0, "|C|={m} H={h}");
+                // By more than 3 combined standard errors, not merely in sign.
+                let (a, b) = (row(r, m, h), row(r, m, h - 1));
+                let se = (a.1 * a.1 + b.1 * b.1).sqrt();
+                assert!(a.0 - b.0 > 3.0 * se, "|C|={m} H={h}: {a:?} vs {b:?}");
             }
         }
     }
@@ -132,16 +135,22 @@ fn f3_ordered_by_factorisation() {
 /// F4 (Figure 2b/2c): f_pi varies more over trees under the unfactored model.
 #[test]
 fn f4_more_variation_unfactored() {
-    let inst = generate_instances(&GenParams::default(), 4, SEED).unwrap();
-    for i in &inst {
-        let spread = |p: &str| {
-            heatmap_data(i, &Partition::parse(p, 4).unwrap(), 0, 3, 10, 20, SEED)
-                .unwrap()
-                .sd_mean()
-        };
-        let (u, f) = (spread("0,1,2,3"), spread("0/1/2/3"));
-        assert!(u > f, "unfactored {u} vs factored {f}");
-    }
+    let inst = generate_instances(&GenParams::default(), 8, SEED).unwrap();
+    let d: Vec<f64> = inst
+        .iter()
+        .map(|i| {
+            let spread = |p: &str| {
+                heatmap_data(i, &Partition::parse(p, 4).unwrap(), 0, 3, 10, 20, SEED)
+                    .unwrap()
+                    .sd_mean()
+            };
+            spread("0,1,2,3") - spread("0/1/2/3")
+        })
+        .collect();
+    // Paired over instances, by more than 3 standard errors, and larger on every instance.
+    let (mean, se) = rademacher::stats::mean_se(d.iter().copied());
+    assert!(mean > 3.0 * se, "unfactored - factored {mean} ± {se}");
+    assert!(d.iter().all(|x| *x > 0.0), "{d:?}");
 }
 
 /// F5 (ours): the sampled supremum never exceeds the exact one, and understates the unfactored
@@ -154,8 +163,24 @@ fn f5_sampled_understates_more_when_unfactored() {
             assert!(a.r_hat <= b.r_hat + 1e-9);
         }
     }
-    let ratio = |m| row(e, m, 3).0 / row(s, m, 3).0;
-    assert!(ratio(1) > ratio(4), "{} vs {}", ratio(1), ratio(4));
+    // Per instance, exact / sampled at H = 3 for |C| = 1 and 4; the paired difference must be
+    // above 3 standard errors.
+    let ratio = |m: usize, i: usize| {
+        let pick = |r: &EstimateRecord| {
+            r.results
+                .iter()
+                .find(|u| u.factors == m && u.horizon == 3 && u.instance == i)
+                .unwrap()
+                .r_hat_max
+        };
+        pick(e) / pick(s)
+    };
+    let d: Vec<f64> = (0..12).map(|i| ratio(1, i) - ratio(4, i)).collect();
+    let (mean, se) = rademacher::stats::mean_se(d.iter().copied());
+    assert!(
+        mean > 3.0 * se,
+        "exact/sampled, |C| = 1 minus 4: {mean} ± {se}"
+    );
 }
 
 fn bound_rows(h: usize, eps: f64) -> Vec<rademacher::bound::calculator::BoundRow> {
@@ -194,18 +219,12 @@ fn t2_samples_needed() {
         };
         v.n_for_target.unwrap()
     };
-    assert!(
-        n(0, false) > n(3, false),
-        "Eq. 7: {} vs {}",
-        n(0, false),
-        n(3, false)
-    );
-    assert!(
-        n(0, true) < n(3, true),
-        "per-factor: {} vs {}",
-        n(0, true),
-        n(3, true)
-    );
+    // By a factor, not merely in sign (full scale: 4.9x fewer under Eq. (7) fully factored,
+    // 1.56x more under the per-factor form).
+    let (a, b) = (n(0, false) as f64, n(3, false) as f64);
+    assert!(a > 2.0 * b, "Eq. 7: {a} vs {b}");
+    let (a, b) = (n(0, true) as f64, n(3, true) as f64);
+    assert!(b > 1.2 * a, "per-factor: {a} vs {b}");
 }
 
 /// T3: the joint-class forms cover the joint deviation (exceedance at most delta, up to the
