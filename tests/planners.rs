@@ -398,6 +398,42 @@ mod toy {
         }
     }
 
+    /// The empirical optimum (max over trees of the sample mean, on the joint forms' own
+    /// samples) is what the record says, recomputed from its beliefs; no joint form is exceeded
+    /// by it (the forms bound its error at delta: 0 of 24 expected, a Clopper-Pearson upper end
+    /// below 0.15), and its error shrinks from n = 10 to 100 by more than 3 paired SE.
+    #[test]
+    fn empirical_optimum_is_covered_and_consistent() {
+        let mut p = check_params(vec![10, 100], 24, 0);
+        p.planners = vec![PlannerKind::OoPomcp];
+        let rec = run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 3).unwrap();
+        assert_eq!(rec.empirical_optimum.len(), 2);
+        for (ni, row) in rec.empirical_optimum.iter().enumerate() {
+            assert_eq!(row.errors.len(), 24);
+            for (b, e) in rec.beliefs.iter().zip(&row.errors) {
+                let emp = b.empirical[ni].as_ref().unwrap();
+                let again = emp
+                    .iter()
+                    .zip(&b.q_star)
+                    .map(|(x, q)| (x - q).abs())
+                    .fold(0.0, f64::max);
+                assert_eq!(*e, again);
+            }
+            for (form, k, ci) in &row.exceedances {
+                assert_eq!(*k, 0, "{form:?} at n = {}", row.n);
+                assert!(ci[1] < 0.15, "{ci:?}");
+            }
+        }
+        let d: Vec<f64> = rec.empirical_optimum[0]
+            .errors
+            .iter()
+            .zip(&rec.empirical_optimum[1].errors)
+            .map(|(a, b)| a - b)
+            .collect();
+        let (mean, se) = rademacher::stats::mean_se(d.into_iter());
+        assert!(mean > 3.0 * se, "n = 10 minus n = 100: {mean} ± {se}");
+    }
+
     /// The optimal value of the belief MDP by plain expectimax over exact Bayes updates: an
     /// oracle that shares nothing with the policy-tree induction.
     fn expectimax<M: Explicit>(m: &M, b: &[(M::State, f64)], a: usize, d: usize) -> f64 {
