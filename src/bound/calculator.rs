@@ -488,16 +488,12 @@ pub fn invert_joint(
                 smallest.last_mut().expect("just pushed")
             }
         };
+        // The smaller of two optional n, either being absent when not reached.
+        let min = |a: Option<usize>, b: Option<usize>| a.into_iter().chain(b).min();
         for ((_, best), (_, t)) in at.forms.iter_mut().zip(&r.forms) {
-            *best = match (*best, reach(t.total)) {
-                (Some(a), Some(b)) => Some(a.min(b)),
-                (a, b) => a.or(b),
-            };
+            *best = min(*best, reach(t.total));
         }
-        at.tightest = match (at.tightest, reach(r.tightest.terms.total)) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        };
+        at.tightest = min(at.tightest, reach(r.tightest.terms.total));
     }
     Ok(JointInversion {
         target_error,

@@ -289,9 +289,7 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
     if horizon > 4 {
         bail!("--horizon = {horizon} is out of range: allowed 0..=4 with --joint");
     }
-    let model = super::args::ModelArgs::from_instance(a.instance.clone());
-    let (specs, _, _) = a.domain.resolve(&model, Some(1), 1, a.seed)?;
-    let inst = specs.into_iter().next().expect("one instance");
+    let inst = asked_instance(a)?;
     let objects = inst.num_objects()?;
     let partitions: Vec<Partition> = match (&a.partition, &a.factors) {
         (Some(p), _) => vec![Partition::parse(p, objects)?],
@@ -342,14 +340,19 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
     print_joint(a, &record)
 }
 
+/// The one instance `--domain`, `--instance` and `--seed` name.
+fn asked_instance(a: &BoundArgs) -> Result<crate::experiment::DomainSpec> {
+    let model = super::args::ModelArgs::from_instance(a.instance.clone());
+    let (specs, _, _) = a.domain.resolve(&model, Some(1), 1, a.seed)?;
+    Ok(specs.into_iter().next().expect("one instance"))
+}
+
 /// `rademacher bound --joint --samples FILE`.
 fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
     use crate::bound::calculator::{JointParams, JointRecord, JOINT_SCHEMA_VERSION};
     use crate::bound::samples;
     let file = samples::load(path)?;
-    let model = super::args::ModelArgs::from_instance(a.instance.clone());
-    let (specs, _, _) = a.domain.resolve(&model, Some(1), 1, a.seed)?;
-    let inst = specs.into_iter().next().expect("one instance");
+    let inst = asked_instance(a)?;
     let what = format!("--samples {}", path.display());
     if file.instance != inst {
         bail!("{what} holds samples of another model than the one asked (its instance differs from the --domain/--instance given; the file names its own in \"instance\")");
