@@ -226,7 +226,7 @@ fn resume_reproduces_the_uninterrupted_run() {
 #[test]
 fn equal_reward_scale_is_the_split_estimate_times_b_over_b_i() {
     use rademacher::domains::line_sense::RewardScale;
-    use rademacher::experiment::estimate::normalised_max;
+    use rademacher::experiment::normalise::{normalisation_table, normalised_max};
     for sup in [
         SAMPLED,
         SupMode::Exact {
@@ -275,6 +275,22 @@ fn equal_reward_scale_is_the_split_estimate_times_b_over_b_i() {
                 "{lhs} vs {}",
                 ub.r_hat_max
             );
+        }
+        // Both normalisations are scale-free: the split and equal runs give the same table.
+        let (ta, tb) = (
+            normalisation_table(&a).unwrap(),
+            normalisation_table(&b).unwrap(),
+        );
+        assert_eq!(ta.rows.len(), tb.rows.len());
+        for (ra, rb) in ta.rows.iter().zip(&tb.rows) {
+            for (x, y) in [
+                (ra.range_max.mean, rb.range_max.mean),
+                (ra.range_mean.mean, rb.range_mean.mean),
+                (ra.sd_max.mean, rb.sd_max.mean),
+                (ra.sd_mean.mean, rb.sd_mean.mean),
+            ] {
+                assert!((x - y).abs() <= 1e-9 * (1.0 + x.abs()), "{x} vs {y}");
+            }
         }
     }
 }

@@ -395,3 +395,33 @@ fn f4_equal_scale_no_more_variation_unfactored() {
         assert!(mean > margin * se, "seed {seed}: {mean} ± {se}");
     }
 }
+
+/// F3, normalised by the reward's standard deviation (ours): dividing each `R_hat_{i,a}` by the
+/// standard deviation of factor `i`'s one-step reward under `a` does not restore the paper's
+/// ordering. The fully factored model minus the unfactored one, paired over instances, is not
+/// below -2 paired SE for the max or the mean over `(i, a)` at any H >= 1 (the raw `R_hat`
+/// has it below by more than 4 SE, `f3_ordered_by_factorisation`). Run with `--nocapture` for
+/// the numbers.
+#[test]
+fn f3_sd_normalised_factoring_does_not_shrink() {
+    use rademacher::experiment::normalise::normalisation_table;
+    let (_, exact) = records();
+    let t = normalisation_table(exact).unwrap();
+    for h in 1..=3 {
+        let row = t
+            .rows
+            .iter()
+            .find(|r| r.partition.len() == 4 && r.horizon == h)
+            .unwrap();
+        for (what, d) in [
+            ("max", row.sd_max_vs_unfactored.unwrap()),
+            ("mean", row.sd_mean_vs_unfactored.unwrap()),
+        ] {
+            println!(
+                "H={h} {what}: {:.3} ± {:.3} (z {:.1}, larger on {} of {})",
+                d.difference.mean, d.difference.std_err, d.z, d.larger, d.instances
+            );
+            assert!(d.z > -2.0, "H={h} {what}: z = {}", d.z);
+        }
+    }
+}

@@ -237,3 +237,52 @@ fn reward_range_is_below_the_a_priori_range() {
     );
     assert!(expected <= 1.0 + 40.0 + 0.6 + 1e-12, "{expected}");
 }
+
+/// `reward_sd` against the spread of realised one-step rewards drawn from the generative model
+/// (the state from the prior, then a step), for every factor and action of every
+/// factorisation of a 4-object instance; within 5 standard errors of the sample standard
+/// deviation (delta method from the fourth central moment). Rock Sample likewise, whose
+/// reward has no noise.
+#[test]
+fn reward_sd_matches_sampled_rewards() {
+    use rademacher::domains::rock_sample::RockSample;
+    use rademacher::model::object::{Factorisation, RewardScale};
+    use rademacher::model::reward_sd;
+    fn check<M: Explicit + Generative>(m: &M, a: ActionId, seed: u64) {
+        let n = 40_000;
+        let mut rng = stream(seed, Purpose::Figure, &[a as u64]);
+        let r: Vec<f64> = (0..n)
+            .map(|_| {
+                let s = m.initial_state(&mut rng);
+                m.step(&s, a, &mut rng).reward
+            })
+            .collect();
+        let mean = r.iter().sum::<f64>() / n as f64;
+        let m2 = r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        let m4 = r.iter().map(|x| (x - mean).powi(4)).sum::<f64>() / n as f64;
+        let sd = m2.sqrt();
+        let se = ((m4 - m2 * m2).max(0.0) / n as f64).sqrt() / (2.0 * sd.max(1e-12));
+        let exact = reward_sd(m, a);
+        assert!(
+            (exact - sd).abs() <= 5.0 * se + 1e-9,
+            "action {a}: exact {exact} against sampled {sd} ± {se}"
+        );
+    }
+    let inst = instance(4, 10, 3);
+    for m in 1..=4 {
+        let fm = inst.factored(&Partition::canonical(4, m).unwrap()).unwrap();
+        for f in fm.factors() {
+            for a in 0..f.num_actions() {
+                check(f, a, 100 * m as u64 + a as u64);
+            }
+        }
+    }
+    let rs = Arc::new(RockSample::new(4, 3, false, 1).unwrap());
+    let fm =
+        Factorisation::new(rs, &Partition::canonical(3, 3).unwrap(), RewardScale::Split).unwrap();
+    for f in fm.factors() {
+        for a in 0..f.num_actions() {
+            check(f, a, 7 + a as u64);
+        }
+    }
+}

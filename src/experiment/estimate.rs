@@ -463,54 +463,6 @@ pub fn summarize(params: &EstimateParams, results: &[UnitResult]) -> Vec<Summary
     rows
 }
 
-/// `R_hat_{i,a} / B_i` (each training set's estimate divided by its factor's one-step reward
-/// range), max over `(i, a)`, averaged over instances: the complexity with the reward scale
-/// taken out, per factorisation and horizon.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct NormalisedRow {
-    /// The factorisation.
-    pub partition: Partition,
-    /// `H`.
-    pub horizon: usize,
-    /// Instances averaged.
-    pub instances: usize,
-    /// Mean over instances of `max_{i,a} R_hat_{i,a} / B_i`.
-    pub mean: f64,
-    /// Its standard error over instances (0 with one instance).
-    pub std_err: f64,
-}
-
-/// `max_{i,a} R_hat_{i,a} / B_i` of one unit.
-pub fn normalised_max(u: &UnitResult) -> f64 {
-    u.per_training_set
-        .iter()
-        .map(|s| s.r_hat / u.factor_reward_ranges[s.factor])
-        .fold(f64::NEG_INFINITY, f64::max)
-}
-
-/// The normalised summary of a record, in the order of its summary.
-pub fn normalised_summary(rec: &EstimateRecord) -> Vec<NormalisedRow> {
-    rec.summary
-        .iter()
-        .map(|row| {
-            let vals: Vec<f64> = rec
-                .results
-                .iter()
-                .filter(|u| u.partition == row.partition && u.horizon == row.horizon)
-                .map(normalised_max)
-                .collect();
-            let (mean, se) = crate::stats::mean_se(vals.iter().copied());
-            NormalisedRow {
-                partition: row.partition.clone(),
-                horizon: row.horizon,
-                instances: vals.len(),
-                mean,
-                std_err: se,
-            }
-        })
-        .collect()
-}
-
 /// Where and how a run reports (the runner's options).
 pub use crate::experiment::runner::RunOptions;
 

@@ -10,6 +10,7 @@
 pub mod cost;
 pub mod estimate;
 pub mod figures;
+pub mod normalise;
 pub mod plan;
 pub mod runner;
 

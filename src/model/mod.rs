@@ -288,3 +288,38 @@ pub trait Factored {
     /// The factor models, in the partition's order.
     fn factors(&self) -> &[Self::Factor];
 }
+
+/// The standard deviation of the one-step reward under action `a`, the state drawn from the
+/// initial belief: `sqrt(Var_{s ~ b0} E[r | s, a] + E eps^2)`, with the noise of
+/// [`Explicit::reward_noise`] (none when it is unknown).
+///
+/// It is the reward's exact standard deviation when the realised reward is `E[r | s, a]` plus
+/// that additive noise, as in the toy and Rock Sample. When the reward also varies with the
+/// next state, it leaves out that spread (`E Var(r | s, a)` beyond the noise) and is a lower
+/// bound on the standard deviation.
+///
+/// ```
+/// use rademacher::domains::line_sense::GenParams;
+/// use rademacher::experiment::estimate::generate_instances;
+/// use rademacher::model::{reward_sd, Explicit, Factored};
+/// use rademacher::model::partition::Partition;
+/// use std::sync::Arc;
+///
+/// let inst = generate_instances(&GenParams::default(), 1, 3).unwrap().remove(0);
+/// let m = Arc::new(inst).factored(&Partition::canonical(4, 4).unwrap()).unwrap();
+/// let sd = reward_sd(&m.factors()[0], 0);
+/// let (lo, hi) = m.factors()[0].reward_bounds();
+/// assert!(sd > 0.0 && sd <= (hi - lo) / 2.0); // no spread exceeds half the range
+/// ```
+pub fn reward_sd<M: Explicit>(m: &M, a: ActionId) -> f64 {
+    let mut b0 = Vec::new();
+    m.initial_distribution(&mut b0);
+    let r: Vec<f64> = b0.iter().map(|(s, _)| m.expected_reward(s, a)).collect();
+    let mean: f64 = b0.iter().zip(&r).map(|((_, p), r)| p * r).sum();
+    let var: f64 = b0
+        .iter()
+        .zip(&r)
+        .map(|((_, p), r)| p * (r - mean).powi(2))
+        .sum();
+    (var + m.reward_noise().map_or(0.0, |n| n.variance)).sqrt()
+}

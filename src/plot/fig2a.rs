@@ -1,52 +1,39 @@
 //! Figure 2a: `R_hat` against horizon; below each panel, the same with each training set's
-//! estimate divided by its factor's reward range.
+//! estimate divided by its factor's reward range, and below that by its reward's standard
+//! deviation (`crate::experiment::normalise`).
 
 use super::{draw_err, font, series_color, Figure};
 use crate::error::Result;
-use crate::experiment::estimate::{normalised_summary, EstimateRecord};
 use crate::model::partition::Partition;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-/// Figure 2a from one record per supremum mode (either may be absent).
-pub struct Fig2a<'a> {
-    /// Panels: title and record.
-    pub panels: Vec<(String, &'a EstimateRecord)>,
-}
-
 /// One line of a panel: the factorisation and `(H, mean, standard error)` points.
-type Line = (Partition, Vec<(usize, f64, f64)>);
+pub type Line = (Partition, Vec<(usize, f64, f64)>);
 
-fn raw_lines(rec: &EstimateRecord) -> Vec<Line> {
-    rec.params
-        .partitions
-        .iter()
-        .map(|p| {
-            let pts = rec
-                .summary
-                .iter()
-                .filter(|s| &s.partition == p)
-                .map(|s| (s.horizon, s.r_hat_max_mean, s.std_err))
-                .collect();
-            (p.clone(), pts)
-        })
-        .collect()
+/// Which of a column's rows.
+type Pick = fn(&Fig2aColumn) -> &Vec<Line>;
+
+/// One column of Figure 2a: a record's lines in each of its three rows.
+#[derive(Debug, Clone)]
+pub struct Fig2aColumn {
+    /// The record's title (its supremum mode).
+    pub title: String,
+    /// The largest horizon.
+    pub h_max: usize,
+    /// `max_{i,a} R_hat_{i,a}`.
+    pub raw: Vec<Line>,
+    /// `max_{i,a} R_hat_{i,a} / B_i`.
+    pub by_range: Vec<Line>,
+    /// `max_{i,a} R_hat_{i,a} / sd_{i,a}`.
+    pub by_sd: Vec<Line>,
 }
 
-fn normalised_lines(rec: &EstimateRecord) -> Vec<Line> {
-    let rows = normalised_summary(rec);
-    rec.params
-        .partitions
-        .iter()
-        .map(|p| {
-            let pts = rows
-                .iter()
-                .filter(|r| &r.partition == p)
-                .map(|r| (r.horizon, r.mean, r.std_err))
-                .collect();
-            (p.clone(), pts)
-        })
-        .collect()
+/// Figure 2a from one column per supremum mode (either may be absent).
+#[derive(Debug, Clone)]
+pub struct Fig2a {
+    /// The columns.
+    pub columns: Vec<Fig2aColumn>,
 }
 
 fn top(lines: &[Vec<Line>]) -> f64 {
@@ -117,42 +104,45 @@ fn panel<DB: DrawingBackend>(
     Ok(())
 }
 
-impl Figure for Fig2a<'_> {
+impl Figure for Fig2a {
     fn size(&self) -> (u32, u32) {
-        (700 * self.panels.len().max(1) as u32, 1180)
+        (700 * self.columns.len().max(1) as u32, 1740)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        let raw: Vec<Vec<Line>> = self.panels.iter().map(|(_, r)| raw_lines(r)).collect();
-        let norm: Vec<Vec<Line>> = self
-            .panels
-            .iter()
-            .map(|(_, r)| normalised_lines(r))
-            .collect();
-        let (raw_max, norm_max) = (top(&raw), top(&norm));
-        let areas = root.split_evenly((2, self.panels.len().max(1)));
-        let (upper, lower) = areas.split_at(self.panels.len());
-        for (j, (title, rec)) in self.panels.iter().enumerate() {
-            let h_max = rec.params.horizons.iter().copied().max().unwrap_or(0) as f64;
-            panel(
-                &upper[j],
-                title,
-                "R_hat (max over factor, action)",
-                &raw[j],
-                h_max,
-                raw_max,
-            )?;
-            panel(
-                &lower[j],
-                &format!(
-                    "{}, divided by B_i",
-                    title.split(" (").next().unwrap_or(title)
-                ),
+        let rows: [(Pick, &str, &str); 3] = [
+            (|c| &c.raw, "", "R_hat (max over factor, action)"),
+            (
+                |c| &c.by_range,
+                ", divided by B_i",
                 "max over (i, a) of R_hat_{i,a} / B_i",
-                &norm[j],
-                h_max,
-                norm_max,
-            )?;
+            ),
+            (
+                |c| &c.by_sd,
+                ", divided by sd_{i,a}",
+                "max over (i, a) of R_hat_{i,a} / sd_{i,a}",
+            ),
+        ];
+        let cols = self.columns.len().max(1);
+        let areas = root.split_evenly((3, cols));
+        for (r, (lines, suffix, y_desc)) in rows.iter().enumerate() {
+            let all: Vec<Vec<Line>> = self.columns.iter().map(|c| lines(c).clone()).collect();
+            let y_max = top(&all);
+            for (j, c) in self.columns.iter().enumerate() {
+                let title = if r == 0 {
+                    c.title.clone()
+                } else {
+                    format!("{}{suffix}", c.title.split(" (").next().unwrap_or(&c.title))
+                };
+                panel(
+                    &areas[r * cols + j],
+                    &title,
+                    y_desc,
+                    lines(c),
+                    c.h_max as f64,
+                    y_max,
+                )?;
+            }
         }
         Ok(())
     }

@@ -5,7 +5,7 @@
 //! system font is needed.
 //!
 //! - [`Fig2a`]: `R_hat` against horizon, a line per `|C|`, standard-error bars, one panel per
-//!   supremum mode.
+//!   supremum mode, with rows normalised by reward range and by reward standard deviation.
 //! - [`Heatmap`]: Figure 2b/2c, `f_pi(x)` per action and sample (mean over random trees) and its
 //!   spread over trees, on colour scales shared with the sibling figure.
 //! - [`BoundFigure`]: the bound's two terms against `n`, per `|C|`, log axes, `n*` marked.
@@ -29,7 +29,7 @@ mod validate;
 
 pub use bound::BoundFigure;
 pub use calibration::CalibrationFigure;
-pub use fig2a::Fig2a;
+pub use fig2a::{Fig2a, Fig2aColumn, Line as Fig2aLine};
 pub use fig4::Fig4Figure;
 pub use fig4_mos::MosFigure;
 pub use heatmap::{Heatmap, HeatmapData};

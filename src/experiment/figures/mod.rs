@@ -452,7 +452,9 @@ pub fn draw_fig2a_labelled(
     records: &[(EstimateRecord, Option<String>)],
     stem: &Path,
 ) -> Result<(PathBuf, PathBuf)> {
-    let panels = records
+    use crate::experiment::normalise::{normalisation_table, NormalisationRow};
+    use crate::plot::{Fig2aColumn, Fig2aLine as Line};
+    let columns = records
         .iter()
         .map(|(r, partial)| {
             let title = match r.params.sup {
@@ -465,10 +467,49 @@ pub fn draw_fig2a_labelled(
                 Some(label) => format!("{title} [{label}]"),
                 None => title,
             };
-            (title, r)
+            let table = normalisation_table(r)?;
+            let lines = |pick: fn(&NormalisationRow) -> (f64, f64)| -> Vec<Line> {
+                r.params
+                    .partitions
+                    .iter()
+                    .map(|p| {
+                        let pts = table
+                            .rows
+                            .iter()
+                            .filter(|row| &row.partition == p)
+                            .map(|row| {
+                                let (m, se) = pick(row);
+                                (row.horizon, m, se)
+                            })
+                            .collect();
+                        (p.clone(), pts)
+                    })
+                    .collect()
+            };
+            let raw = r
+                .params
+                .partitions
+                .iter()
+                .map(|p| {
+                    let pts = r
+                        .summary
+                        .iter()
+                        .filter(|s| &s.partition == p)
+                        .map(|s| (s.horizon, s.r_hat_max_mean, s.std_err))
+                        .collect();
+                    (p.clone(), pts)
+                })
+                .collect();
+            Ok(Fig2aColumn {
+                title,
+                h_max: r.params.horizons.iter().copied().max().unwrap_or(0),
+                raw,
+                by_range: lines(|row| (row.range_max.mean, row.range_max.std_err)),
+                by_sd: lines(|row| (row.sd_max.mean, row.sd_max.std_err)),
+            })
         })
-        .collect();
-    render(&Fig2a { panels }, stem)
+        .collect::<Result<Vec<_>>>()?;
+    render(&Fig2a { columns }, stem)
 }
 
 /// A heatmap result: the grid drawn and the sibling's grid for the shared colour scales.
@@ -791,6 +832,12 @@ pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     match name {
         "fig2a" | "fig2a-equal" => {
             let (s, e) = fig2a_like_records(name, ctx)?;
+            let norm =
+                crate::experiment::normalise::normalisation_record(name, &[s.clone(), e.clone()])?;
+            write_json_atomic(
+                &ctx.results().join(format!("{name}-normalised.json")),
+                &norm,
+            )?;
             draw_fig2a(&[s, e], &stem)
         }
         "fig2b" | "fig2c" => draw_heatmap(&heatmap_record(name, ctx)?, &stem),
