@@ -400,6 +400,29 @@ fn joint_bound_record_and_bad_input() {
             assert!(at(0.05 / 3.0) > at(0.05));
         }
     }
+    // The two rows (|C| = 1 and 4) quoted together: delta split over the rows and the forms,
+    // each form at delta/6, every row's statement larger than the row's own smallest form.
+    let sim = rec.simultaneous.as_ref().expect("two rows");
+    assert_eq!((sim.delta, sim.statements), (0.05, 2));
+    assert_eq!(sim.delta_each, 0.05 / 2.0 / 3.0);
+    for (r, (p, n, t)) in rec.rows.iter().zip(&sim.rows) {
+        assert_eq!((p, *n), (&r.partition, r.n));
+        assert_eq!(t.delta_each, sim.delta_each);
+        assert!(t.terms.total > r.tightest.terms.total, "{t:?}");
+        // Oracle: the smallest form of each action at delta/6, largest over actions.
+        let actions = r.per_action.len();
+        let again = r
+            .per_action
+            .iter()
+            .map(|(e, x)| {
+                rademacher::bound::joint::JointForm::ALL
+                    .iter()
+                    .map(|&f| joint_bound(f, e, x, actions, 0.05 / 6.0).unwrap().total)
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(t.terms.total, again);
+    }
     let bad = dir.path().join("bad.json");
     common::rejects(
         &["bound", "--joint", "--sigma-draws", "1"],

@@ -375,12 +375,83 @@ mod toy {
         }
     }
 
+    /// Every bound a planner-error record states is the mean of its beliefs' own bounds (trial
+    /// `i` at belief `i mod beliefs`), each exceedance count is the count of trials above their
+    /// own belief's bound, each form's total is its two terms, and every joint form shrinks
+    /// from the record's smallest n to its largest.
+    fn check_bound_values(rec: &rademacher::bound::planner_error::PlannerErrorRecord) {
+        let tol = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs());
+        for r in &rec.rows {
+            let ni = rec.params.ns.iter().position(|&n| n == r.n).unwrap();
+            let at: Vec<&rademacher::bound::planner_error::BeliefPoint> =
+                rec.beliefs.iter().filter(|b| b.steps == r.steps).collect();
+            let of = |i: usize| at[i % at.len()];
+            let k = r.errors.len() as f64;
+            let paper: f64 = (0..r.errors.len())
+                .map(|i| of(i).paper[ni].paper.total)
+                .sum::<f64>()
+                / k;
+            assert!(
+                tol(paper, r.bounds.paper.total),
+                "{paper} vs {:?}",
+                r.bounds.paper
+            );
+            for t in [
+                &r.bounds.paper,
+                &r.bounds.paper_finite,
+                &r.bounds.per_factor,
+            ] {
+                assert!(tol(t.total, t.complexity + t.range), "{t:?}");
+            }
+            let Some(joint) = &r.joint else { continue };
+            for (fi, check) in joint.iter().enumerate() {
+                let bound = |i: usize| {
+                    let (form, terms) = of(i).joint[ni].as_ref().unwrap()[fi];
+                    assert_eq!(form, check.form);
+                    assert!(
+                        tol(terms.total, terms.complexity + terms.range),
+                        "{terms:?}"
+                    );
+                    terms.total
+                };
+                let mean = (0..r.errors.len()).map(bound).sum::<f64>() / k;
+                assert!(
+                    tol(mean, check.bound_mean),
+                    "{mean} vs {}",
+                    check.bound_mean
+                );
+                let above = (0..r.errors.len())
+                    .filter(|&i| r.errors[i] > bound(i))
+                    .count();
+                assert_eq!(above, check.exceedances, "{:?}", check.form);
+                let chosen = (0..r.errors.len())
+                    .filter(|&i| r.chosen_errors[i] > bound(i))
+                    .count();
+                assert_eq!(chosen, check.chosen_exceedances, "{:?}", check.form);
+            }
+        }
+        let joint_ns: Vec<usize> = (0..rec.params.ns.len())
+            .filter(|&ni| rec.beliefs[0].joint[ni].is_some())
+            .collect();
+        if let (Some(&lo), Some(&hi)) = (joint_ns.first(), joint_ns.last()) {
+            if lo != hi {
+                for b in &rec.beliefs {
+                    let (a, z) = (b.joint[lo].as_ref().unwrap(), b.joint[hi].as_ref().unwrap());
+                    for ((form, x), (_, y)) in a.iter().zip(z) {
+                        assert!(y.total < x.total, "{form:?}: {} then {}", x.total, y.total);
+                    }
+                }
+            }
+        }
+    }
+
     /// The planners' root error shrinks with the simulation count, well beyond the trials'
-    /// standard errors.
+    /// standard errors, and the record's bounds are its beliefs' ([`check_bound_values`]).
     #[test]
     fn planner_error_shrinks_with_n() {
         let p = check_params(vec![30, 3000], 24, 0);
         let rec = run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 1).unwrap();
+        check_bound_values(&rec);
         for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
             let stat = |n: usize| {
                 let r = rec
@@ -407,6 +478,7 @@ mod toy {
         let mut p = check_params(vec![10, 100], 24, 0);
         p.planners = vec![PlannerKind::OoPomcp];
         let rec = run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 3).unwrap();
+        check_bound_values(&rec);
         assert_eq!(rec.empirical_optimum.len(), 2);
         for (ni, row) in rec.empirical_optimum.iter().enumerate() {
             assert_eq!(row.errors.len(), 24);
@@ -557,6 +629,7 @@ mod toy {
         );
         assert_eq!(rec.beliefs.len(), 80);
         assert!(rec.beliefs.iter().all(|b| b.history.len() == 3));
+        check_bound_values(&rec);
         for r in &rec.rows {
             assert_eq!(r.steps, 3);
             match r.planner {

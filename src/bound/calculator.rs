@@ -409,7 +409,7 @@ pub fn joint_rows_on<D: crate::model::object::ObjectDomain>(
 }
 
 /// Schema version of joint bound records (kind `bound-joint`).
-pub const JOINT_SCHEMA_VERSION: u32 = 2;
+pub const JOINT_SCHEMA_VERSION: u32 = 3;
 
 /// What `rademacher bound --joint` was asked.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -518,4 +518,48 @@ pub struct JointRecord {
     /// The inversion, when a target error was given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inversion: Option<JointInversion>,
+    /// Every row as one statement, when there are several rows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simultaneous: Option<Simultaneous>,
+}
+
+/// Every row of a joint record (each `|C|` and `n` it holds) as one statement at `delta`:
+/// "for every row, the deviation of its class is at most its smallest form". That is a union
+/// bound over the rows and the three forms, so each form of each row is evaluated at
+/// `delta / (3 x rows)`. A row alone, or its `tightest`, holds at the larger failure
+/// probability the row states; quoting several rows together needs this.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Simultaneous {
+    /// The failure probability of the whole statement.
+    pub delta: f64,
+    /// Rows joined (`|C|` values times `n` values).
+    pub statements: usize,
+    /// `delta / (3 x statements)`, what every form of every row is evaluated at.
+    pub delta_each: f64,
+    /// Per row, in the rows' order: its partition, `n` and smallest form.
+    pub rows: Vec<(Partition, usize, super::joint::Tightest)>,
+}
+
+/// [`Simultaneous`] of `rows` at `delta`, from each row's own per-action estimates.
+pub fn simultaneous(rows: &[JointRow], delta: f64) -> Result<Simultaneous> {
+    if rows.is_empty() {
+        return Err(Error::range("rows", 0, "at least 1"));
+    }
+    let per_row = delta / rows.len() as f64;
+    let rows_out = rows
+        .iter()
+        .map(|r| {
+            Ok((
+                r.partition.clone(),
+                r.n,
+                super::joint::tightest(&r.per_action, per_row)?,
+            ))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Simultaneous {
+        delta,
+        statements: rows.len(),
+        delta_each: per_row / super::joint::JointForm::ALL.len() as f64,
+        rows: rows_out,
+    })
 }

@@ -334,10 +334,23 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
             ..params
         },
         instance: inst,
+        simultaneous: several(&rows, a.delta)?,
         rows,
         inversion,
     };
     print_joint(a, &record)
+}
+
+/// Every row as one statement at `delta`, when there are several.
+fn several(
+    rows: &[crate::bound::calculator::JointRow],
+    delta: f64,
+) -> Result<Option<crate::bound::calculator::Simultaneous>> {
+    Ok(if rows.len() > 1 {
+        Some(crate::bound::calculator::simultaneous(rows, delta)?)
+    } else {
+        None
+    })
 }
 
 /// The one instance `--domain`, `--instance` and `--seed` name.
@@ -382,6 +395,7 @@ fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
             rows_delta: None,
         },
         instance: inst,
+        simultaneous: several(&rows, a.delta)?,
         rows,
         inversion: None,
     };
@@ -460,6 +474,25 @@ fn print_joint(a: &BoundArgs, record: &crate::bound::calculator::JointRecord) ->
                     t.terms.total,
                     t.form.label()
                 );
+            }
+            if let Some(sim) = &record.simultaneous {
+                out!(
+                    "All {} rows as one statement at delta = {} (a union bound over the rows' |C| and n and the three forms: each at delta/{} = {:.3e}):",
+                    sim.statements,
+                    sim.delta,
+                    3 * sim.statements,
+                    sim.delta_each
+                );
+                for (p, n, t) in &sim.rows {
+                    out!(
+                        "{:>3} {:<9} {:>7}  {:.3} ({})",
+                        p.len(),
+                        p.to_string(),
+                        n,
+                        t.terms.total,
+                        t.form.label()
+                    );
+                }
             }
             if let Some(inv) = &record.inversion {
                 out!(
