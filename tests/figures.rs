@@ -113,13 +113,14 @@ fn fig2a_renders() {
     check(
         &png,
         &svg,
-        (1400, 1180),
+        (1400, 1740),
         &[
             "horizon H",
             "sampled supremum",
             "exact supremum",
             "|C| = 4",
             "divided by B_i",
+            "divided by sd_{i,a}",
         ],
     );
 }
