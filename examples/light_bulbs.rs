@@ -12,10 +12,10 @@
 //! cargo run --release --example light_bulbs
 //! ```
 
-use rademacher::bound::calculator::{joint_rows_on, JointParams};
 use rademacher::bound::joint::JointForm;
-use rademacher::bound::validate::{validate_row_on, ValidateParams, Variant};
+use rademacher::experiment::bound::{joint_rows_on, JointParams};
 use rademacher::experiment::estimate::{estimate_unit_on, EstimateParams, SupMode};
+use rademacher::experiment::validate::{validate_row_on, ValidateParams, Variant};
 use rademacher::model::object::{ObjectDomain, ObjectModel, Value};
 use rademacher::model::partition::Partition;
 use rademacher::model::ActionId;

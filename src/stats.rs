@@ -103,3 +103,11 @@ impl TruncatedNormal {
         (self.sd * std.inverse_cdf(u.clamp(lo, hi))).clamp(-a, a)
     }
 }
+
+/// The `p`-quantile (0..=1) of `xs` by the nearest-rank method.
+pub fn quantile(xs: &[f64], p: f64) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let rank = ((p * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}

@@ -372,7 +372,7 @@ fn joint_bound_record_and_bad_input() {
     // Every form in the record is the library's joint_bound of the record's own per-action
     // inputs, maximised over actions, bit for bit, and so is the smallest-of-three (each form
     // at delta/3).
-    let rec: rademacher::bound::calculator::JointRecord =
+    let rec: rademacher::experiment::bound::JointRecord =
         serde_json::from_value(v.clone()).unwrap();
     use rademacher::bound::joint::joint_bound;
     for r in &rec.rows {

@@ -13,8 +13,8 @@
 
 mod common;
 
+use rademacher::bound::deviation::DeviationOracle;
 use rademacher::bound::joint::{class_envelope, joint_bound, same_sample_rademacher, JointForm};
-use rademacher::bound::validate::DeviationOracle;
 use rademacher::domains::line_sense::{GenParams, Instance};
 use rademacher::model::object::{Factorisation, ProductModel, RewardScale};
 use rademacher::model::partition::Partition;

@@ -1,13 +1,13 @@
 //! Every figure renders from a small fixture JSON to a valid PNG and SVG of the expected size,
 //! with its text drawn.
 
-use rademacher::bound::calculator::{from_estimate, BoundParams, BoundRecord};
-use rademacher::bound::validate::{run as run_validate, ValidateParams};
 use rademacher::domains::line_sense::GenParams;
+use rademacher::experiment::bound::{from_estimate, BoundParams, BoundRecord};
 use rademacher::experiment::estimate::{
     generate_instances, run, EstimateParams, RunOptions, SupMode,
 };
 use rademacher::experiment::figures::{heatmap_data, redraw, Context, HeatmapDef, HeatmapRecord};
+use rademacher::experiment::validate::{run as run_validate, ValidateParams};
 use rademacher::io::{write_json_atomic, Header};
 use rademacher::model::partition::Partition;
 use rademacher::policy_tree::TreeDistribution;
@@ -190,7 +190,7 @@ fn bound_and_validate_render() {
         numbers: None,
     };
     let rec = BoundRecord {
-        header: Header::new("bound", rademacher::bound::calculator::SCHEMA_VERSION, 1),
+        header: Header::new("bound", rademacher::experiment::bound::SCHEMA_VERSION, 1),
         rows: from_estimate(&est, &params).unwrap(),
         labels: Default::default(),
         params,
@@ -270,7 +270,7 @@ fn redraw_rejects_the_wrong_record() {
 
 #[test]
 fn planner_error_renders_a_panel_per_step_count() {
-    use rademacher::bound::planner_error::{run, PlannerErrorParams};
+    use rademacher::experiment::planner_error::{run, PlannerErrorParams};
     use rademacher::planner::PlannerKind;
     let dir = tempfile::tempdir().unwrap();
     let inst = generate_instances(&GenParams::default(), 1, 1)

@@ -251,7 +251,7 @@ fn as_estimate(p: &Path) -> Result<(), String> {
 }
 
 fn as_bound(p: &Path) -> Result<(), String> {
-    rademacher::io::read_json::<rademacher::bound::calculator::BoundRecord>(p, "a bound record")
+    rademacher::io::read_json::<rademacher::experiment::bound::BoundRecord>(p, "a bound record")
         .map(|_| ())
         .map_err(|e| e.to_string())
 }

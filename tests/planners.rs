@@ -267,8 +267,8 @@ fn rock_sample_rewards_and_legal_actions() {
 }
 
 mod toy {
-    use rademacher::bound::planner_error::{q_star, run, PlannerErrorParams};
     use rademacher::domains::line_sense::{GenParams, Instance, ObjectToy};
+    use rademacher::experiment::planner_error::{q_star, run, PlannerErrorParams};
     use rademacher::model::{Explicit, Generative, ObjectFactored, Pomdp};
     use rademacher::planner::belief::Factored;
     use rademacher::planner::PlannerKind;
@@ -379,11 +379,11 @@ mod toy {
     /// `i` at belief `i mod beliefs`), each exceedance count is the count of trials above their
     /// own belief's bound, each form's total is its two terms, and every joint form shrinks
     /// from the record's smallest n to its largest.
-    fn check_bound_values(rec: &rademacher::bound::planner_error::PlannerErrorRecord) {
+    fn check_bound_values(rec: &rademacher::experiment::planner_error::PlannerErrorRecord) {
         let tol = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs());
         for r in &rec.rows {
             let ni = rec.params.ns.iter().position(|&n| n == r.n).unwrap();
-            let at: Vec<&rademacher::bound::planner_error::BeliefPoint> =
+            let at: Vec<&rademacher::experiment::planner_error::BeliefPoint> =
                 rec.beliefs.iter().filter(|b| b.steps == r.steps).collect();
             let of = |i: usize| at[i % at.len()];
             let k = r.errors.len() as f64;

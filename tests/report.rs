@@ -1,12 +1,12 @@
 //! The claims of analysis/REPORT.md, checked at reduced scale. Each test names its claim.
 
-use rademacher::bound::calculator::{from_estimate, BoundParams};
-use rademacher::bound::validate::{run as run_validate, ValidateParams};
 use rademacher::domains::line_sense::GenParams;
+use rademacher::experiment::bound::{from_estimate, BoundParams};
 use rademacher::experiment::estimate::{
     generate_instances, run, EstimateParams, EstimateRecord, RunOptions, SupMode,
 };
 use rademacher::experiment::figures::heatmap_data;
+use rademacher::experiment::validate::{run as run_validate, ValidateParams};
 use rademacher::model::partition::Partition;
 use rademacher::policy_tree::TreeDistribution;
 use rademacher::rademacher::SigmaMode;
@@ -183,7 +183,7 @@ fn f5_sampled_understates_more_when_unfactored() {
     );
 }
 
-fn bound_rows(h: usize, eps: f64) -> Vec<rademacher::bound::calculator::BoundRow> {
+fn bound_rows(h: usize, eps: f64) -> Vec<rademacher::experiment::bound::BoundRow> {
     let (_, e) = records();
     let params = BoundParams {
         ns: vec![1000],
@@ -262,7 +262,7 @@ fn t3_t4_validation() {
     )
     .unwrap();
     use rademacher::bound::joint::JointForm;
-    use rademacher::bound::validate::Variant;
+    use rademacher::experiment::validate::Variant;
     for r in &rec.rows {
         // Each valid form covers at delta on these trials (at most floor(delta T) exceeded:
         // c_min <= 1), and at n = 1000 its slack is in a window around the full-scale record's

@@ -4,7 +4,7 @@
 
 mod common;
 
-use rademacher::bound::validate::exact_deviation;
+use rademacher::bound::deviation::exact_deviation;
 use rademacher::domains::rock_sample::RockSample;
 use rademacher::model::check::{check_model, CheckConfig};
 use rademacher::model::object::{Factorisation, ProductModel, RewardScale};

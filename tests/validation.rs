@@ -3,7 +3,8 @@
 mod common;
 
 use common::{factored, instance};
-use rademacher::bound::validate::{exact_deviation, quantile};
+use rademacher::bound::deviation::exact_deviation;
+use rademacher::stats::quantile;
 use rademacher::model::{Explicit, Factored, Pomdp};
 use rademacher::policy_tree::{enumerate_trees, Evaluator};
 use rademacher::rademacher::draw_training_set;
@@ -125,7 +126,7 @@ fn nearest_rank_quantile() {
 mod product {
     use super::common::toy_oracle::JointModel;
     use super::common::{factored, instance};
-    use rademacher::bound::validate::exact_deviation;
+    use rademacher::bound::deviation::exact_deviation;
     use rademacher::domains::line_sense::ProductModel;
     use rademacher::model::check::{check_model, CheckConfig};
     use rademacher::model::{Explicit, Factored, Generative, Pomdp};

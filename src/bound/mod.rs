@@ -57,11 +57,8 @@
 //! - Mohri, Rostamizadeh, Talwalkar (2018), *Foundations of Machine Learning*, 2nd ed., Thm 3.3.
 //! - The seed paper, Theorem 1 and Appendix A; spec 03.
 
-pub mod calculator;
+pub mod deviation;
 pub mod joint;
-pub mod planner_error;
-pub mod samples;
-pub mod validate;
 
 use crate::error::{check_half_open, Error, Result};
 use serde::{Deserialize, Serialize};
@@ -148,7 +145,7 @@ fn check_n(n: u64) -> Result<()> {
     Ok(())
 }
 
-fn check_delta(delta: f64) -> Result<()> {
+pub(crate) fn check_delta(delta: f64) -> Result<()> {
     if delta.is_finite() && delta > 0.0 && delta < 1.0 {
         Ok(())
     } else {

@@ -1,7 +1,7 @@
 //! `rademacher bound`: Theorem 1 for an estimate record or for given numbers.
 
 use super::args::{count, number};
-use crate::bound::calculator::{
+use crate::experiment::bound::{
     from_estimate, from_numbers, BoundParams, BoundRecord, Numbers, VariantAt, SCHEMA_VERSION,
 };
 use crate::experiment::estimate::load_record;
@@ -272,7 +272,7 @@ fn print_table(r: &BoundRecord) -> std::io::Result<()> {
 
 /// `rademacher bound --joint`.
 fn run_joint(a: &BoundArgs) -> Result<()> {
-    use crate::bound::calculator::{joint_rows, JointParams, JointRecord, JOINT_SCHEMA_VERSION};
+    use crate::experiment::bound::{joint_rows, JointParams, JointRecord, JOINT_SCHEMA_VERSION};
     if a.sigma_draws < 2 {
         bail!(
             "--sigma-draws = {} is out of range: allowed at least 2",
@@ -324,7 +324,7 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
         crate::experiment::estimate::DEFAULT_MAX_NODES,
     )?;
     let inversion = match (a.target_error, rows_delta) {
-        (Some(eps), Some(d)) => Some(crate::bound::calculator::invert_joint(&rows, eps, d)?),
+        (Some(eps), Some(d)) => Some(crate::experiment::bound::invert_joint(&rows, eps, d)?),
         _ => None,
     };
     let record = JointRecord {
@@ -343,11 +343,11 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
 
 /// Every row as one statement at `delta`, when there are several.
 fn several(
-    rows: &[crate::bound::calculator::JointRow],
+    rows: &[crate::experiment::bound::JointRow],
     delta: f64,
-) -> Result<Option<crate::bound::calculator::Simultaneous>> {
+) -> Result<Option<crate::experiment::bound::Simultaneous>> {
     Ok(if rows.len() > 1 {
-        Some(crate::bound::calculator::simultaneous(rows, delta)?)
+        Some(crate::experiment::bound::simultaneous(rows, delta)?)
     } else {
         None
     })
@@ -362,8 +362,8 @@ fn asked_instance(a: &BoundArgs) -> Result<crate::experiment::DomainSpec> {
 
 /// `rademacher bound --joint --samples FILE`.
 fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
-    use crate::bound::calculator::{JointParams, JointRecord, JOINT_SCHEMA_VERSION};
-    use crate::bound::samples;
+    use crate::experiment::bound::{JointParams, JointRecord, JOINT_SCHEMA_VERSION};
+    use crate::experiment::samples;
     let file = samples::load(path)?;
     let inst = asked_instance(a)?;
     let what = format!("--samples {}", path.display());
@@ -403,7 +403,7 @@ fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
 }
 
 /// The joint record to stdout (`--json -`) or as a table, and to `--json FILE`.
-fn print_joint(a: &BoundArgs, record: &crate::bound::calculator::JointRecord) -> Result<()> {
+fn print_joint(a: &BoundArgs, record: &crate::experiment::bound::JointRecord) -> Result<()> {
     let horizon = record.params.horizon;
     let seed = record.header.seed;
     let rows = &record.rows;

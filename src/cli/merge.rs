@@ -1,10 +1,10 @@
 //! `rademacher merge`: join the shard records of one run into the unsharded run's record.
 
-use crate::bound::validate::{self, ValidateRun};
 use crate::error::Error;
 use crate::experiment::estimate::{self, EstimateRun};
 use crate::experiment::plan::{self, PlanRun};
 use crate::experiment::runner::{merge, Experiment};
+use crate::experiment::validate::{self, ValidateRun};
 use crate::io::{read_header, write_json_atomic};
 use anyhow::{bail, Result};
 use clap::Args;

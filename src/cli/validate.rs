@@ -1,9 +1,11 @@
 //! `rademacher validate`: Theorem 1's bounds against the exact uniform deviation.
 
 use super::args::{count, number, seed, DomainArgs, FactorArgs, ModelArgs};
-use crate::bound::validate::{load_record, run as run_validate, ValidateParams, ValidateRecord};
 use crate::experiment::estimate::DEFAULT_MAX_NODES;
 use crate::experiment::runner::RunOptions;
+use crate::experiment::validate::{
+    load_record, run as run_validate, ValidateParams, ValidateRecord,
+};
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -118,7 +120,8 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         },
     )?;
     if let Some(p) = &a.export_samples {
-        let file = crate::bound::validate::export_trial_samples(&params, &instances[0], a.seed)?;
+        let file =
+            crate::experiment::validate::export_trial_samples(&params, &instances[0], a.seed)?;
         crate::io::write_json_atomic(p, &file)?;
         eprintln!("wrote {}", p.display());
     }
@@ -134,7 +137,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
 }
 
 fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
-    use crate::bound::validate::Variant;
+    use crate::experiment::validate::Variant;
     out!(
         "Exact joint deviation J = max_a sup_pi |Q - Q_hat| over the trees of M_C (Theorem 1's left side), {} trials, H = {}, delta = {}, seed {}",
         r.params.trials, r.params.horizon, r.params.delta, r.header.seed
@@ -170,7 +173,7 @@ fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
 }
 
 fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> Result<()> {
-    use crate::bound::planner_error::{run, PlannerErrorParams, DEFAULT_MAX_JOINT_N};
+    use crate::experiment::planner_error::{run, PlannerErrorParams, DEFAULT_MAX_JOINT_N};
     let params = PlannerErrorParams {
         planners: a.planner.iter().map(|p| p.kind()).collect(),
         ns: a.ns.clone(),

@@ -9,9 +9,9 @@
 //! ## References
 //! - `src/limits.rs` for the ceilings, the speed margin and the measured rates.
 
-use crate::bound::validate::{self, ValidateParams};
 use crate::error::{Error, Result};
 use crate::experiment::estimate::{self, EstimateParams, SupMode};
+use crate::experiment::validate::{self, ValidateParams};
 use crate::experiment::DomainSpec;
 use crate::model::object::{Factorisation, ObjectDomain, RewardScale};
 use crate::model::{Explicit, Factored, Pomdp};

@@ -7,12 +7,16 @@
 //!
 //! A toy spec serialises as the instance itself, so records of the toy keep their layout.
 
+pub mod bound;
 pub mod cost;
 pub mod estimate;
 pub mod figures;
 pub mod normalise;
 pub mod plan;
+pub mod planner_error;
 pub mod runner;
+pub mod samples;
+pub mod validate;
 
 use crate::domains::line_sense::Instance;
 use crate::domains::rock_sample::RockSample;

@@ -1,8 +1,8 @@
 //! The bound figure: both terms of each variant against `n`, per `|C|`, log axes.
 
 use super::{draw_err, font, series_color, Figure};
-use crate::bound::calculator::{BoundRecord, BoundRow, VariantAt};
 use crate::error::{Error, Result};
+use crate::experiment::bound::{BoundRecord, BoundRow, VariantAt};
 use crate::model::partition::Partition;
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -4,8 +4,8 @@
 //! be at most `delta` (up to its interval) at `c = 1`.
 
 use super::{draw_err, font, series_color, Figure};
-use crate::bound::validate::{ValidateRecord, ValidateRow, Variant};
 use crate::error::{Error, Result};
+use crate::experiment::validate::{ValidateRecord, ValidateRow, Variant};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -57,7 +57,7 @@ impl Figure for CalibrationFigure<'_> {
         let (panels, legend) = root.split_vertically(root.dim_in_pixel().1 - LEGEND_H);
         let cols = if rows.len() > 1 { 2 } else { 1 };
         let areas = panels.split_evenly((rows.len().div_ceil(cols), cols));
-        let grid = &crate::bound::validate::CALIBRATION_GRID;
+        let grid = &crate::experiment::validate::CALIBRATION_GRID;
         let (c_lo, c_hi) = (grid[0] * 0.8, grid[grid.len() - 1] * 1.25);
         for (row, area) in rows.iter().zip(&areas) {
             let caption = format!("|C| = {} ({})", row.factors, row.partition);

@@ -5,8 +5,8 @@ use super::{
     draw_err, font, legend_strip, log_log_chart, positive_range, series_color, Figure, LegendEntry,
 };
 use crate::bound::joint::JointForm;
-use crate::bound::planner_error::{PlannerErrorRecord, PlannerErrorRow};
 use crate::error::{Error, Result};
+use crate::experiment::planner_error::{PlannerErrorRecord, PlannerErrorRow};
 use crate::planner::PlannerKind;
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -2,8 +2,8 @@
 
 use super::{draw_err, font, log_log_chart, positive_range, series_color, Figure};
 use crate::bound::joint::JointForm;
-use crate::bound::validate::{ValidateRecord, ValidateRow, Variant};
 use crate::error::{Error, Result};
+use crate::experiment::validate::{ValidateRecord, ValidateRow, Variant};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

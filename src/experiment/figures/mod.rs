@@ -16,17 +16,17 @@ pub mod paired;
 
 pub use heatmap::heatmap_data;
 
-use crate::bound::calculator::{
-    from_estimate, BoundParams, BoundRecord, SCHEMA_VERSION as BOUND_SCHEMA,
-};
-use crate::bound::planner_error::{self, PlannerErrorParams, PlannerErrorRecord};
-use crate::bound::validate::{self, ValidateParams, ValidateRecord};
 use crate::domains::line_sense::{GenParams, RewardScale};
 use crate::error::{Error, Result};
+use crate::experiment::bound::{
+    from_estimate, BoundParams, BoundRecord, SCHEMA_VERSION as BOUND_SCHEMA,
+};
 use crate::experiment::estimate::{
     self, generate_instances, EstimateParams, EstimateRecord, RunOptions, SupMode,
 };
+use crate::experiment::planner_error::{self, PlannerErrorParams, PlannerErrorRecord};
 use crate::experiment::runner::{self, Shard};
+use crate::experiment::validate::{self, ValidateParams, ValidateRecord};
 use crate::experiment::DomainSpec;
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::model::partition::Partition;

@@ -25,9 +25,9 @@
 //! Independence (A1) cannot be checked from a file. A sample that fails a check is refused
 //! in one line naming the group, action, sample and what is wrong.
 
-use super::calculator::JointRow;
-use super::joint::{class_envelope, forms_over_actions, same_sample_rademacher, tightest};
+use crate::bound::joint::{class_envelope, forms_over_actions, same_sample_rademacher, tightest};
 use crate::error::{Error, Result};
+use crate::experiment::bound::JointRow;
 use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::object::{Factorisation, ObjState, ObjectDomain, ProductModel, RewardScale};

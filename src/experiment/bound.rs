@@ -20,7 +20,9 @@
 //! therefore draws `n` samples of `M_C` per root action, measures the same-sample `R_hat` and
 //! the class envelope, and reports the three forms (the maximum over root actions).
 
-use super::{paper, paper_finite, per_factor, BoundForm, BoundTerms, PaperInputs, PerFactorInputs};
+use crate::bound::{
+    paper, paper_finite, per_factor, BoundForm, BoundTerms, PaperInputs, PerFactorInputs,
+};
 use crate::error::{Error, Result};
 use crate::experiment::estimate::EstimateRecord;
 use crate::io::Header;
@@ -329,13 +331,13 @@ pub struct JointRow {
     pub n: usize,
     /// Per root action: the class envelope and the same-sample `R_hat`.
     pub per_action: Vec<(
-        super::joint::ClassEnvelope,
-        super::joint::SameSampleRademacher,
+        crate::bound::joint::ClassEnvelope,
+        crate::bound::joint::SameSampleRademacher,
     )>,
-    /// Each form, in [`super::joint::JointForm::ALL`] order, each at `delta`.
-    pub forms: Vec<(super::joint::JointForm, BoundTerms)>,
+    /// Each form, in [`crate::bound::joint::JointForm::ALL`] order, each at `delta`.
+    pub forms: Vec<(crate::bound::joint::JointForm, BoundTerms)>,
     /// The smallest form as one statement at `delta` (each form at `delta / 3`).
-    pub tightest: super::joint::Tightest,
+    pub tightest: crate::bound::joint::Tightest,
 }
 
 /// The joint-class forms of the toy's `M_C` for each partition and `n` (module docs); the
@@ -368,7 +370,7 @@ pub fn joint_rows_on<D: crate::model::object::ObjectDomain>(
         ..
     } = params;
     let (delta, horizon, sigma_draws) = (*delta, *horizon, *sigma_draws);
-    use super::joint::{class_envelope, joint_forms_at};
+    use crate::bound::joint::{class_envelope, joint_forms_at};
     use crate::model::object::{Factorisation, ProductModel, RewardScale};
     use crate::model::Pomdp;
     use rayon::prelude::*;
@@ -393,7 +395,7 @@ pub fn joint_rows_on<D: crate::model::object::ObjectDomain>(
                 [p.key(), n as u64, horizon as u64, u64::MAX],
                 max_nodes,
             )?;
-            let tightest = super::joint::tightest(&per_action, delta)?;
+            let tightest = crate::bound::joint::tightest(&per_action, delta)?;
             rows.push(JointRow {
                 partition: p.clone(),
                 factors: p.len(),
@@ -453,7 +455,7 @@ pub struct InversionRow {
     /// The factorisation.
     pub partition: Partition,
     /// Per form, the smallest `n` of the grid reaching the target (`None`: none does).
-    pub forms: Vec<(super::joint::JointForm, Option<usize>)>,
+    pub forms: Vec<(crate::bound::joint::JointForm, Option<usize>)>,
     /// The same for the smallest of the three (each at `delta_each / 3`).
     pub tightest: Option<usize>,
 }
@@ -537,7 +539,7 @@ pub struct Simultaneous {
     /// `delta / (3 x statements)`, what every form of every row is evaluated at.
     pub delta_each: f64,
     /// Per row, in the rows' order: its partition, `n` and smallest form.
-    pub rows: Vec<(Partition, usize, super::joint::Tightest)>,
+    pub rows: Vec<(Partition, usize, crate::bound::joint::Tightest)>,
 }
 
 /// [`Simultaneous`] of `rows` at `delta`, from each row's own per-action estimates.
@@ -552,14 +554,14 @@ pub fn simultaneous(rows: &[JointRow], delta: f64) -> Result<Simultaneous> {
             Ok((
                 r.partition.clone(),
                 r.n,
-                super::joint::tightest(&r.per_action, per_row)?,
+                crate::bound::joint::tightest(&r.per_action, per_row)?,
             ))
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(Simultaneous {
         delta,
         statements: rows.len(),
-        delta_each: per_row / super::joint::JointForm::ALL.len() as f64,
+        delta_each: per_row / crate::bound::joint::JointForm::ALL.len() as f64,
         rows: rows_out,
     })
 }

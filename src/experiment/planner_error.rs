@@ -19,20 +19,20 @@
 //!   that belief with the subtree it kept. The record gives how far each planner's per-object
 //!   marginals are from the exact ones (total variation).
 //! - **The bounds** are computed at each trajectory's own `b_t`
-//!   ([`crate::model::at_belief::AtBelief`]): the joint-class forms of [`super::joint`] (valid
+//!   ([`crate::model::at_belief::AtBelief`]): the joint-class forms of [`crate::bound::joint`] (valid
 //!   for the class of the model's trees under their assumptions; `n` samples of `b_t`, the
 //!   same-sample `R_hat`, computed up to `max_joint_n`) and the paper's forms, with `R_hat` on
 //!   `min(n, max_joint_n)` samples. They bound the deviation of an `n`-sample mean over a
 //!   fixed tree class. A planner's estimate is not such a mean (its samples follow its own
 //!   adaptive choices), so comparing them is a check of scale, not a test of a theorem.
 
-use super::joint::{class_envelope, joint_forms_at, JointForm};
+use crate::bound::joint::{class_envelope, joint_forms_at, JointForm};
 
 /// POMCP's particles in the planner-error check, whatever the simulation budget.
 const PARTICLES: usize = 1000;
-use super::validate::{bound_forms_on, quantile, Variants};
-use super::BoundTerms;
+use crate::bound::BoundTerms;
 use crate::error::{Error, Result};
+use crate::experiment::validate::{bound_forms_on, Variants};
 use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::at_belief::{bayes_update, AtBelief};
@@ -46,6 +46,7 @@ use crate::planner::search::Tree;
 use crate::planner::{Budget, PlannerKind, SearchParams, WithBelief};
 use crate::policy_tree::{Induction, RootEntry};
 use crate::rng::{stream, Purpose, Rng64};
+use crate::stats::quantile;
 use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -127,7 +128,7 @@ impl ParamGuard for PlannerErrorParams {
         if self.horizon > 4 {
             return Err(Error::range("horizon", self.horizon, "0..=4"));
         }
-        super::check_delta(self.delta)?;
+        crate::bound::check_delta(self.delta)?;
         if self.sigma_draws < 2 {
             return Err(Error::range("sigma_draws", self.sigma_draws, "at least 2"));
         }
