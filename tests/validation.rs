@@ -4,11 +4,11 @@ mod common;
 
 use common::{factored, instance};
 use rademacher::bound::deviation::exact_deviation;
-use rademacher::stats::quantile;
 use rademacher::model::{Explicit, Factored, Pomdp};
 use rademacher::policy_tree::{enumerate_trees, Evaluator};
 use rademacher::rademacher::draw_training_set;
 use rademacher::rng::{stream, Purpose};
+use rademacher::stats::quantile;
 
 #[test]
 fn signed_induction_equals_brute_force_deviation() {

@@ -8,7 +8,6 @@
 //! A toy spec serialises as the instance itself, so records of the toy keep their layout.
 
 pub mod bound;
-pub mod cost;
 pub mod estimate;
 pub mod figures;
 pub mod normalise;

@@ -25,8 +25,10 @@
 //! `(factorisation, n)` on an independent training set of size `n` (exact supremum, Monte
 //! Carlo signs), as those forms are used in practice.
 
+mod cost;
 mod run;
 
+pub use cost::*;
 pub use run::*;
 
 use crate::bound::joint::{ClassEnvelope, JointForm};

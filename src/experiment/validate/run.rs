@@ -379,7 +379,7 @@ pub fn run(
     opts: &RunOptions<'_, ValidateRecord>,
 ) -> Result<ValidateRecord> {
     let exp = ValidateRun::new(params, inst, seed)?;
-    crate::experiment::cost::check_validate(&exp.params, inst, seed)?;
+    super::check_validate(&exp.params, inst, seed)?;
     runner::run(&exp, opts)
 }
 
