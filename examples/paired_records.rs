@@ -1,12 +1,12 @@
 //! Paired difference of two `rademacher plan` records, `B - A`, trial by trial: trial t of
 //! every run with the same seed plays the same start state, so the difference of the means is
 //! estimated from the per-trial differences (the test the Figure 4 summaries use,
-//! [`rademacher::experiment::figures::paired`]). Prints both means, the difference over the
+//! [`rademacher::experiment::sweep::paired`]). Prints both means, the difference over the
 //! trials both records have, its standard error and z, for discounted and undiscounted return.
 //!
 //! `cargo run --release --example paired_records -- A.json B.json`
-use rademacher::experiment::figures::paired::{paired, PointTrials};
 use rademacher::experiment::plan::load_record;
+use rademacher::experiment::sweep::paired::{paired, PointTrials};
 use rademacher::stats::mean_se;
 use std::path::Path;
 

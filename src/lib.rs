@@ -30,6 +30,7 @@ pub mod cli;
 pub mod domains;
 pub mod error;
 pub mod experiment;
+pub mod figures;
 pub mod io;
 pub mod kernels;
 pub mod limits;

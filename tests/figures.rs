@@ -6,8 +6,8 @@ use rademacher::experiment::bound::{from_estimate, BoundParams, BoundRecord};
 use rademacher::experiment::estimate::{
     generate_instances, run, EstimateParams, RunOptions, SupMode,
 };
-use rademacher::experiment::figures::{heatmap_data, redraw, Context, HeatmapDef, HeatmapRecord};
 use rademacher::experiment::validate::{run as run_validate, ValidateParams};
+use rademacher::figures::{heatmap_data, redraw, Context, HeatmapDef, HeatmapRecord};
 use rademacher::io::{write_json_atomic, Header};
 use rademacher::model::partition::Partition;
 use rademacher::policy_tree::TreeDistribution;
@@ -312,8 +312,8 @@ fn planner_error_renders_a_panel_per_step_count() {
 /// A one-series Figure 4 definition at RS(7,8), `trials` trials at `sims`, the series' own UCB
 /// constant `ucb` if given, with one reference point at the first budget.
 fn fig4_def(dir: &Path, sims: &[u64], trials: usize, ucb: Option<f64>) {
-    use rademacher::experiment::figures::fig4::{Fig4Def, Fig4Quick, Reference, Series};
     use rademacher::experiment::plan::PlanDomain;
+    use rademacher::figures::fig4::{Fig4Def, Fig4Quick, Reference, Series};
     use rademacher::planner::{Knowledge, PlannerKind, Rollout};
     let def = Fig4Def {
         figure: "fig4-rocksample".into(),
@@ -363,7 +363,7 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize, ucb: Option<f64>) {
 /// the table and the figure.
 #[test]
 fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
-    use rademacher::experiment::figures::{fig4, make};
+    use rademacher::figures::{fig4, make};
     let dir = tempfile::tempdir().unwrap();
     fig4_def(dir.path(), &[8, 32], 3, None);
     let c = ctx(dir.path());
@@ -494,8 +494,8 @@ fn redraw_committed_with(
 }
 
 /// [`redraw_committed_with`] for a Figure 4 sweep, giving its table and summary.
-fn redraw_committed(name: &str) -> (String, rademacher::experiment::figures::fig4::Fig4Record) {
-    use rademacher::experiment::figures::fig4;
+fn redraw_committed(name: &str) -> (String, rademacher::figures::fig4::Fig4Record) {
+    use rademacher::figures::fig4;
     let (table, c, _dir) = redraw_committed_with(name, |n, c| {
         fig4::redraw(n, c).unwrap();
     });
@@ -522,7 +522,7 @@ fn quick_scratch(names: &[&str]) -> (tempfile::TempDir, Context) {
 /// fitted slopes.
 #[test]
 fn committed_fig4_definitions_run_at_quick_scale() {
-    use rademacher::experiment::figures::{fig4, make};
+    use rademacher::figures::{fig4, make};
     let (_dir, c) = quick_scratch(&fig4::SWEEPS);
     for name in fig4::SWEEPS {
         let def = format!("{name}.json");
@@ -570,7 +570,7 @@ fn committed_fig4_definitions_run_at_quick_scale() {
 /// `--no-run`'s redraw gives the same summary.
 #[test]
 fn committed_mos_definition_runs_at_quick_scale_and_resumes() {
-    use rademacher::experiment::figures::{fig4_mos, make};
+    use rademacher::figures::{fig4_mos, make};
     let (_dir, c) = quick_scratch(&[fig4_mos::NAME]);
     let (png, svg) = make(fig4_mos::NAME, &c).unwrap();
     let summary = c.analysis.join("results/quick/fig4-mos.json");
@@ -613,7 +613,7 @@ fn committed_mos_definition_runs_at_quick_scale_and_resumes() {
 /// what their committed point records give.
 #[test]
 fn committed_mos_tables_are_what_their_records_give() {
-    use rademacher::experiment::figures::fig4_mos;
+    use rademacher::figures::fig4_mos;
     for name in [fig4_mos::NAME, fig4_mos::UCB_SCAN, fig4_mos::UCB_SCAN_POMCP] {
         redraw_committed_with(name, |n, c| {
             fig4_mos::redraw(n, c).unwrap();
@@ -626,7 +626,7 @@ fn committed_mos_tables_are_what_their_records_give() {
 /// object count.
 #[test]
 fn committed_mos_ucb_scan_runs_at_quick_scale() {
-    use rademacher::experiment::figures::{fig4_mos, make};
+    use rademacher::figures::{fig4_mos, make};
     for (name, planner) in [
         (fig4_mos::UCB_SCAN, "oo-pomcp"),
         (fig4_mos::UCB_SCAN_POMCP, "pomcp"),
@@ -663,7 +663,7 @@ fn committed_mos_ucb_scan_runs_at_quick_scale() {
 /// panels with fitted slopes.
 #[test]
 fn committed_mos_scaling_definition_runs_at_quick_scale() {
-    use rademacher::experiment::figures::{fig4_mos, make};
+    use rademacher::figures::{fig4_mos, make};
     let (_dir, c) = quick_scratch(&[fig4_mos::SCALING]);
     let def = "scaling-mos.json";
     let (_, svg) = make(fig4_mos::SCALING, &c).unwrap();
@@ -690,7 +690,7 @@ fn check_svg_texts(svg: &Path, texts: &[&str]) {
 /// The fitted exponent is the least-squares slope on log-log axes: exact on a power law.
 #[test]
 fn log_log_slope_recovers_a_power_law() {
-    use rademacher::experiment::figures::fig4::log_log_slope;
+    use rademacher::figures::fig4::log_log_slope;
     let pts: Vec<(f64, f64)> = (1..=15)
         .map(|n| (n as f64, 3.0 * (n as f64).powf(1.7)))
         .collect();

@@ -5,8 +5,8 @@ use rademacher::experiment::bound::{from_estimate, BoundParams};
 use rademacher::experiment::estimate::{
     generate_instances, run, EstimateParams, EstimateRecord, RunOptions, SupMode,
 };
-use rademacher::experiment::figures::heatmap_data;
 use rademacher::experiment::validate::{run as run_validate, ValidateParams};
+use rademacher::figures::heatmap_data;
 use rademacher::model::partition::Partition;
 use rademacher::policy_tree::TreeDistribution;
 use rademacher::rademacher::SigmaMode;

@@ -1,8 +1,6 @@
 //! `rademacher figure`: run a figure's experiment from its definition and draw it.
 
-use crate::experiment::figures::{
-    fig4_mos, make, redraw, run_shard, Context, FIGURES, LONG_FIGURES, SHARDED,
-};
+use crate::figures::{fig4_mos, make, redraw, run_shard, Context, FIGURES, LONG_FIGURES, SHARDED};
 use anyhow::{bail, Result};
 use clap::Args;
 use std::path::PathBuf;
@@ -105,7 +103,7 @@ pub fn run(a: FigureArgs) -> Result<()> {
         let (png, svg) = if a.no_run && fig4_mos::SWEEPS.contains(&name) {
             fig4_mos::redraw(name, &ctx)?
         } else if a.no_run {
-            crate::experiment::figures::fig4::redraw(name, &ctx)?
+            crate::figures::fig4::redraw(name, &ctx)?
         } else if a.from.is_empty() {
             make(name, &ctx)?
         } else {
@@ -138,7 +136,7 @@ fn redraw_long_figures(ctx: &Context) -> Result<()> {
         let (png, svg) = if fig4_mos::SWEEPS.contains(&name) {
             fig4_mos::redraw(name, ctx)?
         } else {
-            crate::experiment::figures::fig4::redraw(name, ctx)?
+            crate::figures::fig4::redraw(name, ctx)?
         };
         eprintln!(
             "{name}: redrawn from its records into {} and {}; rerun with `rademacher figure {name}` ({})",

@@ -9,12 +9,12 @@
 
 pub mod bound;
 pub mod estimate;
-pub mod figures;
 pub mod normalise;
 pub mod plan;
 pub mod planner_error;
 pub mod runner;
 pub mod samples;
+pub mod sweep;
 pub mod validate;
 
 use crate::domains::line_sense::Instance;

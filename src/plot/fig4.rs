@@ -5,7 +5,7 @@
 
 use super::{axis, draw_err, font, legend_strip, series_color, Figure, LegendEntry};
 use crate::error::{Error, Result};
-use crate::experiment::figures::fig4::{Fig4Point, Fig4Record};
+use crate::experiment::sweep::fig4::{Fig4Point, Fig4Record};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -208,7 +208,7 @@ impl Figure for Fig4Figure<'_> {
                     })
                 })
                 .collect();
-            let rx = |q: &crate::experiment::figures::fig4::Reference| (q.sims as f64).log2();
+            let rx = |q: &crate::experiment::sweep::fig4::Reference| (q.sims as f64).log2();
             chart
                 .draw_series(refs.iter().map(|q| {
                     ErrorBar::new_vertical(

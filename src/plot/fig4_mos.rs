@@ -3,7 +3,7 @@
 
 use super::{axis, draw_err, font, legend_strip, series_color, Figure, LegendEntry};
 use crate::error::{Error, Result};
-use crate::experiment::figures::fig4_mos::MosRecord;
+use crate::experiment::sweep::mos::MosRecord;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -36,11 +36,11 @@ impl Figure for MosFigure<'_> {
             ));
         }
         let trials = r.points.first().map_or(0, |p| p.trials);
-        use crate::experiment::figures::fig4_mos::UCB_SCANS;
+        use crate::experiment::sweep::mos::UCB_SCANS;
         let what = if UCB_SCANS.contains(&def.figure.as_str()) {
             let planner = def.conditions[0].planner.name();
             format!("MOS, {planner}, UCB1 c scan, seed {}", def.seed)
-        } else if def.budget == crate::experiment::figures::fig4::BudgetUnit::Ms {
+        } else if def.budget == crate::experiment::sweep::fig4::BudgetUnit::Ms {
             format!("MOS at {} ms per step", def.sims)
         } else {
             "MOS".to_string()

@@ -5,7 +5,7 @@
 use super::{draw_err, font, legend_strip, log_log_chart, positive_range, series_color};
 use super::{Figure, LegendEntry};
 use crate::error::{Error, Result};
-use crate::experiment::figures::fig4::log_log_slope;
+use crate::experiment::sweep::fig4::log_log_slope;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -15,8 +15,6 @@
 //! - budget (sweeps against simulations only): each budget minus the one before, and the
 //!   largest minus the smallest, for each series.
 
-use super::fig4::{Fig4Def, Series};
-use crate::planner::PlannerKind;
 use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -74,69 +72,6 @@ pub fn paired(what: String, a: &PointTrials, b: &PointTrials) -> Option<Paired> 
         se,
         z: (se > 0.0).then(|| diff / se),
     })
-}
-
-/// Whether `a` is a POMCP twin of the OO-POMCP series `b`: the same line in everything but
-/// the planner and POMCP's belief (the deprivation rule and the filter, which OO-POMCP's
-/// exact belief does not use).
-pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
-    a.planner == PlannerKind::Pomcp
-        && Series {
-            planner: PlannerKind::OoPomcp,
-            on_deprivation: b.on_deprivation,
-            filter: b.filter,
-            ..a.clone()
-        } == *b
-}
-
-fn at(sims: u64, peds: Option<usize>) -> String {
-    match peds {
-        Some(1) => format!("{sims} sims, 1 pedestrian"),
-        Some(n) => format!("{sims} sims, {n} pedestrians"),
-        None => format!("{sims} sims"),
-    }
-}
-
-/// Every planner and budget comparison among `points` (see the module notes).
-pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Vec<Paired> {
-    let mut out = Vec::new();
-    let series = &def.series;
-    for b in points.iter() {
-        let s = &series[b.series];
-        if s.planner != PlannerKind::OoPomcp {
-            continue;
-        }
-        let twins = (points.iter())
-            .filter(|a| pomcp_twin(&series[a.series], s) && (a.sims, a.count) == (b.sims, b.count));
-        for a in twins {
-            let pomcp = &series[a.series];
-            let what = format!(
-                "{}, {}, {}: OO-POMCP - POMCP{}",
-                s.panel(),
-                s.settings(),
-                at(b.sims, b.count),
-                super::fig4::belief_label(pomcp.planner, pomcp.on_deprivation, pomcp.filter)
-            );
-            out.extend(paired(what, a, b));
-        }
-    }
-    if !by_budget {
-        return out;
-    }
-    for (i, s) in series.iter().enumerate() {
-        let mut mine: Vec<&PointTrials> = points.iter().filter(|p| p.series == i).collect();
-        mine.sort_by_key(|p| p.sims);
-        let mut pairs: Vec<(&PointTrials, &PointTrials)> =
-            mine.windows(2).map(|w| (w[0], w[1])).collect();
-        if mine.len() > 2 {
-            pairs.push((mine[0], mine[mine.len() - 1]));
-        }
-        for (a, b) in pairs {
-            let what = format!("{}: {} - {} sims", s.label(), b.sims, a.sims);
-            out.extend(paired(what, a, b));
-        }
-    }
-    out
 }
 
 /// The markdown table of the comparisons, differences to `decimals` places.

@@ -12,9 +12,10 @@
 pub mod fig4;
 pub mod fig4_mos;
 mod heatmap;
-pub mod paired;
 
 pub use heatmap::heatmap_data;
+
+pub use crate::experiment::sweep::{check_name, Context};
 
 use crate::domains::line_sense::{GenParams, RewardScale};
 use crate::error::{Error, Result};
@@ -25,7 +26,7 @@ use crate::experiment::estimate::{
     self, generate_instances, EstimateParams, EstimateRecord, RunOptions, SupMode,
 };
 use crate::experiment::planner_error::{self, PlannerErrorParams, PlannerErrorRecord};
-use crate::experiment::runner::{self, Shard};
+use crate::experiment::runner::{self};
 use crate::experiment::validate::{self, ValidateParams, ValidateRecord};
 use crate::experiment::DomainSpec;
 use crate::io::{read_json, write_json_atomic, Header};
@@ -36,7 +37,7 @@ use crate::plot::{
 };
 use crate::policy_tree::TreeDistribution;
 use crate::rademacher::SigmaMode;
-use serde::{de::DeserializeOwned, Deserialize, Serialize};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The figures, in the order `all` makes them.
@@ -62,59 +63,6 @@ pub const LONG_FIGURES: [&str; 9] = [
     fig4_mos::UCB_SCAN,
     fig4_mos::UCB_SCAN_POMCP,
 ];
-
-/// Where definitions, results and figures live, and how to run.
-#[derive(Debug, Clone)]
-pub struct Context {
-    /// Folder of the definition files.
-    pub analysis: PathBuf,
-    /// Folder of the rendered figures.
-    pub figures: PathBuf,
-    /// Reduced scale.
-    pub quick: bool,
-    /// Recompute even when an up-to-date result exists.
-    pub force: bool,
-    /// No progress bars.
-    pub quiet: bool,
-    /// Run only this shard of each sweep (into `NAME.shard-I-of-N.json`), and draw nothing.
-    pub shard: Option<Shard>,
-    /// Draw a `--from` record that is a shard or an unfinished run, labelled partial.
-    pub allow_partial: bool,
-}
-
-impl Context {
-    /// The result folder (`analysis/results`, or `analysis/results/quick`).
-    pub fn results(&self) -> PathBuf {
-        let r = self.analysis.join("results");
-        if self.quick {
-            r.join("quick")
-        } else {
-            r
-        }
-    }
-
-    /// The figure stem (`figures/NAME`, or `figures/quick/NAME`).
-    pub fn figure_stem(&self, name: &str) -> PathBuf {
-        if self.quick {
-            self.figures.join("quick").join(name)
-        } else {
-            self.figures.join(name)
-        }
-    }
-
-    /// The result file `NAME.json` of a sweep, or `NAME.shard-I-of-N.json` under `--shard`.
-    pub fn sweep_result(&self, name: &str) -> PathBuf {
-        self.results().join(match self.shard {
-            Some(s) => format!("{name}.shard-{}-of-{}.json", s.index, s.count),
-            None => format!("{name}.json"),
-        })
-    }
-
-    fn definition<T: DeserializeOwned>(&self, name: &str) -> Result<T> {
-        let path = self.analysis.join(format!("{name}.json"));
-        read_json(&path, &format!("the definition of figure {name}"))
-    }
-}
 
 /// Figure 2a's definition.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -322,16 +270,6 @@ pub fn planner_error_record(ctx: &Context) -> Result<PlannerErrorRecord> {
     let rec = planner_error::run(&params, &inst, def.seed)?;
     write_json_atomic(&path, &rec)?;
     Ok(rec)
-}
-
-fn check_name(name: &str, got: &str) -> Result<()> {
-    if name != got {
-        return Err(Error::invalid(
-            format!("analysis/{name}.json"),
-            format!("its \"figure\" field says '{got}'"),
-        ));
-    }
-    Ok(())
 }
 
 /// The estimate parameters of Figure 2a for one supremum mode.

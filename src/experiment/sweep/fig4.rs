@@ -23,7 +23,6 @@ use crate::experiment::plan::{self, CdapSpec, PlanDomain, PlanParams, PlanRecord
 use crate::experiment::runner::RunOptions;
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
-use crate::plot::{render, Fig4Figure, ScalingFigure, ScalingPoint};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -39,7 +38,7 @@ pub const CDAP_TIME: &str = "fig4-cdap-time";
 pub const SWEEPS: [&str; 4] = [NAME, CDAP, SCALING, CDAP_TIME];
 
 /// Whether a sweep's x axis is the number of pedestrians.
-fn on_pedestrians(name: &str) -> bool {
+pub fn on_pedestrians(name: &str) -> bool {
     name == CDAP || name == SCALING || name == CDAP_TIME
 }
 
@@ -183,7 +182,8 @@ impl Series {
     }
 }
 
-fn rollout_name(r: Rollout) -> &'static str {
+/// The short name of a rollout knowledge level, as point files spell it.
+pub fn rollout_name(r: Rollout) -> &'static str {
     match r {
         Rollout::Pure => "pure",
         Rollout::Legal => "legal",
@@ -380,7 +380,7 @@ pub struct Ceiling {
 /// The ceilings of the definition's Rock Sample panels, in panel order. Joint RS shares its
 /// layout and its ceiling with RS of the same size (checks are worth nothing to an agent told
 /// the rocks), so each size and horizon is computed once.
-fn ceilings(def: &Fig4Def) -> Result<Vec<Ceiling>> {
+pub fn ceilings(def: &Fig4Def) -> Result<Vec<Ceiling>> {
     let mut out: Vec<Ceiling> = Vec::new();
     let mut done: Vec<((usize, usize), usize, f64)> = Vec::new();
     for s in &def.series {
@@ -450,7 +450,7 @@ impl Fig4Record {
         // (POMCP line, its OO-POMCP twin) pairs.
         let twins: Vec<(usize, usize)> = (0..def.series.len())
             .flat_map(|i| (0..def.series.len()).map(move |j| (i, j)))
-            .filter(|&(i, j)| paired::pomcp_twin(&def.series[i], &def.series[j]))
+            .filter(|&(i, j)| pomcp_twin(&def.series[i], &def.series[j]))
             .collect();
         // The budgets and counts of the points present (a quick run's are not the
         // definition's), in the definition's order when none are.
@@ -606,7 +606,8 @@ pub fn point_params(
     }
 }
 
-fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
+/// Check a Figure 4 definition before any point runs (one line naming the bad field).
+pub fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
     check_name(name, &def.figure)?;
     let file = format!("analysis/{name}.json");
     if def.series.is_empty() || def.sims.is_empty() {
@@ -647,10 +648,10 @@ fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
 }
 
 /// Where a point is: simulations, and pedestrians for CDAP.
-type At = (u64, Option<usize>);
+pub type At = (u64, Option<usize>);
 
 /// A sweep's points in run order (cheapest first): `(series, (sims, pedestrians))`.
-fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, At)>) {
+pub fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, At)>) {
     let (trials, budgets, peds) = if quick {
         (def.quick.trials, &def.quick.sims, &def.quick.pedestrians)
     } else {
@@ -670,7 +671,8 @@ fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, At)>) {
     (trials, out)
 }
 
-fn point_file(def: &Fig4Def, s: &Series, (sims, peds): At) -> String {
+/// The result file of one point: series stem, budget and, for CDAP, pedestrians.
+pub fn point_file(def: &Fig4Def, s: &Series, (sims, peds): At) -> String {
     let unit = match def.budget {
         BudgetUnit::Sims => "",
         BudgetUnit::Ms => "ms",
@@ -679,34 +681,6 @@ fn point_file(def: &Fig4Def, s: &Series, (sims, peds): At) -> String {
         Some(n) => format!("{}-{sims}{unit}-n{n}", s.stem()),
         None => format!("{}-{sims}{unit}", s.stem()),
     }
-}
-
-/// Run (or resume, or reuse) every point of sweep `name`, cheapest first, rewriting the
-/// summary, the table and the figure after each; returns the figure's files, or under
-/// `--shard` the shard records written (and draws nothing).
-pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
-    let def: Fig4Def = ctx.definition(name)?;
-    check_def(name, &def)?;
-    let dir = ctx.results().join(name);
-    let (trials, order) = points(name, &def, ctx.quick);
-    let mut written = Vec::new();
-    for &(i, x) in &order {
-        let s = &def.series[i];
-        let params = point_params(&def, s, x, trials);
-        let file = point_record_name(&point_file(&def, s, x), ctx);
-        let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
-        let what = format!("{name}: {}{peds} at {} simulations", s.label(), x.0);
-        let path = run_point(&params, def.seed, &dir.join(file), ctx, &what)?;
-        written.push(path);
-        if ctx.shard.is_none() {
-            redraw(name, ctx)?;
-        }
-    }
-    if ctx.shard.is_some() {
-        return Ok(written);
-    }
-    let (png, svg) = redraw(name, ctx)?;
-    Ok(vec![png, svg])
 }
 
 /// A point record's file name: `STEM.json`, or `STEM.shard-I-of-N.json` under `--shard`.
@@ -766,85 +740,6 @@ pub(crate) fn load_point(
         .filter(|r| r.params == *params && r.header.seed == seed && r.shard.is_none())
 }
 
-/// Rewrite sweep `name`'s summary, table and figure from the point records present (nothing
-/// is run). A point's record is used if it was made from the current definition.
-pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
-    let def: Fig4Def = ctx.definition(name)?;
-    check_def(name, &def)?;
-    let dir = ctx.results().join(name);
-    let (trials, mut order) = points(name, &def, ctx.quick);
-    order.sort_by_key(|&(i, (sims, n))| (i, n, sims));
-    let mut points = Vec::new();
-    let mut trials_of = Vec::new();
-    let mut complete = true;
-    for (i, x) in order {
-        let s = &def.series[i];
-        let file = format!("{}.json", point_file(&def, s, x));
-        let params = point_params(&def, s, x, trials);
-        let rec = load_point(&dir.join(&file), &params, def.seed);
-        let Some((rec, sum)) = rec.and_then(|r| r.summary.clone().map(|s| (r, s))) else {
-            complete = false;
-            continue;
-        };
-        complete &= rec.complete;
-        trials_of.push(PointTrials {
-            series: i,
-            sims: x.0,
-            count: x.1,
-            record: format!("{name}/{file}"),
-            returns: (rec.trials.iter())
-                .map(|t| (t.trial, t.discounted_return))
-                .collect(),
-        });
-        points.push(Fig4Point {
-            series: i,
-            sims: x.0,
-            pedestrians: x.1,
-            record: format!("{name}/{file}"),
-            trials_done: rec.units_done,
-            trials,
-            mean: sum.discounted_return_mean,
-            se: sum.discounted_return_std_err,
-            steps_mean: sum.steps_mean,
-            sims_per_second_mean: sum.sims_per_second_mean,
-            deprivations_total: sum.deprivations_total,
-            update_seconds_per_step: sum.update_seconds_per_step_mean,
-            seconds_per_step: sum.seconds_per_step_mean,
-            belief_bytes: sum.belief_bytes_mean,
-            z_vs_reference: None,
-        });
-    }
-    let ceilings = ceilings(&def)?;
-    let paired = match name {
-        SCALING => Vec::new(),
-        _ => paired::comparisons(&def, &trials_of, !on_pedestrians(name)),
-    };
-    let mut record = Fig4Record {
-        header: Header::new(name, SCHEMA_VERSION, def.seed),
-        definition: def,
-        complete,
-        points,
-        ceilings,
-        paired,
-    };
-    let z: Vec<Option<f64>> = (record.points.iter())
-        .map(|p| {
-            record.reference_of(p).map(|r| {
-                let se = (p.se * p.se + r.se * r.se).sqrt();
-                (p.mean - r.mean) / se
-            })
-        })
-        .collect();
-    for (p, z) in record.points.iter_mut().zip(z) {
-        p.z_vs_reference = z;
-    }
-    write_summary(ctx, name, &record, &record.table())?;
-    if name == SCALING {
-        return render(&scaling_figure(&record), &ctx.figure_stem(name));
-    }
-    render(&Fig4Figure { record: &record }, &ctx.figure_stem(name))
-}
-
 /// Write a sweep's summary record `results/NAME.json` (atomically) and its markdown table
 /// `results/NAME.md`.
 pub(crate) fn write_summary<R: Serialize + serde::de::DeserializeOwned>(
@@ -856,37 +751,6 @@ pub(crate) fn write_summary<R: Serialize + serde::de::DeserializeOwned>(
     write_json_atomic(&ctx.results().join(format!("{name}.json")), record)?;
     let path = ctx.results().join(format!("{name}.md"));
     crate::io::write::write_bytes(&path, table.as_bytes(), true)
-}
-
-/// The scaling study's figure from a CDAP sweep's summary: a line per series.
-fn scaling_figure(record: &Fig4Record) -> ScalingFigure {
-    let first = record.points.first();
-    let title = format!(
-        "Scaling with the number of pedestrians (CDAP, {} simulations per step, {} trials per point; slopes: fitted exponents)",
-        first.map_or(0, |p| p.sims),
-        first.map_or(0, |p| p.trials)
-    );
-    let lines = (record.definition.series.iter().enumerate())
-        .map(|(i, s)| {
-            let pts = (record.points.iter())
-                .filter(|p| p.series == i)
-                .filter_map(|p| {
-                    p.pedestrians.map(|n| ScalingPoint {
-                        objects: n,
-                        seconds_per_step: p.seconds_per_step,
-                        update_seconds_per_step: p.update_seconds_per_step,
-                        belief_bytes: p.belief_bytes,
-                    })
-                })
-                .collect();
-            (s.label(), pts)
-        })
-        .collect();
-    ScalingFigure {
-        title,
-        x_desc: "pedestrians".into(),
-        lines,
-    }
 }
 
 /// The least-squares slope of `ln y` on `ln x` over the points with both positive: the
@@ -913,4 +777,68 @@ pub fn load_record(name: &str, path: &std::path::Path) -> Result<Fig4Record> {
     let header = crate::io::read_header(path)?;
     header.expect(path, name, SCHEMA_VERSION)?;
     read_json(path, &format!("a {name} record"))
+}
+
+/// Whether `a` is a POMCP twin of the OO-POMCP series `b`: the same line in everything but
+/// the planner and POMCP's belief (the deprivation rule and the filter, which OO-POMCP's
+/// exact belief does not use).
+pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
+    a.planner == PlannerKind::Pomcp
+        && Series {
+            planner: PlannerKind::OoPomcp,
+            on_deprivation: b.on_deprivation,
+            filter: b.filter,
+            ..a.clone()
+        } == *b
+}
+
+/// A point's place in a comparison label: the budget, and the pedestrians when there are.
+pub fn at(sims: u64, peds: Option<usize>) -> String {
+    match peds {
+        Some(1) => format!("{sims} sims, 1 pedestrian"),
+        Some(n) => format!("{sims} sims, {n} pedestrians"),
+        None => format!("{sims} sims"),
+    }
+}
+
+/// Every planner and budget comparison among `points` (see the module notes).
+pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Vec<Paired> {
+    let mut out = Vec::new();
+    let series = &def.series;
+    for b in points.iter() {
+        let s = &series[b.series];
+        if s.planner != PlannerKind::OoPomcp {
+            continue;
+        }
+        let twins = (points.iter())
+            .filter(|a| pomcp_twin(&series[a.series], s) && (a.sims, a.count) == (b.sims, b.count));
+        for a in twins {
+            let pomcp = &series[a.series];
+            let what = format!(
+                "{}, {}, {}: OO-POMCP - POMCP{}",
+                s.panel(),
+                s.settings(),
+                at(b.sims, b.count),
+                super::fig4::belief_label(pomcp.planner, pomcp.on_deprivation, pomcp.filter)
+            );
+            out.extend(paired::paired(what, a, b));
+        }
+    }
+    if !by_budget {
+        return out;
+    }
+    for (i, s) in series.iter().enumerate() {
+        let mut mine: Vec<&PointTrials> = points.iter().filter(|p| p.series == i).collect();
+        mine.sort_by_key(|p| p.sims);
+        let mut pairs: Vec<(&PointTrials, &PointTrials)> =
+            mine.windows(2).map(|w| (w[0], w[1])).collect();
+        if mine.len() > 2 {
+            pairs.push((mine[0], mine[mine.len() - 1]));
+        }
+        for (a, b) in pairs {
+            let what = format!("{}: {} - {} sims", s.label(), b.sims, a.sims);
+            out.extend(paired::paired(what, a, b));
+        }
+    }
+    out
 }

@@ -11,18 +11,15 @@
 //! of the figure is `trials_per_map x maps` episodes. After every point the summary
 //! `results/fig4-mos.json`, the table `results/fig4-mos.md` and the figure are rewritten.
 
-use super::fig4::{load_point, point_record_name, run_point, write_summary, BudgetUnit};
+use super::check_name;
+use super::fig4::BudgetUnit;
 use super::paired::{self, Paired, PointTrials};
-use super::{check_name, Context};
 use crate::error::{Error, Result};
 use crate::experiment::plan::{MosSpec, PlanDomain, PlanParams};
 use crate::io::{read_json, Header};
 use crate::planner::episode::Baseline;
 use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
-use crate::plot::{render, MosFigure, ScalingFigure, ScalingPoint};
-use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
 
 /// The sweep's name.
 pub const NAME: &str = "fig4-mos";
@@ -73,7 +70,8 @@ pub struct MosCondition {
     pub filter: Option<Filter>,
 }
 
-fn is_sims(u: &BudgetUnit) -> bool {
+/// True when the budget is counted in simulations (serde's default test).
+pub fn is_sims(u: &BudgetUnit) -> bool {
     *u == BudgetUnit::Sims
 }
 
@@ -214,7 +212,7 @@ impl MosRecord {
 }
 
 /// The scale in use: `(trials per map, objects, maps, sims, steps)`.
-fn scale(def: &MosDef, quick: bool) -> (usize, &[usize], &[String], u64, usize) {
+pub fn scale(def: &MosDef, quick: bool) -> (usize, &[usize], &[String], u64, usize) {
     if quick {
         let q = &def.quick;
         (q.trials_per_map, &q.objects, &q.maps, q.sims, q.steps)
@@ -271,7 +269,8 @@ pub fn point_params(
     }
 }
 
-fn check_def(name: &str, def: &MosDef) -> Result<()> {
+/// Check a MOS definition before any point runs (one line naming the bad field).
+pub fn check_def(name: &str, def: &MosDef) -> Result<()> {
     check_name(name, &def.figure)?;
     let bad = |d: &str| {
         Err(Error::invalid(
@@ -293,138 +292,25 @@ fn check_def(name: &str, def: &MosDef) -> Result<()> {
     Ok(())
 }
 
-fn map_stem(map: &str) -> String {
+/// The file-name stem of a map (its path's file stem).
+pub fn map_stem(map: &str) -> String {
     let name = std::path::Path::new(map)
         .file_stem()
         .map_or(map.into(), |s| s.to_string_lossy().into_owned());
     name.replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_")
 }
 
-fn point_file(c: &MosCondition, objects: usize, map: &str) -> String {
+/// The result file of one MOS point: condition, object count and map.
+pub fn point_file(c: &MosCondition, objects: usize, map: &str) -> String {
     format!("{}-n{objects}-{}", c.stem, map_stem(map))
 }
 
-/// Run (or resume, or reuse) every point, fewest objects first, rewriting the summary, table
-/// and figure after each; returns the figure's files, or under `--shard` the shard records.
-pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
-    let def: MosDef = ctx.definition(name)?;
-    check_def(name, &def)?;
-    let dir = ctx.results().join(name);
-    let (_, objects, maps, _, _) = scale(&def, ctx.quick);
-    let mut written = Vec::new();
-    for &n in objects {
-        for c in &def.conditions {
-            for map in maps {
-                let params = point_params(&def, c, n, map, ctx.quick);
-                let file = point_record_name(&point_file(c, n, map), ctx);
-                let what = format!("{name}: {} with {n} objects on {map}", c.label);
-                written.push(run_point(&params, def.seed, &dir.join(file), ctx, &what)?);
-                if ctx.shard.is_none() {
-                    redraw(name, ctx)?;
-                }
-            }
-        }
-    }
-    if ctx.shard.is_some() {
-        return Ok(written);
-    }
-    let (png, svg) = redraw(name, ctx)?;
-    Ok(vec![png, svg])
-}
-
-/// Rewrite the summary, table and figure from the point records present (nothing is run).
-pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
-    let def: MosDef = ctx.definition(name)?;
-    check_def(name, &def)?;
-    let dir = ctx.results().join(name);
-    let (per_map, objects, maps, _, _) = scale(&def, ctx.quick);
-    let mut points = Vec::new();
-    let mut trials_of = Vec::new();
-    let mut complete = true;
-    for (ci, c) in def.conditions.iter().enumerate() {
-        for &n in objects {
-            let (mut rows, mut keyed) = (Vec::new(), Vec::new());
-            let (mut steps, mut secs, mut update, mut bytes) = (0.0, 0.0, 0.0, 0.0);
-            for (mi, map) in maps.iter().enumerate() {
-                let params = point_params(&def, c, n, map, ctx.quick);
-                let file = dir.join(format!("{}.json", point_file(c, n, map)));
-                let Some(rec) = load_point(&file, &params, def.seed) else {
-                    complete = false;
-                    continue;
-                };
-                complete &= rec.complete;
-                let (m, se) = mean_se(rec.trials.iter().map(|t| t.undiscounted_return));
-                if !rec.trials.is_empty() {
-                    rows.push((map.clone(), m, se, rec.trials.len()));
-                }
-                // Trial t on map m is keyed (m, t): it shares its start state with trial t of
-                // every other condition on that map.
-                keyed.extend(
-                    (rec.trials.iter()).map(|t| (mi * PAIR_KEY + t.trial, t.undiscounted_return)),
-                );
-                steps += rec.trials.iter().map(|t| t.steps as f64).sum::<f64>();
-                secs += rec.trials.iter().map(|t| t.seconds_per_step).sum::<f64>();
-                update += (rec.trials.iter())
-                    .map(|t| t.update_seconds / t.steps.max(1) as f64)
-                    .sum::<f64>();
-                bytes += rec
-                    .trials
-                    .iter()
-                    .map(|t| t.belief_bytes as f64)
-                    .sum::<f64>();
-            }
-            if keyed.is_empty() {
-                continue;
-            }
-            let (mean, se) = mean_se(keyed.iter().map(|&(_, r)| r));
-            let k = keyed.len() as f64;
-            points.push(MosPoint {
-                condition: ci,
-                objects: n,
-                trials_done: keyed.len(),
-                trials: per_map * maps.len(),
-                mean,
-                se,
-                steps_mean: steps / k,
-                seconds_per_step: secs / k,
-                update_seconds_per_step: update / k,
-                belief_bytes: bytes / k,
-                per_map: rows,
-            });
-            trials_of.push(PointTrials {
-                series: ci,
-                sims: def.sims,
-                count: Some(n),
-                record: format!("{}-n{n}", c.stem),
-                returns: keyed,
-            });
-        }
-    }
-    let paired = if name == SCALING {
-        Vec::new()
-    } else {
-        against_first(&def, &trials_of)
-    };
-    let record = MosRecord {
-        header: Header::new(name, SCHEMA_VERSION, def.seed),
-        definition: def,
-        complete,
-        points,
-        paired,
-    };
-    write_summary(ctx, name, &record, &record.table())?;
-    if name == SCALING {
-        return render(&scaling_figure(&record), &ctx.figure_stem(name));
-    }
-    render(&MosFigure { record: &record }, &ctx.figure_stem(name))
-}
-
 /// Trial keys of different maps never meet: a map's trials are keyed `map * PAIR_KEY + t`.
-const PAIR_KEY: usize = 1 << 32;
+pub const PAIR_KEY: usize = 1 << 32;
 
 /// Every condition minus the first, at each object count, over the (map, trial) pairs both
 /// points have. The undiscounted return is the sweep's score.
-fn against_first(def: &MosDef, points: &[PointTrials]) -> Vec<Paired> {
+pub fn against_first(def: &MosDef, points: &[PointTrials]) -> Vec<Paired> {
     let first = &def.conditions[0].label;
     let mut out = Vec::new();
     for b in points.iter().filter(|p| p.series > 0) {
@@ -438,34 +324,6 @@ fn against_first(def: &MosDef, points: &[PointTrials]) -> Vec<Paired> {
         out.extend(a.and_then(|a| paired::paired(what, a, b)));
     }
     out
-}
-
-/// The MOS scaling study's figure: a line per condition.
-fn scaling_figure(record: &MosRecord) -> ScalingFigure {
-    let first = record.points.first();
-    let title = format!(
-        "Scaling with the number of objects (MOS, {} simulations per step, {} trials per point; slopes: fitted exponents)",
-        record.definition.sims,
-        first.map_or(0, |p| p.trials)
-    );
-    let lines = (record.definition.conditions.iter().enumerate())
-        .map(|(i, c)| {
-            let pts = (record.points.iter().filter(|p| p.condition == i))
-                .map(|p| ScalingPoint {
-                    objects: p.objects,
-                    seconds_per_step: p.seconds_per_step,
-                    update_seconds_per_step: p.update_seconds_per_step,
-                    belief_bytes: p.belief_bytes,
-                })
-                .collect();
-            (c.label.clone(), pts)
-        })
-        .collect();
-    ScalingFigure {
-        title,
-        x_desc: "objects".into(),
-        lines,
-    }
 }
 
 /// Read a summary record, checking its kind and schema version.
