@@ -27,7 +27,7 @@
 //! We report the maximum over `a` of this sum. One gap remains, shared with the paper's proof: a
 //! joint policy tree acts on every factor's readings, so the functions it induces on factor `i`
 //! form a richer class than factor `i`'s own trees, and `R_hat_{i,a}` measured on the latter
-//! does not cover it. [`validate`] measures the joint deviation over the product model and
+//! does not cover it. [`validate`](crate::experiment::validate) measures the joint deviation over the product model and
 //! finds it above the sum of per-factor suprema from n = 100 on for |C| = 2 and 3 and from
 //! n = 300 for |C| = 4 (at n = 10 it is below), so this form is **not** a proof for `M_C`'s
 //! class; every table and figure labels it so.
@@ -47,7 +47,7 @@
 //! horizon-`H` tree (or `1 / (1 - gamma)` without a horizon): `f_pi` sums `H + 1` discounted
 //! rewards, each within the range.
 //!
-//! ## Validation ([`validate`])
+//! ## Validation ([`validate`](crate::experiment::validate))
 //!
 //! The exact uniform deviation `sup_pi |Q_pi - Q_hat_pi|` over all trees, by the signed backward
 //! induction of [`crate::policy_tree::induction`], against each bound, over many trials.

@@ -8,7 +8,7 @@ use crate::model::{Factored, Pomdp};
 use crate::with_domain;
 use std::sync::Arc;
 
-/// [`check_estimate`] for a validation on the domain `inst` names.
+/// [`check_estimate`](crate::experiment::estimate::check_estimate) for a validation on the domain `inst` names.
 pub fn check_validate(
     params: &Checked<ValidateParams>,
     inst: &DomainSpec,

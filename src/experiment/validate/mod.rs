@@ -2,7 +2,7 @@
 //!
 //! For a factor model, its prior `b_i`, a root action `a`, a horizon `H` and a training set of
 //! `n` samples, the exact deviation `sup_pi |Q_pi(b_i, a) - Q_hat_pi(b_i, a)|` over all trees is
-//! one signed backward induction ([`exact_deviation`]): weights `+1/n` at the samples'
+//! one signed backward induction ([`exact_deviation`](crate::bound::deviation::exact_deviation)): weights `+1/n` at the samples'
 //! `(o_0, c')` and `-b_i(c) T(c'|c,a) O(o|c',a)` over the true belief, computed for both signs
 //! at once, plus the root term `mean(r) - E[r]`.
 //!
@@ -12,7 +12,7 @@
 //! - the **joint** deviation `max_a sup_pi |Q_pi - Q_hat_pi|` over the trees of `M_C` itself
 //!   (the product model): Theorem 1's left side. On the same `n` joint samples it computes the
 //!   same-sample `R_hat` of each root action's class (exact supremum, Monte Carlo signs), which
-//!   the joint-class forms of [`super::joint`] take, so each of those is evaluated per trial as
+//!   the joint-class forms of [`crate::bound::joint`] take, so each of those is evaluated per trial as
 //!   the theorem prescribes.
 //!
 //! Every variant is held to the joint deviation: its exceedance (the share of trials where some
@@ -220,7 +220,7 @@ impl Variant {
     }
 
     /// True when the variant's proof holds for the trees of `M_C` (module docs of
-    /// [`super::joint`]): only the joint forms.
+    /// [`crate::bound::joint`]): only the joint forms.
     pub fn valid_for_joint_class(self) -> bool {
         matches!(self, Self::Joint(_))
     }

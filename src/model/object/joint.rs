@@ -1,0 +1,205 @@
+//! The joint model (one group of every object) as an object-factored model.
+
+use super::*;
+
+/// The joint model as an object-factored model, for OO-POMCP: each object's Bayes update uses
+/// [`ObjectDomain::object_likelihood`].
+#[derive(Debug)]
+pub struct ObjectModel<D: ObjectDomain> {
+    model: FactorModel<D>,
+}
+
+impl<D: ObjectDomain> Clone for ObjectModel<D> {
+    fn clone(&self) -> Self {
+        Self {
+            model: self.model.clone(),
+        }
+    }
+}
+
+impl<D: ObjectDomain> ObjectModel<D> {
+    /// The joint model of a domain.
+    pub fn new(domain: Arc<D>) -> Self {
+        Self {
+            model: FactorModel::joint(domain),
+        }
+    }
+    /// The underlying one-group factor model (for exact computations).
+    pub fn model(&self) -> &FactorModel<D> {
+        &self.model
+    }
+}
+
+impl<D: ObjectDomain> Pomdp for ObjectModel<D> {
+    type State = ObjState<D::Known>;
+    type Obs = D::Obs;
+    fn num_actions(&self) -> usize {
+        self.model.num_actions()
+    }
+    fn discount(&self) -> f64 {
+        self.model.discount()
+    }
+    fn action_name(&self, a: ActionId) -> String {
+        self.model.action_name(a)
+    }
+}
+
+impl<D: ObjectDomain> Generative for ObjectModel<D> {
+    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
+        self.model.initial_state(rng)
+    }
+    fn true_initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
+        let mut vals = vec![0; self.model.group.len()];
+        if self.model.domain.sample_world(rng, &mut vals) {
+            ObjState::new(self.model.domain.initial_known(), &vals)
+        } else {
+            self.model.initial_state(rng)
+        }
+    }
+    fn step<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        a: ActionId,
+        rng: &mut R,
+    ) -> Step<Self::State, D::Obs> {
+        self.model.step(s, a, rng)
+    }
+    fn step_in_place<R: Rng + ?Sized>(
+        &self,
+        s: &mut Self::State,
+        a: ActionId,
+        rng: &mut R,
+    ) -> (D::Obs, f64) {
+        self.model.step_in_place(s, a, rng)
+    }
+    fn is_terminal(&self, s: &Self::State) -> bool {
+        self.model.is_terminal(s)
+    }
+    fn legal_actions(&self, s: &Self::State, out: &mut Vec<ActionId>) {
+        self.model.legal_actions(s, out)
+    }
+    fn random_legal_action<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        buf: &mut Vec<ActionId>,
+        rng: &mut R,
+    ) -> Option<ActionId> {
+        self.model.random_legal_action(s, buf, rng)
+    }
+    fn hidden_state_action<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        legal: &[ActionId],
+        rng: &mut R,
+    ) -> Option<ActionId> {
+        self.model.hidden_state_action(s, legal, rng)
+    }
+    fn initial_knowledge(&self, out: &mut Vec<i32>) {
+        self.model.initial_knowledge(out);
+    }
+    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &D::Obs, next: &Self::State) {
+        self.model.update_knowledge(k, a, o, next);
+    }
+    fn given_knowledge(&self, s: &Self::State, k: &mut [i32]) {
+        self.model.given_knowledge(s, k);
+    }
+    fn preferred_actions(
+        &self,
+        k: &[i32],
+        s: &Self::State,
+        legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        self.model.preferred_actions(k, s, legal, out);
+    }
+    fn perturb<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        last: (ActionId, &D::Obs),
+        rng: &mut R,
+    ) -> Option<Self::State> {
+        self.model.perturb(s, last, rng)
+    }
+    fn can_perturb(&self) -> bool {
+        self.model.can_perturb()
+    }
+}
+
+impl<D: ObjectDomain> Explicit for ObjectModel<D> {
+    fn expected_reward(&self, s: &Self::State, a: ActionId) -> f64 {
+        self.model.expected_reward(s, a)
+    }
+    fn transitions(&self, s: &Self::State, a: ActionId, out: &mut Vec<(Self::State, f64)>) {
+        self.model.transitions(s, a, out)
+    }
+    fn observations(&self, a: ActionId, next: &Self::State, out: &mut Vec<(D::Obs, f64)>) {
+        self.model.observations(a, next, out)
+    }
+    fn observation_space(&self, a: ActionId) -> Vec<D::Obs> {
+        self.model.observation_space(a)
+    }
+    fn observation_count(&self, a: ActionId) -> u64 {
+        self.model.observation_count(a)
+    }
+    fn initial_distribution(&self, out: &mut Vec<(Self::State, f64)>) {
+        self.model.initial_distribution(out)
+    }
+    fn reward_bounds(&self) -> (f64, f64) {
+        self.model.reward_bounds()
+    }
+    fn reward_noise(&self) -> Option<RewardNoise> {
+        self.model.reward_noise()
+    }
+    fn deterministic_transitions(&self) -> bool {
+        self.model.deterministic_transitions()
+    }
+    fn abstract_state(&self, s: &Self::State, remaining: usize) -> Self::State {
+        self.model.abstract_state(s, remaining)
+    }
+}
+
+impl<D: ObjectDomain> ObjectFactored for ObjectModel<D> {
+    fn num_objects(&self) -> usize {
+        self.model.group.len()
+    }
+    fn object_domain(&self, j: usize) -> usize {
+        self.model.domain.object_domain(j)
+    }
+    fn object_value(&self, s: &Self::State, j: usize) -> usize {
+        s.vals[j] as usize
+    }
+    fn with_object(&self, s: &Self::State, j: usize, v: usize) -> Self::State {
+        s.with_value(j, v as Value)
+    }
+    fn object_prior(&self, j: usize) -> Vec<f64> {
+        self.model.domain.object_prior(j)
+    }
+    fn object_transition(
+        &self,
+        s: &Self::State,
+        a: ActionId,
+        j: usize,
+        v: usize,
+    ) -> Vec<(usize, f64)> {
+        let mut out = Vec::new();
+        self.model
+            .domain
+            .object_transition(s.known(), a, j, v as Value, &mut out);
+        out.into_iter().map(|(v, p)| (v as usize, p)).collect()
+    }
+    fn object_likelihood(
+        &self,
+        next: &Self::State,
+        a: ActionId,
+        o: &D::Obs,
+        j: usize,
+        v: usize,
+    ) -> f64 {
+        self.model
+            .domain
+            .object_likelihood(next.known(), a, o, j, v as Value)
+    }
+    fn known_step(&self, s: &Self::State, a: ActionId) -> Self::State {
+        s.with_known(self.model.domain.known_step(s.known(), a))
+    }
+}
