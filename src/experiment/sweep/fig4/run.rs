@@ -1,0 +1,215 @@
+//! The points of a sweep: their parameters, files, runs and records.
+
+use super::*;
+
+/// The plan parameters of one point (`pedestrians` for CDAP).
+pub fn point_params(
+    def: &Fig4Def,
+    s: &Series,
+    (sims, pedestrians): At,
+    trials: usize,
+) -> PlanParams {
+    let mut search = SearchParams::new(match def.budget {
+        BudgetUnit::Sims => Budget::Sims(sims),
+        BudgetUnit::Ms => Budget::Time(std::time::Duration::from_millis(sims)),
+    });
+    search.ucb = s.ucb.unwrap_or(def.ucb);
+    search.accuracy = def.accuracy;
+    search.tree = s.tree;
+    search.rollout = s.rollout;
+    search.reuse = s.reuse;
+    // Every committed Figure 4 point ran under our rescue from deprivation; a series opts in
+    // to the reference's rule with "on_deprivation": "reference".
+    search.on_deprivation = s.on_deprivation.unwrap_or(Deprivation::Rescue);
+    search.filter = s.filter.unwrap_or_default();
+    let (noise_base, noise_slope) = def.noise.unwrap_or((0.5, 0.1));
+    PlanParams {
+        domain: s.domain,
+        size: s.size,
+        cdap: pedestrians.map(|pedestrians| CdapSpec {
+            pedestrians,
+            noise_base,
+            noise_slope,
+        }),
+        mos: None,
+        baseline: None,
+        gamma: def.gamma,
+        planner: s.planner,
+        steps: search.depth_limit(def.gamma),
+        search,
+        trials,
+    }
+}
+
+/// Check a Figure 4 definition before any point runs (one line naming the bad field).
+pub fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
+    check_name(name, &def.figure)?;
+    let file = format!("analysis/{name}.json");
+    if def.series.is_empty() || def.sims.is_empty() {
+        return Err(Error::invalid(
+            file,
+            "needs at least one series and one budget",
+        ));
+    }
+    let cdap = on_pedestrians(name);
+    for s in &def.series {
+        let ok = match s.domain {
+            PlanDomain::Rocksample | PlanDomain::JointRocksample => !cdap && s.size.is_some(),
+            PlanDomain::Cdap => cdap && s.size.is_none(),
+            PlanDomain::Tiger | PlanDomain::Mos => false,
+        };
+        if !ok {
+            return Err(Error::invalid(
+                file,
+                format!(
+                    "series '{}' does not belong here: allowed {}",
+                    s.stem(),
+                    if cdap {
+                        "cdap series without a size"
+                    } else {
+                        "rocksample or joint-rocksample series with a size"
+                    }
+                ),
+            ));
+        }
+    }
+    if cdap == def.pedestrians.is_empty() {
+        return Err(Error::invalid(
+            file,
+            "lists pedestrian counts if and only if it is the CDAP sweep",
+        ));
+    }
+    Ok(())
+}
+
+/// Where a point is: simulations, and pedestrians for CDAP.
+pub type At = (u64, Option<usize>);
+
+/// A sweep's points in run order (cheapest first): `(series, (sims, pedestrians))`.
+pub fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, At)>) {
+    let (trials, budgets, peds) = if quick {
+        (def.quick.trials, &def.quick.sims, &def.quick.pedestrians)
+    } else {
+        (def.trials, &def.sims, &def.pedestrians)
+    };
+    let peds: Vec<Option<usize>> = if on_pedestrians(name) {
+        peds.iter().map(|&n| Some(n)).collect()
+    } else {
+        vec![None]
+    };
+    let mut out = Vec::new();
+    for &sims in budgets {
+        for &n in &peds {
+            out.extend((0..def.series.len()).map(|i| (i, (sims, n))));
+        }
+    }
+    (trials, out)
+}
+
+/// The result file of one point: series stem, budget and, for CDAP, pedestrians.
+pub fn point_file(def: &Fig4Def, s: &Series, (sims, peds): At) -> String {
+    let unit = match def.budget {
+        BudgetUnit::Sims => "",
+        BudgetUnit::Ms => "ms",
+    };
+    match peds {
+        Some(n) => format!("{}-{sims}{unit}-n{n}", s.stem()),
+        None => format!("{}-{sims}{unit}", s.stem()),
+    }
+}
+
+/// A point record's file name: `STEM.json`, or `STEM.shard-I-of-N.json` under `--shard`.
+pub(crate) fn point_record_name(stem: &str, ctx: &Context) -> String {
+    match ctx.shard {
+        Some(sh) => format!("{stem}.shard-{}-of-{}.json", sh.index, sh.count),
+        None => format!("{stem}.json"),
+    }
+}
+
+/// Run (or resume, or reuse) one point's plan record at `path`: a finished record made from
+/// `params` and `seed` (and this shard) is kept, an unfinished one resumed, one with fewer
+/// trials but otherwise the same grown (so raising a definition's `trials` keeps the trials
+/// done), anything else rerun (always under `--force`). `what` is said before a run unless
+/// quiet.
+pub(crate) fn run_point(
+    params: &PlanParams,
+    seed: u64,
+    path: &std::path::Path,
+    ctx: &Context,
+    what: &str,
+) -> Result<PathBuf> {
+    let previous = if !ctx.force && path.exists() {
+        plan::load_record(path)
+            .ok()
+            .filter(|r| r.params.grows_to(params) && r.header.seed == seed && r.shard == ctx.shard)
+    } else {
+        None
+    };
+    if (previous.as_ref()).is_none_or(|r| r.params != *params || !r.complete) {
+        if !ctx.quiet {
+            eprintln!("{what}");
+        }
+        plan::run(
+            params,
+            seed,
+            &RunOptions {
+                json: Some(path),
+                resume: previous.as_ref(),
+                shard: ctx.shard,
+                quiet: ctx.quiet,
+            },
+        )?;
+    }
+    Ok(path.to_path_buf())
+}
+
+/// A whole-run point record at `path` made from `params` and `seed`, if there is one.
+pub(crate) fn load_point(
+    path: &std::path::Path,
+    params: &PlanParams,
+    seed: u64,
+) -> Option<PlanRecord> {
+    path.exists()
+        .then(|| plan::load_record(path).ok())
+        .flatten()
+        .filter(|r| r.params == *params && r.header.seed == seed && r.shard.is_none())
+}
+
+/// Write a sweep's summary record `results/NAME.json` (atomically) and its markdown table
+/// `results/NAME.md`.
+pub(crate) fn write_summary<R: Serialize + serde::de::DeserializeOwned>(
+    ctx: &Context,
+    name: &str,
+    record: &R,
+    table: &str,
+) -> Result<()> {
+    write_json_atomic(&ctx.results().join(format!("{name}.json")), record)?;
+    let path = ctx.results().join(format!("{name}.md"));
+    crate::io::write::write_bytes(&path, table.as_bytes(), true)
+}
+
+/// The least-squares slope of `ln y` on `ln x` over the points with both positive: the
+/// exponent `k` of `y ~ x^k` (`None` for fewer than two such points).
+pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
+    let logs: Vec<(f64, f64)> = (points.iter())
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0)
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    if logs.len() < 2 {
+        return None;
+    }
+    let n = logs.len() as f64;
+    let (mx, my) = logs
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
+    let sxx: f64 = logs.iter().map(|(x, _)| (x - mx) * (x - mx)).sum();
+    let sxy: f64 = logs.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// Read a summary record of sweep `name`, checking its kind and schema version.
+pub fn load_record(name: &str, path: &std::path::Path) -> Result<Fig4Record> {
+    let header = crate::io::read_header(path)?;
+    header.expect(path, name, SCHEMA_VERSION)?;
+    read_json(path, &format!("a {name} record"))
+}

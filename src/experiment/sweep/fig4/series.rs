@@ -1,0 +1,150 @@
+//! A series of Figure 4: its planner, belief rule, knowledge and labels.
+
+use super::*;
+
+/// One line of the figure: everything of a plan run but the budget.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Series {
+    /// `rocksample`, `joint-rocksample` or `cdap`.
+    pub domain: PlanDomain,
+    /// Rock Sample's grid side and rocks (absent for CDAP).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub size: Option<(usize, usize)>,
+    /// The planner.
+    pub planner: PlannerKind,
+    /// Tree knowledge.
+    pub tree: Knowledge,
+    /// Rollout knowledge.
+    pub rollout: Rollout,
+    /// Keep the subtree under the real step (false: the reference's fresh tree every step).
+    pub reuse: bool,
+    /// UCB1 constant for this line (default: the definition's `ucb`); named in the stem and
+    /// the label when given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ucb: Option<f64>,
+    /// POMCP's deprivation rule for this line (default: our rescue, which every committed
+    /// point ran under); `reference` adds `-ref` to the stem.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_deprivation: Option<Deprivation>,
+    /// POMCP's belief filter for this line (default: the reference's exact one); the
+    /// weighted filter adds `-weighted` to the stem.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<Filter>,
+}
+
+/// The stem suffix of a POMCP line's belief: `-ref` for the reference's deprivation rule,
+/// `-weighted` for the weighted filter (nothing for the rescue and the exact filter, the
+/// committed points' settings).
+pub fn belief_stem(rule: Option<Deprivation>, filter: Option<Filter>) -> String {
+    let rule = match rule {
+        Some(Deprivation::Reference) => "-ref",
+        _ => "",
+    };
+    let filter = match filter {
+        Some(Filter::Weighted { .. }) => "-weighted",
+        _ => "",
+    };
+    format!("{filter}{rule}")
+}
+
+/// The label part of a POMCP line's belief: `, weighted filter` for that filter, then the
+/// deprivation rule, `, reference rule` or `, rescue` (a line that names none ran under the
+/// rescue); nothing for OO-POMCP, whose exact belief uses neither.
+pub fn belief_label(
+    planner: PlannerKind,
+    rule: Option<Deprivation>,
+    filter: Option<Filter>,
+) -> String {
+    if planner != PlannerKind::Pomcp {
+        return String::new();
+    }
+    let mut out = String::new();
+    if let Some(Filter::Weighted { .. }) = filter {
+        out += ", weighted filter";
+    }
+    out += match rule {
+        Some(Deprivation::Reference) => ", reference rule",
+        _ => ", rescue",
+    };
+    out
+}
+
+impl Series {
+    /// `rs11-11-pomcp-legal-reuse`, and the like.
+    pub fn stem(&self) -> String {
+        let planner = match self.planner {
+            PlannerKind::Pomcp => "pomcp",
+            PlannerKind::OoPomcp => "oo-pomcp",
+        };
+        let k = |t: &str| t.to_string();
+        let tree = match self.tree {
+            Knowledge::Legal => String::new(),
+            Knowledge::Pure => k("-tree-pure"),
+            Knowledge::Smart => k("-tree-smart"),
+        };
+        let ucb = self.ucb.map_or(String::new(), |c| format!("-c{c}"));
+        let rule = belief_stem(self.on_deprivation, self.filter);
+        format!(
+            "{}-{planner}-{}{tree}-{}{ucb}{rule}",
+            self.domain_stem(),
+            rollout_name(self.rollout),
+            if self.reuse { "reuse" } else { "noreuse" }
+        )
+    }
+
+    fn domain_stem(&self) -> String {
+        let (m, n) = self.size.unwrap_or_default();
+        match self.domain {
+            PlanDomain::JointRocksample => format!("jrs{m}-{n}"),
+            PlanDomain::Rocksample => format!("rs{m}-{n}"),
+            PlanDomain::Cdap => "cdap".into(),
+            PlanDomain::Mos => "mos".into(),
+            PlanDomain::Tiger => "tiger".into(),
+        }
+    }
+
+    /// A label for legends and tables.
+    pub fn label(&self) -> String {
+        format!(
+            "{} {}, {}",
+            self.panel(),
+            self.planner.name(),
+            self.settings()
+        )
+    }
+
+    /// The knowledge, reuse and UCB part of the label, e.g. `legal rollout, no reuse` or
+    /// `smart rollout, c = 5` (the constant only where the line sets its own).
+    pub fn settings(&self) -> String {
+        format!(
+            "{} rollout{}{}{}",
+            rollout_name(self.rollout),
+            if self.reuse { "" } else { ", no reuse" },
+            self.ucb.map_or(String::new(), |c| format!(", c = {c}")),
+            belief_label(self.planner, self.on_deprivation, self.filter)
+        )
+    }
+
+    /// The domain and size, e.g. `RS(11,11)`.
+    pub fn panel(&self) -> String {
+        let (m, n) = self.size.unwrap_or_default();
+        match self.domain {
+            PlanDomain::JointRocksample => format!("Joint RS({m},{n})"),
+            PlanDomain::Rocksample => format!("RS({m},{n})"),
+            PlanDomain::Cdap => "CDAP".into(),
+            PlanDomain::Mos => "MOS".into(),
+            PlanDomain::Tiger => "Tiger".into(),
+        }
+    }
+}
+
+/// The short name of a rollout knowledge level, as point files spell it.
+pub fn rollout_name(r: Rollout) -> &'static str {
+    match r {
+        Rollout::Pure => "pure",
+        Rollout::Legal => "legal",
+        Rollout::Smart => "smart",
+        Rollout::HiddenState => "hidden-state",
+    }
+}

@@ -1,0 +1,269 @@
+//! The theory figures: the bound, its validation (with calibration) and the planner-error check.
+
+use super::*;
+
+/// The bound figure's definition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundDef {
+    /// Always `bound`.
+    pub figure: String,
+    /// What the figure shows.
+    pub description: String,
+    /// The estimate it takes `R_hat` from: Figure 2a's result with this supremum mode.
+    pub supremum: String,
+    /// Horizon of the rows drawn.
+    pub horizon: usize,
+    /// Smallest `n`.
+    pub n_min: u64,
+    /// Largest `n`.
+    pub n_max: u64,
+    /// Points on the log grid.
+    pub points: usize,
+    /// Failure probability.
+    pub delta: f64,
+    /// Target error marked on the curves.
+    pub target_error: f64,
+    /// Horizon for `--quick` (Figure 2a's quick horizons must include it).
+    pub quick_horizon: usize,
+}
+
+/// The validation figure's definition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValidateDef {
+    /// Always `validate`.
+    pub figure: String,
+    /// What the figure shows.
+    pub description: String,
+    /// The master seed (the instance is instance 0 of it).
+    pub seed: u64,
+    /// Sample sizes.
+    pub ns: Vec<usize>,
+    /// Trials.
+    pub trials: usize,
+    /// Failure probability.
+    pub delta: f64,
+    /// Horizon.
+    pub horizon: usize,
+    /// Factor counts.
+    pub factors: Vec<usize>,
+    /// Sign draws for the bounds' `R_hat`.
+    pub sigma_draws: usize,
+    /// Node cap.
+    pub max_nodes: u64,
+    /// Instance generation.
+    pub generation: GenParams,
+    /// `ns` for `--quick`.
+    pub quick_ns: Vec<usize>,
+    /// Trials for `--quick`.
+    pub quick_trials: usize,
+}
+
+/// The planner-error figure's definition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerErrorDef {
+    /// Always `planner-error`.
+    pub figure: String,
+    /// What the figure shows.
+    pub description: String,
+    /// The master seed (the instance is instance 0 of it).
+    pub seed: u64,
+    /// The planners.
+    pub planners: Vec<PlannerKind>,
+    /// Simulation counts.
+    pub ns: Vec<usize>,
+    /// Trials.
+    pub trials: usize,
+    /// Depth after the root action.
+    pub horizon: usize,
+    /// UCB constant.
+    pub ucb: f64,
+    /// Failure probability of the bounds.
+    pub delta: f64,
+    /// Sign draws for the bounds' `R_hat`.
+    pub sigma_draws: usize,
+    /// Real steps before the check (0 is the prior).
+    pub steps: Vec<usize>,
+    /// Largest `n` at which the joint-class forms are computed.
+    pub max_joint_n: usize,
+    /// Instance generation.
+    pub generation: GenParams,
+    /// `ns` for `--quick`.
+    pub quick_ns: Vec<usize>,
+    /// Trials for `--quick`.
+    pub quick_trials: usize,
+}
+
+/// Compute (or reuse) the planner-error record.
+pub fn planner_error_record(ctx: &Context) -> Result<PlannerErrorRecord> {
+    let def: PlannerErrorDef = ctx.definition("planner-error")?;
+    check_name("planner-error", &def.figure)?;
+    let params = PlannerErrorParams {
+        planners: def.planners.clone(),
+        ns: if ctx.quick {
+            def.quick_ns.clone()
+        } else {
+            def.ns.clone()
+        },
+        trials: if ctx.quick {
+            def.quick_trials
+        } else {
+            def.trials
+        },
+        horizon: def.horizon,
+        ucb: def.ucb,
+        delta: def.delta,
+        sigma_draws: def.sigma_draws,
+        steps: def.steps.clone(),
+        max_joint_n: def.max_joint_n,
+    };
+    let inst = DomainSpec::Toy(generate_instances(&def.generation, 1, def.seed)?.remove(0));
+    let path = ctx.results().join("planner-error.json");
+    if !ctx.force && path.exists() {
+        if let Ok(r) = read_json::<PlannerErrorRecord>(&path, "a planner-error record") {
+            if r.params == params && r.header.seed == def.seed && r.instance == inst {
+                return Ok(r);
+            }
+        }
+    }
+    let rec = planner_error::run(&params, &inst, def.seed)?;
+    write_json_atomic(&path, &rec)?;
+    Ok(rec)
+}
+
+/// Compute the bound record from Figure 2a's result.
+pub fn bound_record(ctx: &Context) -> Result<BoundRecord> {
+    let def: BoundDef = ctx.definition("bound")?;
+    check_name("bound", &def.figure)?;
+
+    if def.n_min == 0 || def.n_max <= def.n_min || def.points < 2 {
+        return Err(Error::invalid(
+            "analysis/bound.json",
+            "needs 1 <= n_min < n_max and points >= 2",
+        ));
+    }
+    // n is drawn on a log axis and computed in f64: beyond 2^53 neither is exact.
+    if def.n_max > 9_000_000_000_000_000 {
+        return Err(Error::range(
+            "n_max in analysis/bound.json",
+            def.n_max,
+            "n_min < n_max <= 9e15 (exact integers in f64)",
+        ));
+    }
+    crate::limits::Limits::current().memory(
+        "the bound figure",
+        "points in analysis/bound.json",
+        def.points as f64 * 4096.0,
+    )?;
+    let (sampled, exact) = fig2a_records(ctx)?;
+    let source = match def.supremum.as_str() {
+        "exact" => exact,
+        "sampled" => sampled,
+        other => {
+            return Err(Error::range(
+                "supremum in analysis/bound.json",
+                other,
+                "\"exact\" or \"sampled\"",
+            ))
+        }
+    };
+    let (a, b) = ((def.n_min as f64).ln(), (def.n_max as f64).ln());
+    let mut ns: Vec<u64> = (0..def.points)
+        .map(|i| {
+            (a + (b - a) * i as f64 / (def.points - 1) as f64)
+                .exp()
+                .round() as u64
+        })
+        .collect();
+    ns.dedup();
+    let params = BoundParams {
+        ns,
+        delta: def.delta,
+        target_error: Some(def.target_error),
+        horizon: Some(if ctx.quick {
+            def.quick_horizon
+        } else {
+            def.horizon
+        }),
+        count_agent_cell: false,
+        from: Some(format!("fig2a-{}.json", def.supremum)),
+        numbers: None,
+    };
+    let rows = from_estimate(&source, &params)?;
+    let record = BoundRecord {
+        header: Header::new("bound", BOUND_SCHEMA, source.header.seed),
+        params,
+        labels: Default::default(),
+        rows,
+    };
+    write_json_atomic(&ctx.results().join("bound.json"), &record)?;
+    Ok(record)
+}
+
+/// Compute (or reuse, or resume) the validation record.
+pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
+    let def: ValidateDef = ctx.definition("validate")?;
+    check_name("validate", &def.figure)?;
+    let n = def.generation.objects;
+    let params = ValidateParams {
+        ns: if ctx.quick {
+            def.quick_ns.clone()
+        } else {
+            def.ns.clone()
+        },
+        trials: if ctx.quick {
+            def.quick_trials
+        } else {
+            def.trials
+        },
+        delta: def.delta,
+        horizon: def.horizon,
+        partitions: def
+            .factors
+            .iter()
+            .map(|&m| Partition::canonical(n, m))
+            .collect::<Result<_>>()?,
+        sigma_draws: def.sigma_draws,
+        count_agent_cell: false,
+        max_nodes: def.max_nodes,
+        instance_file: None,
+    };
+    let inst = DomainSpec::Toy(generate_instances(&def.generation, 1, def.seed)?.remove(0));
+    let path = ctx.sweep_result("validate");
+    let prev = if path.exists() {
+        validate::load_record(&path).ok()
+    } else {
+        None
+    };
+    let same =
+        prev.filter(|r| r.params == params && r.header.seed == def.seed && r.instance == inst);
+    if let Some(r) = same.as_ref().filter(|r| r.complete && !ctx.force) {
+        return Ok(r.clone());
+    }
+    let resume = same.filter(|_| !ctx.force);
+    validate::run(
+        &params,
+        &inst,
+        def.seed,
+        &runner::RunOptions {
+            json: Some(&path),
+            resume: resume.as_ref(),
+            shard: ctx.shard,
+            quiet: ctx.quiet,
+        },
+    )
+}
+
+/// The validation figure at `stem`, and beside it the calibration figure (exceedance of
+/// `c x bound` against `c`) at `stem` + `-calibration`.
+pub(crate) fn draw_validate(rec: &ValidateRecord, stem: &Path) -> Result<(PathBuf, PathBuf)> {
+    let mut cal = stem.as_os_str().to_owned();
+    cal.push("-calibration");
+    render(
+        &crate::plot::CalibrationFigure { record: rec },
+        Path::new(&cal),
+    )?;
+    render(&ValidateFigure { record: rec }, stem)
+}
