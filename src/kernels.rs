@@ -62,6 +62,22 @@ impl Kernels {
     }
 }
 
+/// The position of the `k`-th set bit of `x` (from 0, lowest first; `k < x.count_ones()`),
+/// by halving on popcounts: five steps without data-dependent branches, where clearing the
+/// lowest bit `k` times mispredicts its loop exit on most legal rollout steps.
+pub fn nth_set_bit(mut x: u32, mut k: u32) -> u32 {
+    debug_assert!(k < x.count_ones());
+    let mut pos = 0;
+    for width in [16u32, 8, 4, 2, 1] {
+        let low = (x & ((1u32 << width) - 1)).count_ones();
+        let up = u32::from(k >= low);
+        k -= low * up;
+        x >>= width * up;
+        pos += width * up;
+    }
+    pos
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,5 +103,23 @@ mod tests {
             *a = (*a * 2.0).max(*a * -1.0);
         }
         assert_eq!(y, y2);
+    }
+
+    #[test]
+    fn nth_set_bit_matches_clearing_the_lowest_bits() {
+        let high = [u32::MAX, 0x8000_0001, 0xF0F0_F0F0, 0x1234_5678, 1 << 31];
+        for x in (1..1u32 << 16).chain(high) {
+            for k in 0..x.count_ones() {
+                assert_eq!(nth_set_bit(x, k), by_clearing(x, k), "x = {x:#x}, k = {k}");
+            }
+        }
+    }
+
+    /// The oracle: clear the lowest set bit `k` times, then read the lowest.
+    fn by_clearing(mut x: u32, k: u32) -> u32 {
+        for _ in 0..k {
+            x &= x - 1;
+        }
+        x.trailing_zeros()
     }
 }

@@ -351,3 +351,20 @@ fn the_checker_finds_planted_faults() {
         ]]
     );
 }
+
+/// Files of one concept: no source file holds more than 600 lines before its test module.
+#[test]
+fn no_source_file_over_600_lines() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut long = Vec::new();
+    for (m, text) in modules(&root) {
+        let n = text
+            .lines()
+            .take_while(|l| !l.starts_with("#[cfg(test)]"))
+            .count();
+        if n > 600 {
+            long.push(format!("{m}: {n} lines"));
+        }
+    }
+    assert!(long.is_empty(), "split these: {long:?}");
+}

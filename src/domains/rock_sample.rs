@@ -24,6 +24,7 @@
 //! - Silver, Veness (2010), *Monte-Carlo planning in large POMDPs* (the rock layouts).
 
 use crate::error::{Error, Result};
+use crate::kernels::nth_set_bit;
 use crate::model::object::{scatter_bits, ObjState, ObjectDomain, ObjectModel, Value};
 use crate::model::{ActionId, RewardNoise};
 use rand::distr::Bernoulli;
@@ -204,22 +205,6 @@ impl RockSample {
             2
         }
     }
-}
-
-/// The position of the `k`-th set bit of `x` (from 0, lowest first; `k < x.count_ones()`),
-/// by halving on popcounts: five steps without data-dependent branches, where clearing the
-/// lowest bit `k` times mispredicts its loop exit on most legal rollout steps.
-fn nth_set_bit(mut x: u32, mut k: u32) -> u32 {
-    debug_assert!(k < x.count_ones());
-    let mut pos = 0;
-    for width in [16u32, 8, 4, 2, 1] {
-        let low = (x & ((1u32 << width) - 1)).count_ones();
-        let up = u32::from(k >= low);
-        k -= low * up;
-        x >>= width * up;
-        pos += width * up;
-    }
-    pos
 }
 
 /// Where rock `i` sits in `group`: at `i` itself in the joint model's `0..n` (checked first),
@@ -599,28 +584,5 @@ impl ObjectDomain for RockSample {
     fn perturb<R: Rng + ?Sized>(&self, values: &mut [Value], rng: &mut R) -> bool {
         values[rng.random_range(0..values.len())] ^= 1;
         true
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::nth_set_bit;
-
-    /// The oracle: clear the lowest set bit `k` times, then read the lowest.
-    fn by_clearing(mut x: u32, k: u32) -> u32 {
-        for _ in 0..k {
-            x &= x - 1;
-        }
-        x.trailing_zeros()
-    }
-
-    #[test]
-    fn nth_set_bit_matches_clearing_the_lowest_bits() {
-        let high = [u32::MAX, 0x8000_0001, 0xF0F0_F0F0, 0x1234_5678, 1 << 31];
-        for x in (1..1u32 << 16).chain(high) {
-            for k in 0..x.count_ones() {
-                assert_eq!(nth_set_bit(x, k), by_clearing(x, k), "x = {x:#x}, k = {k}");
-            }
-        }
     }
 }
