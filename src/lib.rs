@@ -45,5 +45,10 @@ pub mod stats;
 
 pub use error::{Error, Result};
 
+/// The README's Rust example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
+
 /// The crate version, recorded in every JSON output.
 pub const CRATE_VERSION: &str = env!("CARGO_PKG_VERSION");

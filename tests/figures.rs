@@ -439,31 +439,35 @@ fn fig4_point_returns(results: &Path, stem: &str, sims: u64) -> Vec<f64> {
     r.trials.iter().map(|t| t.discounted_return).collect()
 }
 
-/// The README's Rock Sample planner table is the one `figure fig4-rocksample` writes from the
+/// The book's Rock Sample planner table (docs/src/results/fig4-rocksample.md) is the one `figure fig4-rocksample` writes from the
 /// committed point records and definition: redrawn from them in a scratch folder, it is the same
-/// text, and the README holds it verbatim.
+/// text, and the book holds it verbatim.
 #[test]
-fn readme_planner_table_is_regenerated_from_the_committed_records() {
+fn book_planner_table_is_regenerated_from_the_committed_records() {
     let (table, _) = redraw_committed("fig4-rocksample");
-    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"));
+    let readme = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/src/results/fig4-rocksample.md"),
+    );
     assert!(
         readme.unwrap().contains(&table),
-        "README.md does not hold the table of analysis/results/fig4-rocksample.md"
+        "docs/src/results/fig4-rocksample.md does not hold the table of analysis/results/fig4-rocksample.md"
     );
 }
 
 /// The same for CDAP: the committed summary is what the committed point records give, and the
-/// README holds its pivot (a row per pedestrian count).
+/// book (docs/src/results/fig4-cdap.md) holds its pivot (a row per pedestrian count).
 #[test]
-fn readme_cdap_table_is_regenerated_from_the_committed_records() {
+fn book_cdap_table_is_regenerated_from_the_committed_records() {
     let (_, record) = redraw_committed("fig4-cdap");
     let pivot = record
         .pivot()
         .expect("a sweep against pedestrians has a pivot");
-    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"));
+    let readme = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/src/results/fig4-cdap.md"),
+    );
     assert!(
         readme.unwrap().contains(&pivot),
-        "README.md does not hold the pivot of analysis/results/fig4-cdap.md"
+        "docs/src/results/fig4-cdap.md does not hold the pivot of analysis/results/fig4-cdap.md"
     );
 }
 

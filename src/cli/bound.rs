@@ -231,7 +231,7 @@ fn print_table(r: &BoundRecord) -> std::io::Result<()> {
             None => String::new(),
         }
     );
-    out!("None of these three forms is a proof for M_C's own trees (README, \"Theorem 1\"); at |C| = 1 Eq. (7) and the per-factor form are, apart from R_hat's Monte Carlo error, which they do not budget. For forms that are proofs, use --joint.");
+    out!("None of these three forms is a proof for M_C's own trees (docs/src/paper.md, \"Theorem 1\"); at |C| = 1 Eq. (7) and the per-factor form are, apart from R_hat's Monte Carlo error, which they do not budget. For forms that are proofs, use --joint.");
     let (rows, plug) = (r.rows.len(), r.rows.iter().filter(|x| x.plug_in).count());
     if plug > 0 {
         let k = r.rows.iter().find_map(|x| x.r_hat_samples);

@@ -46,7 +46,7 @@ const LIMITS_HELP: &str = "Size ceilings: every size flag (samples, sign draws, 
 particles, transforms, simulations, steps, depth, time, n, map cells, and the same fields of a figure \
 definition) is bounded by --max-memory (default: the smaller of the available memory and 8 GiB) and \
 --max-hours (default 24): a run whose estimated memory or time is above either is refused before it \
-starts, in one line naming the flag, the estimate and the ceiling. See the README section \"Outputs, records read back, and size ceilings\".";
+starts, in one line naming the flag, the estimate and the ceiling. See the book, docs/src/cli.md, \"Outputs, records read back, and size ceilings\".";
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]

@@ -143,7 +143,7 @@ fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
         r.params.trials, r.params.horizon, r.params.delta, r.header.seed
     );
     out!("D: the per-factor deviation max_a sum_i sup_pi |Q_i - Q_hat_i|. For each variant: its mean value / p95 of J, the exceedance rate with its 95% Clopper-Pearson interval, and its slack: the factor it could be divided by and still cover J at delta on these trials.");
-    out!("Only the joint forms are proofs for M_C's class; Eq. (7) and the per-factor form are not (README, \"Theorem 1\").");
+    out!("Only the joint forms are proofs for M_C's class; Eq. (7) and the per-factor form are not (docs/src/paper.md, \"Theorem 1\").");
     for row in &r.rows {
         let j = &row.joint;
         out!(

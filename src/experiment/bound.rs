@@ -101,7 +101,7 @@ pub struct VariantLabels {
 
 impl Default for VariantLabels {
     fn default() -> Self {
-        let not = "not valid for M_C's own trees (README, \"Theorem 1\"); at |C| = 1 valid apart from R_hat's unbudgeted Monte Carlo error, and only where R_hat was measured at the row's n (plug_in false)";
+        let not = "not valid for M_C's own trees (docs/src/paper.md, \"Theorem 1\"); at |C| = 1 valid apart from R_hat's unbudgeted Monte Carlo error, and only where R_hat was measured at the row's n (plug_in false)";
         Self {
             paper: format!("Eq. (7) verbatim: {not}"),
             paper_finite: format!("Eq. (7) with the horizon-H range: {not}"),
