@@ -94,7 +94,7 @@ fn the_checker_finds_a_broken_link() {
     )
     .unwrap();
     assert_eq!(
-        broken(&[f.clone()]),
+        broken(std::slice::from_ref(&f)),
         vec![format!("{}: missing.md", f.display())]
     );
 }
