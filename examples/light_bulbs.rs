@@ -12,17 +12,7 @@
 //! cargo run --release --example light_bulbs
 //! ```
 
-use rademacher::bound::joint::JointForm;
-use rademacher::experiment::bound::{joint_rows_on, JointParams};
-use rademacher::experiment::estimate::{estimate_unit_on, EstimateParams, SupMode};
-use rademacher::experiment::validate::{validate_row_on, ValidateParams, Variant};
-use rademacher::model::object::{ObjectDomain, ObjectModel, Value};
-use rademacher::model::partition::Partition;
-use rademacher::model::ActionId;
-use rademacher::params::ParamGuard;
-use rademacher::planner::episode::run_trials;
-use rademacher::planner::{Budget, PlannerKind, SearchParams};
-use rademacher::rademacher::SigmaMode;
+use rademacher::prelude::*;
 use std::sync::Arc;
 
 /// The light-bulb domain.

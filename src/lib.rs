@@ -18,12 +18,20 @@
 //! - [`params`]: checked parameter sets.
 //! - [`plot`]: the figures, drawn from result JSON.
 //! - [`io`], [`kernels`], [`rng`]: versioned JSON, vector kernels, seeded portable streams.
+//! - [`prelude`]: the traits, models, drivers and planners in one import; the entry points
+//!   [`estimate_unit_on`], [`joint_rows_on`], [`validate_row_on`] and [`run_trials`] are also
+//!   at the crate root.
+//!
+//! The modules are built in floors (`cli` above `figures` above `plot` above `experiment`
+//! above `bound`, `planner` and `rademacher`, above `domains` and `policy_tree`, above `model`,
+//! above the base); `tests/layering.rs` checks that no import goes up a floor.
 //!
 //! ## References
 //! - The seed paper: *OO-POMCP: Robust Multi-Object Planning for Object-Oriented POMDPs*.
 //! - Bartlett, Mendelson (2002), *Rademacher and Gaussian complexities*.
 
 #![warn(missing_docs)]
+#![warn(missing_debug_implementations)]
 
 pub mod bound;
 pub mod cli;
@@ -39,11 +47,16 @@ pub mod params;
 pub mod planner;
 pub mod plot;
 pub mod policy_tree;
+pub mod prelude;
 pub mod rademacher;
 pub mod rng;
 pub mod stats;
 
 pub use error::{Error, Result};
+pub use experiment::bound::joint_rows_on;
+pub use experiment::estimate::estimate_unit_on;
+pub use experiment::validate::validate_row_on;
+pub use planner::episode::run_trials;
 
 /// The README's Rust example, compiled and run as a doctest.
 #[cfg(doctest)]

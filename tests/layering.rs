@@ -3,7 +3,7 @@
 //! other in a circle.
 //!
 //! Floors, from the top:
-//! `cli -> figures -> plot -> experiment -> bound, planner, rademacher -> domains, policy_tree
+//! `cli (and the crate root, lib.rs and prelude.rs) -> figures -> plot -> experiment -> bound, planner, rademacher -> domains, policy_tree
 //! -> model -> base (rng, stats, error, kernels, params, io, limits)`.
 //!
 //! A path is read from code only (comments and `#[cfg(test)]` modules are left out). A
@@ -17,14 +17,14 @@ use std::path::Path;
 /// The floor of a top-level module (0 is the top).
 fn floor(top: &str) -> Option<usize> {
     Some(match top {
-        "main" | "cli" => 0,
+        "main" | "cli" | "lib" | "prelude" => 0,
         "figures" => 1,
         "plot" => 2,
         "experiment" => 3,
         "bound" | "planner" | "rademacher" => 4,
         "domains" | "policy_tree" => 5,
         "model" => 6,
-        "rng" | "stats" | "error" | "kernels" | "params" | "io" | "limits" | "lib" => 7,
+        "rng" | "stats" | "error" | "kernels" | "params" | "io" | "limits" => 7,
         _ => return None,
     })
 }

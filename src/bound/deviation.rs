@@ -15,6 +15,7 @@ use crate::rademacher::training::TrainingSet;
 /// The exact uniform deviation of one model, root action and horizon, for many training sets:
 /// the true belief's part of the signed objective is walked once ([`Overlay`]), and each
 /// training set adds its samples.
+#[derive(Debug)]
 pub struct DeviationOracle<'m, M: Explicit> {
     overlay: Overlay<'m, M>,
     action: ActionId,

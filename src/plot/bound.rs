@@ -8,6 +8,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// The bound figure from a bound record with many `n` per factorisation.
+#[derive(Debug)]
 pub struct BoundFigure<'a> {
     /// The record.
     pub record: &'a BoundRecord,

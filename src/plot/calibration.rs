@@ -10,6 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// The calibration figure of a validation record.
+#[derive(Debug)]
 pub struct CalibrationFigure<'a> {
     /// The record.
     pub record: &'a ValidateRecord,

@@ -10,6 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// The figure.
+#[derive(Debug)]
 pub struct Fig4Figure<'a> {
     /// The summary record.
     pub record: &'a Fig4Record,

@@ -8,6 +8,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// The figure.
+#[derive(Debug)]
 pub struct MosFigure<'a> {
     /// The summary record.
     pub record: &'a MosRecord,

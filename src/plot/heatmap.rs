@@ -98,6 +98,7 @@ impl HeatmapData {
 }
 
 /// A heatmap figure: `data`, on colour scales shared with every grid in `scale_with`.
+#[derive(Debug)]
 pub struct Heatmap<'a> {
     /// Title.
     pub title: String,

@@ -12,6 +12,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// The planner-error figure.
+#[derive(Debug)]
 pub struct PlannerErrorFigure<'a> {
     /// The record.
     pub record: &'a PlannerErrorRecord,

@@ -23,6 +23,7 @@ pub struct ScalingPoint {
 }
 
 /// The figure: a title, the x axis's name, and a labelled line per planner.
+#[derive(Debug)]
 pub struct ScalingFigure {
     /// The title.
     pub title: String,

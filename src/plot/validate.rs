@@ -8,6 +8,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// The validation figure, a panel per factorisation.
+#[derive(Debug)]
 pub struct ValidateFigure<'a> {
     /// The record.
     pub record: &'a ValidateRecord,

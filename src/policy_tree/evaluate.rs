@@ -10,6 +10,7 @@ use super::Policy;
 use crate::model::Explicit;
 
 /// Evaluates trees on one model and horizon, reusing its buffers between calls.
+#[derive(Debug)]
 pub struct Evaluator<'m, M: Explicit> {
     m: &'m M,
     horizon: usize,

@@ -66,6 +66,7 @@ type Entry<S, O> = (O, S, u32, f64);
 /// Above this many sources, nodes multiply only the multiplier rows of the sources they hold.
 pub const COMPACT_ABOVE: usize = 64;
 
+#[derive(Debug)]
 struct Pool<S, O> {
     best: Vec<f64>,
     /// `draws x actions`, column-major: the value of each action for each draw.
@@ -99,6 +100,7 @@ impl<S, O> Pool<S, O> {
 }
 
 /// The induction engine for one model, horizon and set of multiplier rows.
+#[derive(Debug)]
 pub struct Induction<'m, M: Explicit> {
     m: &'m M,
     horizon: usize,

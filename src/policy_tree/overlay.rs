@@ -30,6 +30,7 @@ use crate::error::{Error, Result};
 use crate::model::Explicit;
 
 /// A node of the fixed tree.
+#[derive(Debug)]
 struct Node<O> {
     /// `U_b` per action.
     u: Vec<f64>,
@@ -42,6 +43,7 @@ struct Node<O> {
 }
 
 /// The fixed part of a signed induction, with its values per draw.
+#[derive(Debug)]
 pub struct Overlay<'m, M: Explicit> {
     m: &'m M,
     horizon: usize,

@@ -40,6 +40,7 @@ pub struct Paired {
 }
 
 /// A point's identity and its trials' discounted returns, by trial index.
+#[derive(Debug)]
 pub struct PointTrials {
     /// Its series.
     pub series: usize,
