@@ -48,6 +48,15 @@ impl<P> Deref for Checked<P> {
 }
 
 /// A parameter set with a context-free check.
+/// ```
+/// use rademacher::params::ParamGuard;
+/// use rademacher::planner::{Budget, SearchParams};
+///
+/// let mut sp = SearchParams::new(Budget::Sims(1000));
+/// assert!(sp.check_ref().is_ok());
+/// sp.ucb = -1.0;
+/// assert!(sp.check().unwrap_err().to_string().contains("ucb = -1"));
+/// ```
 pub trait ParamGuard: Sized {
     /// Check every parameter against its allowed range.
     fn check_ref(&self) -> Result<()>;

@@ -109,6 +109,34 @@ pub struct Progress {
 }
 
 /// A long computation as a list of units.
+/// ```
+/// use rademacher::experiment::estimate::{EstimateParams, EstimateRun, SupMode};
+/// use rademacher::experiment::runner::Experiment;
+/// use rademacher::experiment::DomainSpec;
+/// use rademacher::domains::line_sense::GenParams;
+/// use rademacher::experiment::estimate::generate_instances;
+/// use rademacher::model::partition::Partition;
+/// use rademacher::rademacher::SigmaMode;
+///
+/// let gen = GenParams::default();
+/// let params = EstimateParams {
+///     samples: 10,
+///     sigma: SigmaMode::MonteCarlo { draws: 50 },
+///     sup: SupMode::Exact { max_nodes: 1_000_000 },
+///     horizons: vec![0, 1],
+///     partitions: vec![Partition::canonical(4, 1).unwrap(), Partition::canonical(4, 4).unwrap()],
+///     instances: 2,
+///     generation: Some(gen.clone()),
+///     instance_file: None,
+///     reward_scale: Default::default(),
+/// };
+/// let specs: Vec<DomainSpec> =
+///     generate_instances(&gen, 2, 1).unwrap().into_iter().map(DomainSpec::Toy).collect();
+/// let run = EstimateRun::new(&params, &specs, 1).unwrap();
+/// assert_eq!(run.units(), 2 * 2 * 2); // instances x factorisations x horizons
+/// let unit = run.run_unit(0).unwrap(); // from the seed and its coordinates alone
+/// assert_eq!(run.position(&unit), Some(0));
+/// ```
 pub trait Experiment: Sync {
     /// One finished unit, as the record stores it.
     type Unit: Clone + Send + Sync + Serialize + DeserializeOwned;

@@ -40,6 +40,15 @@ pub struct Step<S, O> {
 }
 
 /// The spaces of a POMDP.
+/// ```
+/// use rademacher::domains::tiger::Tiger;
+/// use rademacher::model::Pomdp;
+///
+/// let t = Tiger::default();
+/// assert_eq!(t.num_actions(), 3); // listen, open left, open right
+/// assert_eq!(t.action_name(0), "Listen");
+/// assert_eq!(t.discount(), 0.95);
+/// ```
 pub trait Pomdp: Sync {
     /// A state. `Ord` and `Hash` let exact computations merge equal states.
     type State: Clone + Eq + Hash + Ord + Debug + Send + Sync;
@@ -59,6 +68,18 @@ pub trait Pomdp: Sync {
 }
 
 /// A generative model: what a Monte Carlo planner needs.
+/// ```
+/// use rademacher::domains::tiger::{Tiger, LISTEN};
+/// use rademacher::model::Generative;
+/// use rademacher::rng::{stream, Purpose};
+///
+/// let t = Tiger::default();
+/// let mut rng = stream(1, Purpose::Planner, &[0]);
+/// let s = t.initial_state(&mut rng);
+/// let step = t.step(&s, LISTEN, &mut rng);
+/// assert_eq!(step.next, s); // listening leaves the tiger where it is
+/// assert_eq!(step.reward, -1.0);
+/// ```
 pub trait Generative: Pomdp {
     /// Sample a state from the model's initial belief.
     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State;
@@ -184,6 +205,14 @@ pub trait Generative: Pomdp {
 /// factored belief needs. `b'_j(v') ∝ O_j(o | v', a) sum_v T_j(v' | v, a) b_j(v)` is then the
 /// exact Bayes update of each object, and the product of the updated marginals is the joint
 /// Bayes update.
+/// ```
+/// use rademacher::domains::tiger::Tiger;
+/// use rademacher::model::ObjectFactored;
+///
+/// let t = Tiger::default(); // one object: the tiger's side
+/// assert_eq!(t.num_objects(), 1);
+/// assert_eq!(t.object_prior(0), vec![0.5, 0.5]);
+/// ```
 pub trait ObjectFactored: Generative {
     /// Number of objects.
     fn num_objects(&self) -> usize;
@@ -227,6 +256,20 @@ pub struct RewardNoise {
 }
 
 /// Explicit distributions: what exact computations need.
+/// ```
+/// use rademacher::domains::tiger::{Tiger, LISTEN};
+/// use rademacher::model::Explicit;
+///
+/// let t = Tiger::default();
+/// let mut b0 = Vec::new();
+/// t.initial_distribution(&mut b0);
+/// assert_eq!(b0.len(), 2);
+/// let mut obs = Vec::new();
+/// t.observations(LISTEN, &0, &mut obs); // the tiger on the left
+/// let heard_left = obs.iter().find(|(o, _)| *o == 0).unwrap().1;
+/// assert_eq!(heard_left, 0.85);
+/// assert_eq!(t.expected_reward(&0, LISTEN), -1.0);
+/// ```
 pub trait Explicit: Pomdp {
     /// `E[r | s, a]`, the expectation over next states and reward noise.
     fn expected_reward(&self, s: &Self::State, a: ActionId) -> f64;
@@ -281,6 +324,18 @@ pub trait Explicit: Pomdp {
 
 /// A model factored into object-factors `M_C = (M_1, ..., M_m)`, each a POMDP over its own
 /// objects (Theorem 1's setting). The estimators handle one factor at a time.
+/// ```
+/// use rademacher::domains::rock_sample::RockSample;
+/// use rademacher::model::object::{Factorisation, RewardScale};
+/// use rademacher::model::partition::Partition;
+/// use rademacher::model::Factored;
+/// use std::sync::Arc;
+///
+/// let rs = Arc::new(RockSample::new(4, 3, false, 1).unwrap());
+/// let m_c = Factorisation::new(rs, &Partition::parse("0,1/2", 3).unwrap(), RewardScale::Split)
+///     .unwrap();
+/// assert_eq!(m_c.factors().len(), 2);
+/// ```
 pub trait Factored {
     /// The model of one factor.
     type Factor: Explicit + Generative;

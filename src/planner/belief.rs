@@ -23,6 +23,20 @@ pub struct TrackInfo {
 }
 
 /// What a planner carries between real steps, as the search and the episode loop see it.
+/// ```
+/// use rademacher::domains::tiger::{Tiger, LISTEN};
+/// use rademacher::planner::belief::{Belief, Factored};
+/// use rademacher::planner::{Budget, SearchParams};
+/// use rademacher::params::ParamGuard;
+/// use rademacher::rng::{stream, Purpose};
+///
+/// let t = Tiger::default();
+/// let sp = SearchParams::new(Budget::Sims(100)).check().unwrap();
+/// let mut rng = stream(1, Purpose::Planner, &[0]);
+/// let mut b = Factored::initial(&t, &mut rng); // OO-POMCP's exact belief
+/// b.update(&t, LISTEN, &0, None, &sp, &mut rng); // heard the tiger on the left
+/// assert!((b.object_marginals(&t)[0][0] - 0.85).abs() < 1e-12);
+/// ```
 pub trait Belief<M: Generative>: Clone {
     /// Draw the root state of one simulation.
     fn sample<R: Rng + ?Sized>(&self, m: &M, rng: &mut R) -> M::State;

@@ -88,6 +88,26 @@ pub enum PlannerKind {
 
 /// Code to run with a planner's prior belief, whichever its type: [`PlannerKind::with_prior`]
 /// is the one place that maps a planner to its belief.
+/// ```
+/// use rademacher::domains::tiger::Tiger;
+/// use rademacher::planner::belief::Belief;
+/// use rademacher::planner::{Budget, PlannerKind, SearchParams, WithBelief};
+/// use rademacher::params::ParamGuard;
+/// use rademacher::rng::{stream, Purpose, Rng64};
+///
+/// /// The prior's memory, whichever belief the planner keeps.
+/// struct Memory;
+/// impl WithBelief<Tiger> for Memory {
+///     type Output = usize;
+///     fn run<B: Belief<Tiger>>(self, prior: impl FnOnce(&mut Rng64) -> B) -> usize {
+///         prior(&mut stream(1, Purpose::Planner, &[0])).memory_bytes()
+///     }
+/// }
+/// let sp = SearchParams::new(Budget::Sims(1000)).check().unwrap();
+/// let particles = PlannerKind::Pomcp.with_prior(&Tiger::default(), &sp, Memory);
+/// let factored = PlannerKind::OoPomcp.with_prior(&Tiger::default(), &sp, Memory);
+/// assert!(particles > factored); // 1000 particles against two probabilities
+/// ```
 pub trait WithBelief<M: Generative> {
     /// What the code returns.
     type Output;
@@ -193,6 +213,16 @@ impl Filter {
 }
 
 /// Search parameters, validated once and shared by both planners.
+/// ```
+/// use rademacher::params::ParamGuard;
+/// use rademacher::planner::{Budget, Rollout, SearchParams};
+///
+/// let mut sp = SearchParams::new(Budget::Sims(4096)); // the reference's defaults otherwise
+/// sp.ucb = 20.0;
+/// sp.rollout = Rollout::Legal;
+/// let checked = sp.check().unwrap(); // what the planners take
+/// assert_eq!(checked.budget, Budget::Sims(4096));
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SearchParams {
     /// The budget per step.

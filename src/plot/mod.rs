@@ -44,6 +44,27 @@ use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 /// A figure that can be drawn on any plotters backend.
+/// ```
+/// use plotters::coord::Shift;
+/// use plotters::prelude::*;
+/// use rademacher::plot::{render, Figure};
+///
+/// struct Blank;
+/// impl Figure for Blank {
+///     fn size(&self) -> (u32, u32) {
+///         (120, 80)
+///     }
+///     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> rademacher::Result<()> {
+///         root.fill(&WHITE)
+///             .map_err(|e| rademacher::Error::invalid("drawing", e.to_string()))
+///     }
+/// }
+/// let dir = std::env::temp_dir().join(format!("rademacher-doc-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let (png, svg) = render(&Blank, &dir.join("blank")).unwrap();
+/// assert!(png.exists() && svg.exists());
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// ```
 pub trait Figure {
     /// Size in pixels `(width, height)`.
     fn size(&self) -> (u32, u32);

@@ -30,6 +30,17 @@ use crate::model::ActionId;
 /// A policy tree, walked with a cursor: [`Policy::first`] enters the depth-1 node of a root
 /// observation, [`Policy::child`] follows an observation, [`Policy::action`] reads a node. A
 /// cursor makes a lookup O(1) per step, where naming nodes by whole paths would cost O(depth).
+/// ```
+/// use rademacher::domains::tiger::{Tiger, LISTEN};
+/// use rademacher::policy_tree::{enumerate_trees, Policy};
+///
+/// // Every horizon-1 tree below Listen: an action for each of the two readings.
+/// let trees = enumerate_trees(&Tiger::default(), LISTEN, 1, 100).unwrap();
+/// assert_eq!(trees.len(), 9);
+/// let actions: std::collections::BTreeSet<_> =
+///     trees.iter().map(|t| (t.action_at(&[0]), t.action_at(&[1]))).collect();
+/// assert_eq!(actions.len(), 9);
+/// ```
 pub trait Policy<O: Copy> {
     /// A handle on one node.
     type Node<'a>: Copy

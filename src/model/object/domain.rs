@@ -24,6 +24,23 @@ impl RewardScale {
 
 /// An object-factored domain, stated once (module docs). `group` arguments list object
 /// indices; `values` are those objects' values in the same order.
+/// `examples/light_bulbs.rs` implements it from scratch. Every derived model comes from one
+/// implementation:
+///
+/// ```
+/// use rademacher::domains::rock_sample::RockSample;
+/// use rademacher::prelude::*;
+/// use std::sync::Arc;
+///
+/// let rs = Arc::new(RockSample::new(4, 3, false, 1).unwrap());
+/// assert_eq!(rs.num_objects(), 3); // the rocks
+/// let joint = ObjectModel::new(rs.clone()); // the joint model, for OO-POMCP
+/// assert_eq!(joint.num_objects(), 3);
+/// let m_c = Factorisation::new(rs, &Partition::canonical(3, 3).unwrap(), RewardScale::Split)
+///     .unwrap(); // every rock its own factor
+/// let product = ProductModel::new(&m_c); // Theorem 1's class for M_C
+/// assert_eq!(product.num_actions(), joint.num_actions());
+/// ```
 pub trait ObjectDomain: Sync + Send {
     /// The known part of a state (serde both ways, so samples can be exported and read back).
     type Known: Copy + Eq + Hash + Ord + Debug + Send + Sync + Serialize + DeserializeOwned;
