@@ -34,7 +34,6 @@
 #![warn(missing_debug_implementations)]
 
 pub mod bound;
-pub mod cli;
 pub mod domains;
 pub mod error;
 pub mod experiment;

@@ -3,24 +3,31 @@
 //! non-finite numbers. Every input gets a one-line error or a correct result, never a panic,
 //! and no command writes a record holding a non-finite number.
 //!
-//! The commands run in-process (`rademacher::cli::run`), so that a panic is caught here.
+//! The commands run as the built binary; a panic shows as Rust's panic exit code (101) or a
+//! "panicked" line on stderr, and fails the test with the arguments.
 
-use clap::Parser;
 use proptest::prelude::*;
-use rademacher::cli::{run, Cli};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// Runs a command line in-process; `Err` holds the error's text. Panics are caught and
-/// reported as a test failure with the arguments.
+/// Runs a command line with the binary; `Err` holds its error text (stderr). A panic fails the
+/// test with the arguments.
 fn cli(args: &[&str]) -> Result<(), String> {
-    let mut full = vec!["rademacher"];
-    full.extend(args);
-    let parsed = Cli::try_parse_from(&full).map_err(|e| e.to_string())?;
-    match std::panic::catch_unwind(|| run(parsed)) {
-        Ok(r) => r.map_err(|e| format!("{e:#}")),
-        Err(_) => panic!("{args:?} panicked"),
+    let out = assert_cmd::Command::cargo_bin("rademacher")
+        .unwrap()
+        .args(args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        out.status.code() != Some(101) && !err.contains("panicked"),
+        "{args:?} panicked: {err}"
+    );
+    if out.status.success() {
+        Ok(())
+    } else {
+        Err(err.trim_start_matches("error: ").to_string())
     }
 }
 

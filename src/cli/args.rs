@@ -1,12 +1,12 @@
 //! Shared argument types and parsers. Every parser names the value it rejects and what is
 //! allowed, in one line.
 
-use crate::domains::line_sense::{GenParams, Instance};
-use crate::error::{Error, Result};
-use crate::experiment::estimate::generate_instances;
-use crate::experiment::{DomainSpec, RockSampleParams};
-use crate::model::partition::Partition;
 use clap::{Args, ValueEnum};
+use rademacher::domains::line_sense::{GenParams, Instance};
+use rademacher::error::{Error, Result};
+use rademacher::experiment::estimate::generate_instances;
+use rademacher::experiment::{DomainSpec, RockSampleParams};
+use rademacher::model::partition::Partition;
 use std::path::PathBuf;
 
 /// Parse a count (a whole number `>= 0`).
@@ -27,7 +27,7 @@ pub fn seed(s: &str) -> std::result::Result<u64, String> {
 }
 
 /// Parse `--shard I/N`.
-pub fn shard(s: &str) -> std::result::Result<crate::experiment::runner::Shard, String> {
+pub fn shard(s: &str) -> std::result::Result<rademacher::experiment::runner::Shard, String> {
     s.parse().map_err(|e: Error| e.to_string())
 }
 
@@ -196,14 +196,6 @@ impl ModelArgs {
         };
         p.validate()?;
         Ok(p)
-    }
-
-    /// Number of objects of the model these flags describe.
-    pub fn objects(&self) -> Result<usize> {
-        match &self.instance {
-            Some(path) => Ok(Instance::load(path)?.objects),
-            None => Ok(self.gen_params()?.objects),
-        }
     }
 
     /// The instances of a run, the generation parameters (if generated) and the file (if read).

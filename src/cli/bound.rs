@@ -1,14 +1,14 @@
 //! `rademacher bound`: Theorem 1 for an estimate record or for given numbers.
 
 use super::args::{count, number};
-use crate::experiment::bound::{
-    from_estimate, from_numbers, BoundParams, BoundRecord, Numbers, VariantAt, SCHEMA_VERSION,
-};
-use crate::experiment::estimate::load_record;
-use crate::io::{write_json_atomic, Header};
-use crate::model::partition::Partition;
 use anyhow::{bail, Result};
 use clap::Args;
+use rademacher::experiment::bound::{
+    from_estimate, from_numbers, BoundParams, BoundRecord, Numbers, VariantAt, SCHEMA_VERSION,
+};
+use rademacher::experiment::estimate::load_record;
+use rademacher::io::{write_json_atomic, Header};
+use rademacher::model::partition::Partition;
 use std::path::PathBuf;
 
 /// Arguments of `rademacher bound`.
@@ -100,7 +100,7 @@ pub fn run(a: BoundArgs) -> Result<()> {
         bail!("--n = 0 is out of range: allowed whole numbers >= 1 (samples)");
     }
     if let Some(p) = &a.json {
-        crate::io::check_output(p)?;
+        rademacher::io::check_output(p)?;
     }
     if a.joint {
         return run_joint(&a);
@@ -117,9 +117,10 @@ pub fn run(a: BoundArgs) -> Result<()> {
     let (rows, seed) = match &a.from {
         Some(path) => {
             let rec = load_record(path)?;
-            let exp = crate::experiment::estimate::EstimateRun::of_record(&rec)?;
+            let exp = rademacher::experiment::estimate::EstimateRun::of_record(&rec)?;
             let what = format!("--from {}", path.display());
-            let cov = crate::experiment::runner::check_input(&exp, &rec, &what, a.allow_partial)?;
+            let cov =
+                rademacher::experiment::runner::check_input(&exp, &rec, &what, a.allow_partial)?;
             if let Some(label) = cov.partial_label() {
                 eprintln!("note: {what} is {label}; the bounds use only those units");
                 params.from = Some(format!("{} ({label})", path.display()));
@@ -184,7 +185,7 @@ pub fn run(a: BoundArgs) -> Result<()> {
         rows,
     };
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => crate::io::print_json(&record)?,
+        Some(p) if p.as_os_str() == "-" => rademacher::io::print_json(&record)?,
         other => {
             print_table(&record)?;
             if let Some(p) = other {
@@ -272,7 +273,9 @@ fn print_table(r: &BoundRecord) -> std::io::Result<()> {
 
 /// `rademacher bound --joint`.
 fn run_joint(a: &BoundArgs) -> Result<()> {
-    use crate::experiment::bound::{joint_rows, JointParams, JointRecord, JOINT_SCHEMA_VERSION};
+    use rademacher::experiment::bound::{
+        joint_rows, JointParams, JointRecord, JOINT_SCHEMA_VERSION,
+    };
     if a.sigma_draws < 2 {
         bail!(
             "--sigma-draws = {} is out of range: allowed at least 2",
@@ -296,10 +299,10 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
         (None, Some(f)) => f
             .iter()
             .map(|&m| Partition::canonical(objects, m))
-            .collect::<crate::Result<_>>()?,
+            .collect::<rademacher::Result<_>>()?,
         (None, None) => (1..=objects)
             .map(|m| Partition::canonical(objects, m))
-            .collect::<crate::Result<_>>()?,
+            .collect::<rademacher::Result<_>>()?,
     };
     // An inversion searches a grid of n: each is its own statement, so delta is split over
     // the grid (calculator::JointInversion).
@@ -321,10 +324,10 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
         &partitions,
         &params,
         a.seed,
-        crate::experiment::estimate::DEFAULT_MAX_NODES,
+        rademacher::experiment::estimate::DEFAULT_MAX_NODES,
     )?;
     let inversion = match (a.target_error, rows_delta) {
-        (Some(eps), Some(d)) => Some(crate::experiment::bound::invert_joint(&rows, eps, d)?),
+        (Some(eps), Some(d)) => Some(rademacher::experiment::bound::invert_joint(&rows, eps, d)?),
         _ => None,
     };
     let record = JointRecord {
@@ -343,18 +346,18 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
 
 /// Every row as one statement at `delta`, when there are several.
 fn several(
-    rows: &[crate::experiment::bound::JointRow],
+    rows: &[rademacher::experiment::bound::JointRow],
     delta: f64,
-) -> Result<Option<crate::experiment::bound::Simultaneous>> {
+) -> Result<Option<rademacher::experiment::bound::Simultaneous>> {
     Ok(if rows.len() > 1 {
-        Some(crate::experiment::bound::simultaneous(rows, delta)?)
+        Some(rademacher::experiment::bound::simultaneous(rows, delta)?)
     } else {
         None
     })
 }
 
 /// The one instance `--domain`, `--instance` and `--seed` name.
-fn asked_instance(a: &BoundArgs) -> Result<crate::experiment::DomainSpec> {
+fn asked_instance(a: &BoundArgs) -> Result<rademacher::experiment::DomainSpec> {
     let model = super::args::ModelArgs::from_instance(a.instance.clone());
     let (specs, _, _) = a.domain.resolve(&model, Some(1), 1, a.seed)?;
     Ok(specs.into_iter().next().expect("one instance"))
@@ -362,8 +365,8 @@ fn asked_instance(a: &BoundArgs) -> Result<crate::experiment::DomainSpec> {
 
 /// `rademacher bound --joint --samples FILE`.
 fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
-    use crate::experiment::bound::{JointParams, JointRecord, JOINT_SCHEMA_VERSION};
-    use crate::experiment::samples;
+    use rademacher::experiment::bound::{JointParams, JointRecord, JOINT_SCHEMA_VERSION};
+    use rademacher::experiment::samples;
     let file = samples::load(path)?;
     let inst = asked_instance(a)?;
     let what = format!("--samples {}", path.display());
@@ -376,13 +379,13 @@ fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
             file.horizon
         );
     }
-    let rows = crate::with_domain!(&inst, |d| samples::joint_rows_from(
+    let rows = rademacher::with_domain!(&inst, |d| samples::joint_rows_from(
         &d,
         &file,
         &what,
         a.sigma_draws,
         a.delta,
-        crate::experiment::estimate::DEFAULT_MAX_NODES,
+        rademacher::experiment::estimate::DEFAULT_MAX_NODES,
     ))?;
     let record = JointRecord {
         header: Header::new("bound-joint", JOINT_SCHEMA_VERSION, file.header.seed),
@@ -403,12 +406,12 @@ fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
 }
 
 /// The joint record to stdout (`--json -`) or as a table, and to `--json FILE`.
-fn print_joint(a: &BoundArgs, record: &crate::experiment::bound::JointRecord) -> Result<()> {
+fn print_joint(a: &BoundArgs, record: &rademacher::experiment::bound::JointRecord) -> Result<()> {
     let horizon = record.params.horizon;
     let seed = record.header.seed;
     let rows = &record.rows;
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => crate::io::print_json(record)?,
+        Some(p) if p.as_os_str() == "-" => rademacher::io::print_json(record)?,
         other => {
             out!(
                 "Theorem 1 for M_C's own trees (valid), H = {horizon}, delta = {}, seed {seed}: complexity + range = total, the max over root actions; same-sample R_hat from n samples, {} sign draws",

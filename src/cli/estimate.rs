@@ -1,15 +1,15 @@
 //! `rademacher estimate`: the empirical Rademacher complexity table and JSON.
 
 use super::args::{count, seed, DomainArgs, FactorArgs, ModelArgs};
-use crate::experiment::estimate::{
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use rademacher::experiment::estimate::{
     export_samples, load_record, run_specs as run_estimate, EstimateParams, EstimateRecord,
     RunOptions, SupMode, DEFAULT_MAX_NODES,
 };
-use crate::model::object::RewardScale;
-use crate::policy_tree::TreeDistribution;
-use crate::rademacher::SigmaMode;
-use anyhow::{Context, Result};
-use clap::{Args, ValueEnum};
+use rademacher::model::object::RewardScale;
+use rademacher::policy_tree::TreeDistribution;
+use rademacher::rademacher::SigmaMode;
 use std::path::PathBuf;
 
 /// How the supremum over trees is taken.
@@ -96,7 +96,7 @@ pub struct EstimateArgs {
     pub quiet: bool,
     /// Run only shard I of N (units u with u mod N = I); join the shards with `rademacher merge`.
     #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
-    pub shard: Option<crate::experiment::runner::Shard>,
+    pub shard: Option<rademacher::experiment::runner::Shard>,
     /// The domain.
     #[command(flatten)]
     pub domain: DomainArgs,
@@ -144,7 +144,7 @@ pub fn run(a: EstimateArgs) -> Result<()> {
     let checked = params.check_for(objects)?;
     // Every output is checked before the run, so a bad path fails at once and writes nothing.
     for p in a.json.iter().chain(&a.export_samples) {
-        crate::io::check_output(p)?;
+        rademacher::io::check_output(p)?;
     }
     let resume = match &a.resume {
         Some(p) => Some(load_record(p).context("--resume")?),
@@ -164,10 +164,10 @@ pub fn run(a: EstimateArgs) -> Result<()> {
     };
     let record = run_estimate(&params, &instances, a.seed, &opts)?;
     if let Some(path) = &a.export_samples {
-        crate::io::write_export(path, &export_samples(&checked, &instances, a.seed)?)?;
+        rademacher::io::write_export(path, &export_samples(&checked, &instances, a.seed)?)?;
     }
     if to_stdout {
-        crate::io::print_json(&record)?;
+        rademacher::io::print_json(&record)?;
     } else {
         print_table(&record)?;
         if let Some(p) = json_path {

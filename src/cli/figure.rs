@@ -1,8 +1,10 @@
 //! `rademacher figure`: run a figure's experiment from its definition and draw it.
 
-use crate::figures::{fig4_mos, make, redraw, run_shard, Context, FIGURES, LONG_FIGURES, SHARDED};
 use anyhow::{bail, Result};
 use clap::Args;
+use rademacher::figures::{
+    fig4_mos, make, redraw, run_shard, Context, FIGURES, LONG_FIGURES, SHARDED,
+};
 use std::path::PathBuf;
 
 /// Arguments of `rademacher figure`.
@@ -43,7 +45,7 @@ pub struct FigureArgs {
     /// those three), into `NAME.shard-I-of-N.json`, and draw nothing; join the shards with
     /// `rademacher merge`, then run `figure` unsharded to draw.
     #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
-    pub shard: Option<crate::experiment::runner::Shard>,
+    pub shard: Option<rademacher::experiment::runner::Shard>,
 }
 
 /// Run `rademacher figure`.
@@ -103,7 +105,7 @@ pub fn run(a: FigureArgs) -> Result<()> {
         let (png, svg) = if a.no_run && fig4_mos::SWEEPS.contains(&name) {
             fig4_mos::redraw(name, &ctx)?
         } else if a.no_run {
-            crate::figures::fig4::redraw(name, &ctx)?
+            rademacher::figures::fig4::redraw(name, &ctx)?
         } else if a.from.is_empty() {
             make(name, &ctx)?
         } else {
@@ -136,7 +138,7 @@ fn redraw_long_figures(ctx: &Context) -> Result<()> {
         let (png, svg) = if fig4_mos::SWEEPS.contains(&name) {
             fig4_mos::redraw(name, ctx)?
         } else {
-            crate::figures::fig4::redraw(name, ctx)?
+            rademacher::figures::fig4::redraw(name, ctx)?
         };
         eprintln!(
             "{name}: redrawn from its records into {} and {}; rerun with `rademacher figure {name}` ({})",
@@ -151,7 +153,7 @@ fn redraw_long_figures(ctx: &Context) -> Result<()> {
 /// What a long figure's points cost when recorded: the sum over points of trials x steps x
 /// (planning + update seconds per step), in one core's hours.
 fn recorded_cost(summary: &std::path::Path) -> String {
-    let Ok(v) = crate::io::read_json::<serde_json::Value>(summary, "a figure summary") else {
+    let Ok(v) = rademacher::io::read_json::<serde_json::Value>(summary, "a figure summary") else {
         return "its cost is not recorded".into();
     };
     let seconds: f64 = v["points"]

@@ -1,11 +1,11 @@
 //! `rademacher instance`: generate one toy instance and write it as JSON.
 
 use super::args::{count, seed, ModelArgs};
-use crate::domains::line_sense::Instance;
-use crate::io::write_json_atomic;
-use crate::rng::{stream, Purpose};
 use anyhow::Result;
 use clap::Args;
+use rademacher::domains::line_sense::Instance;
+use rademacher::io::write_json_atomic;
+use rademacher::rng::{stream, Purpose};
 use std::path::PathBuf;
 
 /// Arguments of `rademacher instance`.
@@ -30,14 +30,14 @@ pub fn run(a: InstanceArgs) -> Result<()> {
     if a.model.instance.is_some() {
         anyhow::bail!("--instance cannot be used with `instance`: it writes a new instance; use --seed and --index");
     }
-    crate::io::check_output(&a.out)?;
+    rademacher::io::check_output(&a.out)?;
     let gen = a.model.gen_params()?;
     let inst = Instance::generate(
         &gen,
         &mut stream(a.seed, Purpose::Instance, &[a.index as u64]),
     )?;
     if a.out.as_os_str() == "-" {
-        crate::io::print_json(&inst)?;
+        rademacher::io::print_json(&inst)?;
     } else {
         write_json_atomic(&a.out, &inst)?;
         eprintln!(

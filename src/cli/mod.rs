@@ -138,8 +138,8 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
     let broken = |io: &std::io::Error| io.kind() == std::io::ErrorKind::BrokenPipe;
     e.chain().any(|c| {
         c.downcast_ref::<std::io::Error>().is_some_and(broken)
-            || matches!(c.downcast_ref::<crate::error::Error>(),
-                        Some(crate::error::Error::Io { cause, .. }) if broken(cause))
+            || matches!(c.downcast_ref::<rademacher::error::Error>(),
+                        Some(rademacher::error::Error::Io { cause, .. }) if broken(cause))
     })
 }
 
@@ -157,7 +157,7 @@ fn ignore_file_size_signal() {
 
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    crate::limits::Limits::new(cli.max_memory, cli.max_hours)?.install();
+    rademacher::limits::Limits::new(cli.max_memory, cli.max_hours)?.install();
     match cli.command {
         Command::Estimate(a) => estimate::run(a),
         Command::Instance(a) => instance::run(a),

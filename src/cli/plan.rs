@@ -2,20 +2,22 @@
 //! Sample, CDAP or MOS.
 
 use super::args::{count, number, seed};
-use crate::domains::cdap::Cdap;
-use crate::domains::indoor_map::Map;
-use crate::domains::mos::Mos;
-use crate::domains::rock_sample::RockSample;
-use crate::domains::tiger::Tiger;
-use crate::experiment::plan::{
-    load_record, run as run_plan, CdapSpec, MosSpec, PlanDomain, PlanParams,
-};
-use crate::experiment::runner::RunOptions;
-use crate::model::Explicit;
-use crate::planner::episode::Baseline;
-use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
+use rademacher::domains::cdap::Cdap;
+use rademacher::domains::indoor_map::Map;
+use rademacher::domains::mos::Mos;
+use rademacher::domains::rock_sample::RockSample;
+use rademacher::domains::tiger::Tiger;
+use rademacher::experiment::plan::{
+    load_record, run as run_plan, CdapSpec, MosSpec, PlanDomain, PlanParams,
+};
+use rademacher::experiment::runner::RunOptions;
+use rademacher::model::Explicit;
+use rademacher::planner::episode::Baseline;
+use rademacher::planner::{
+    Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams,
+};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -162,7 +164,7 @@ pub struct PlanArgs {
     pub resume: Option<PathBuf>,
     /// Run only shard I of N (trials t with t mod N = I); join the shards with `rademacher merge`.
     #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
-    pub shard: Option<crate::experiment::runner::Shard>,
+    pub shard: Option<rademacher::experiment::runner::Shard>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -318,7 +320,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         },
     )?;
     if to_stdout {
-        crate::io::print_json(&record)?;
+        rademacher::io::print_json(&record)?;
         return Ok(());
     }
     let Some(s) = &record.summary else {

@@ -1,13 +1,13 @@
 //! `rademacher validate`: Theorem 1's bounds against the exact uniform deviation.
 
 use super::args::{count, number, seed, DomainArgs, FactorArgs, ModelArgs};
-use crate::experiment::estimate::DEFAULT_MAX_NODES;
-use crate::experiment::runner::RunOptions;
-use crate::experiment::validate::{
-    load_record, run as run_validate, ValidateParams, ValidateRecord,
-};
 use anyhow::Result;
 use clap::Args;
+use rademacher::experiment::estimate::DEFAULT_MAX_NODES;
+use rademacher::experiment::runner::RunOptions;
+use rademacher::experiment::validate::{
+    load_record, run as run_validate, ValidateParams, ValidateRecord,
+};
 use std::path::PathBuf;
 
 /// Arguments of `rademacher validate`.
@@ -66,7 +66,7 @@ pub struct ValidateArgs {
     pub quiet: bool,
     /// Run only shard I of N (units u with u mod N = I); join the shards with `rademacher merge`.
     #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
-    pub shard: Option<crate::experiment::runner::Shard>,
+    pub shard: Option<rademacher::experiment::runner::Shard>,
     /// The domain.
     #[command(flatten)]
     pub domain: DomainArgs,
@@ -81,7 +81,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     let objects = instances[0].num_objects()?;
     let parts = a.factorisations.partitions(objects)?;
     if let Some(p) = &a.json {
-        crate::io::check_output(p)?;
+        rademacher::io::check_output(p)?;
     }
     if !a.planner.is_empty() {
         return run_planner_check(&a, &instances[0]);
@@ -99,7 +99,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     };
     let params = params.check_for(objects)?;
     if let Some(p) = &a.export_samples {
-        crate::io::check_output(p)?;
+        rademacher::io::check_output(p)?;
     }
     let to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
     let path = a
@@ -121,12 +121,12 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     )?;
     if let Some(p) = &a.export_samples {
         let file =
-            crate::experiment::validate::export_trial_samples(&params, &instances[0], a.seed)?;
-        crate::io::write_json_atomic(p, &file)?;
+            rademacher::experiment::validate::export_trial_samples(&params, &instances[0], a.seed)?;
+        rademacher::io::write_json_atomic(p, &file)?;
         eprintln!("wrote {}", p.display());
     }
     if to_stdout {
-        crate::io::print_json(&record)?;
+        rademacher::io::print_json(&record)?;
     } else {
         print_table(&record)?;
         if let Some(p) = path {
@@ -137,7 +137,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
 }
 
 fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
-    use crate::experiment::validate::Variant;
+    use rademacher::experiment::validate::Variant;
     out!(
         "Exact joint deviation J = max_a sup_pi |Q - Q_hat| over the trees of M_C (Theorem 1's left side), {} trials, H = {}, delta = {}, seed {}",
         r.params.trials, r.params.horizon, r.params.delta, r.header.seed
@@ -172,8 +172,8 @@ fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
     Ok(())
 }
 
-fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> Result<()> {
-    use crate::experiment::planner_error::{run, PlannerErrorParams, DEFAULT_MAX_JOINT_N};
+fn run_planner_check(a: &ValidateArgs, inst: &rademacher::experiment::DomainSpec) -> Result<()> {
+    use rademacher::experiment::planner_error::{run, PlannerErrorParams, DEFAULT_MAX_JOINT_N};
     let params = PlannerErrorParams {
         planners: a.planner.iter().map(|p| p.kind()).collect(),
         ns: a.ns.clone(),
@@ -181,7 +181,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> 
         horizon: a.horizon,
         ucb: match a.ucb {
             Some(c) => c,
-            None => crate::with_domain!(inst, |d| crate::experiment::reward_range(&*d)),
+            None => rademacher::with_domain!(inst, |d| rademacher::experiment::reward_range(&*d)),
         },
         delta: a.delta,
         sigma_draws: a.sigma_draws,
@@ -190,7 +190,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> 
     };
     let rec = run(&params, inst, a.seed)?;
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => crate::io::print_json(&rec)?,
+        Some(p) if p.as_os_str() == "-" => rademacher::io::print_json(&rec)?,
         other => {
             out!(
                 "Planner error max_a |Q_hat - Q*|, depth H + 1 = {}, {} trials per row; bounds are means over the trials' beliefs",
@@ -219,7 +219,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> 
             for r in &rec.rows {
                 let bern = r.joint.as_ref().and_then(|j| {
                     j.iter()
-                        .find(|c| c.form == crate::bound::joint::JointForm::Bernstein)
+                        .find(|c| c.form == rademacher::bound::joint::JointForm::Bernstein)
                 });
                 out!(
                     "{:>2} {:<9} {:>6}  {:>8.4} {:>8.4} {:>8.4} {:>7.4} {:>7.4}  {:>9.3} {:>9.3} {:>9}  {:>11}",
@@ -238,7 +238,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &crate::experiment::DomainSpec) -> 
                 );
             }
             if let Some(p) = other {
-                crate::io::write_json_atomic(p, &rec)?;
+                rademacher::io::write_json_atomic(p, &rec)?;
                 eprintln!("wrote {}", p.display());
             }
         }
