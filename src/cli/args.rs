@@ -261,3 +261,84 @@ impl FactorArgs {
         }
     }
 }
+
+/// A clap parser for a library enum, by the names its JSON records use (serde's kebab-case):
+/// clap lists them in its one-line error and in `--help`, and the library keeps no clap
+/// derive. `names` must be exactly the enum's names (a test holds every list to it).
+pub fn named<T>(names: &'static [&'static str]) -> impl clap::builder::TypedValueParser<Value = T>
+where
+    T: serde::de::DeserializeOwned + Clone + Send + Sync + 'static,
+{
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(names).map(|s| {
+        serde_json::from_value(serde_json::Value::String(s)).expect("a listed name is the enum's")
+    })
+}
+
+/// The names of the library enums the CLI takes.
+pub const REWARD_SCALES: &[&str] = &["split", "equal"];
+/// [`rademacher::planner::episode::Baseline`]'s names.
+pub const BASELINES: &[&str] = &["known", "random"];
+/// [`rademacher::planner::Knowledge`]'s names.
+pub const KNOWLEDGE: &[&str] = &["pure", "legal", "smart"];
+/// [`rademacher::planner::Rollout`]'s names.
+pub const ROLLOUTS: &[&str] = &["pure", "legal", "smart", "hidden-state"];
+/// [`rademacher::experiment::plan::PlanDomain`]'s names.
+pub const PLAN_DOMAINS: &[&str] = &["tiger", "rocksample", "joint-rocksample", "cdap", "mos"];
+
+#[cfg(test)]
+mod named_tests {
+    use super::*;
+
+    /// Every listed name parses to a variant, and the variants serialise back to exactly the
+    /// list (so none is missing from it).
+    #[test]
+    fn every_list_is_its_enums_names() {
+        fn check<T: serde::de::DeserializeOwned + serde::Serialize>(names: &[&str], all: &[T]) {
+            for n in names {
+                serde_json::from_value::<T>(serde_json::Value::String(n.to_string()))
+                    .unwrap_or_else(|e| panic!("{n}: {e}"));
+            }
+            let back: Vec<String> = all
+                .iter()
+                .map(|v| {
+                    serde_json::to_value(v)
+                        .unwrap()
+                        .as_str()
+                        .unwrap()
+                        .to_string()
+                })
+                .collect();
+            assert_eq!(back, names);
+        }
+        use rademacher::experiment::plan::PlanDomain;
+        use rademacher::model::object::RewardScale;
+        use rademacher::planner::episode::Baseline;
+        use rademacher::planner::{Knowledge, Rollout};
+        check(REWARD_SCALES, &[RewardScale::Split, RewardScale::Equal]);
+        check(BASELINES, &[Baseline::Known, Baseline::Random]);
+        check(
+            KNOWLEDGE,
+            &[Knowledge::Pure, Knowledge::Legal, Knowledge::Smart],
+        );
+        check(
+            ROLLOUTS,
+            &[
+                Rollout::Pure,
+                Rollout::Legal,
+                Rollout::Smart,
+                Rollout::HiddenState,
+            ],
+        );
+        check(
+            PLAN_DOMAINS,
+            &[
+                PlanDomain::Tiger,
+                PlanDomain::Rocksample,
+                PlanDomain::JointRocksample,
+                PlanDomain::Cdap,
+                PlanDomain::Mos,
+            ],
+        );
+    }
+}

@@ -74,7 +74,7 @@ pub struct EstimateArgs {
     pub max_nodes: u64,
     /// How the factors share the reward: the paper's split, or (ours) every factor rescaled
     /// to the unfactored model's reward range.
-    #[arg(long, value_enum, default_value = "split")]
+    #[arg(long, value_parser = super::args::named::<RewardScale>(super::args::REWARD_SCALES), default_value = "split")]
     pub reward_scale: RewardScale,
     /// Generated instances [default: 20].
     #[arg(long, value_parser = count, allow_negative_numbers = true)]

@@ -44,7 +44,7 @@ impl PlannerArg {
 #[derive(Debug, Args)]
 pub struct PlanArgs {
     /// The domain.
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = super::args::named::<PlanDomain>(super::args::PLAN_DOMAINS))]
     pub domain: PlanDomain,
     /// Rock Sample's grid side and rock count, `m,n` [default: 11,11].
     #[arg(long, value_name = "M,N")]
@@ -75,7 +75,7 @@ pub struct PlanArgs {
     pub planner: PlannerArg,
     /// Run a baseline: known (the planner starts from the true world) or random (uniform
     /// legal actions, no search).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = super::args::named::<Baseline>(super::args::BASELINES))]
     pub baseline: Option<Baseline>,
     /// Simulations per step.
     #[arg(long, value_parser = count, allow_negative_numbers = true, conflicts_with = "time_ms")]
@@ -92,7 +92,7 @@ pub struct PlanArgs {
     pub max_depth: Option<usize>,
     /// Tree knowledge: pure (every action), legal, or smart (legal, preferred actions get a
     /// prior of --smart-visits visits at --smart-value).
-    #[arg(long, value_enum, default_value = "legal")]
+    #[arg(long, value_parser = super::args::named::<Knowledge>(super::args::KNOWLEDGE), default_value = "legal")]
     pub tree: Knowledge,
     /// Smart tree knowledge: the prior visits of a preferred action.
     #[arg(long, default_value_t = 10, value_parser = count, allow_negative_numbers = true)]
@@ -106,7 +106,7 @@ pub struct PlanArgs {
     pub ucb: Option<f64>,
     /// Rollout knowledge: pure, legal, smart (preferred actions from the history summary), or
     /// hidden-state (a heuristic that reads the simulated hidden state; not a policy).
-    #[arg(long, value_enum, default_value = "legal")]
+    #[arg(long, value_parser = super::args::named::<Rollout>(super::args::ROLLOUTS), default_value = "legal")]
     pub rollout: Rollout,
     /// Discount gamma in [0, 1).
     #[arg(long, default_value_t = 0.95, value_parser = number, allow_negative_numbers = true)]
@@ -360,7 +360,9 @@ pub fn run(a: PlanArgs) -> Result<()> {
 }
 
 /// A flag value as it is spelt on the command line (`oo-pomcp`, `joint-rocksample`).
-fn flag_value<T: ValueEnum>(v: &T) -> String {
-    v.to_possible_value()
-        .map_or_else(String::new, |p| p.get_name().to_string())
+fn flag_value<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|x| x.as_str().map(str::to_string))
+        .unwrap_or_default()
 }

@@ -86,7 +86,7 @@ pub fn run_trial<M: ObjectFactored>(
 }
 
 /// The baselines of the paper's MOS experiment, beside the planners.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Baseline {
     /// The planner, its belief put on the true world at the start (the object cells are

@@ -47,7 +47,7 @@ pub enum Budget {
 }
 
 /// What the tree offers at a new node (Silver's knowledge levels).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Knowledge {
     /// Every action.
@@ -60,7 +60,7 @@ pub enum Knowledge {
 }
 
 /// The rollout policy beyond the tree.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Rollout {
     /// Uniformly random actions, legal or not.

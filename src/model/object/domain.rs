@@ -3,7 +3,7 @@
 use super::*;
 
 /// How the factors of `M_C` share the reward.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RewardScale {
     /// The paper's: factor `i` earns `shared / |C| + group reward` plus noise.
