@@ -39,6 +39,10 @@ fn derived_models_of_the_example_pass_the_checker() {
         let r = check_model(&prod, &cfg, &mut stream(2, Purpose::Validation, &[])).unwrap();
         assert!(r.passed(), "{p} product: {:?}", r.failures);
     }
+    // One observation model: the joint reading list and the per-object likelihoods agree.
+    let joint = rademacher::model::object::ObjectModel::new(d);
+    let bad = rademacher::model::check::check_likelihoods(&joint, 1e-9);
+    assert!(bad.is_empty(), "{bad:?}");
 }
 
 /// OO-POMCP's per-object update equals the exact Bayes filter over all 2^3 configurations,

@@ -286,3 +286,98 @@ fn reward_sd_matches_sampled_rewards() {
         }
     }
 }
+
+/// The observation model stated once: every derived joint model's reading list equals its
+/// per-object likelihoods times a factor of the reading and known part alone (the toy at
+/// every group size, Rock Sample, Joint Rock Sample, Tiger), and a model whose per-object
+/// likelihood is off for one value is caught.
+#[test]
+fn observation_list_and_object_likelihoods_agree() {
+    use rademacher::domains::rock_sample::RockSample;
+    use rademacher::domains::tiger::Tiger;
+    use rademacher::model::check::check_likelihoods;
+    use rademacher::model::object::ObjectModel;
+    use rademacher::model::ObjectFactored;
+    let toy = ObjectModel::new(instance(3, 4, 5));
+    assert_eq!(check_likelihoods(&toy, 1e-9), Vec::<String>::new());
+    for joint in [false, true] {
+        let rs = ObjectModel::new(Arc::new(RockSample::new(4, 3, joint, 1).unwrap()));
+        assert_eq!(check_likelihoods(&rs, 1e-9), Vec::<String>::new());
+    }
+    assert!(check_likelihoods(&Tiger::default(), 1e-9).is_empty());
+
+    /// Tiger whose per-object likelihood of the tiger on the right is halved for one reading.
+    struct Off(Tiger);
+    impl Pomdp for Off {
+        type State = u8;
+        type Obs = u8;
+        fn num_actions(&self) -> usize {
+            self.0.num_actions()
+        }
+        fn discount(&self) -> f64 {
+            self.0.discount()
+        }
+    }
+    impl Generative for Off {
+        fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> u8 {
+            self.0.initial_state(rng)
+        }
+        fn step<R: Rng + ?Sized>(&self, s: &u8, a: ActionId, rng: &mut R) -> Step<u8, u8> {
+            self.0.step(s, a, rng)
+        }
+    }
+    impl Explicit for Off {
+        fn expected_reward(&self, s: &u8, a: ActionId) -> f64 {
+            self.0.expected_reward(s, a)
+        }
+        fn transitions(&self, s: &u8, a: ActionId, out: &mut Vec<(u8, f64)>) {
+            self.0.transitions(s, a, out)
+        }
+        fn observations(&self, a: ActionId, next: &u8, out: &mut Vec<(u8, f64)>) {
+            self.0.observations(a, next, out)
+        }
+        fn observation_space(&self, a: ActionId) -> Vec<u8> {
+            self.0.observation_space(a)
+        }
+        fn initial_distribution(&self, out: &mut Vec<(u8, f64)>) {
+            self.0.initial_distribution(out)
+        }
+        fn reward_bounds(&self) -> (f64, f64) {
+            self.0.reward_bounds()
+        }
+    }
+    impl ObjectFactored for Off {
+        fn num_objects(&self) -> usize {
+            1
+        }
+        fn object_domain(&self, j: usize) -> usize {
+            self.0.object_domain(j)
+        }
+        fn object_value(&self, s: &u8, j: usize) -> usize {
+            self.0.object_value(s, j)
+        }
+        fn with_object(&self, s: &u8, j: usize, v: usize) -> u8 {
+            self.0.with_object(s, j, v)
+        }
+        fn object_prior(&self, j: usize) -> Vec<f64> {
+            self.0.object_prior(j)
+        }
+        fn object_transition(&self, s: &u8, a: ActionId, j: usize, v: usize) -> Vec<(usize, f64)> {
+            self.0.object_transition(s, a, j, v)
+        }
+        fn object_likelihood(&self, next: &u8, a: ActionId, o: &u8, j: usize, v: usize) -> f64 {
+            let l = self.0.object_likelihood(next, a, o, j, v);
+            if v == 1 && *o == 0 {
+                l / 2.0
+            } else {
+                l
+            }
+        }
+        fn known_step(&self, s: &u8, a: ActionId) -> u8 {
+            self.0.known_step(s, a)
+        }
+    }
+    let bad = check_likelihoods(&Off(Tiger::default()), 1e-9);
+    assert!(!bad.is_empty());
+    assert!(bad[0].contains("O / prod_j O_j"), "{bad:?}");
+}
