@@ -7,7 +7,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rademacher::domains::cdap::{Cdap, ONE_STEP};
 use rademacher::model::Generative;
 use rademacher::params::{Checked, ParamGuard};
-use rademacher::planner::belief::{Factored, Particles};
+use rademacher::planner::belief::{ObjectBelief, Particles};
 use rademacher::planner::{Budget, SearchParams};
 use rademacher::rng::{stream, Purpose};
 use std::hint::black_box;
@@ -27,7 +27,7 @@ fn tracking(c: &mut Criterion) {
         let mut rng = stream(1, Purpose::Planner, &[n as u64]);
         let truth = m.initial_state(&mut rng);
         let step = m.step(&truth, ONE_STEP, &mut rng);
-        let fact = Factored::initial(&m, &mut rng);
+        let fact = ObjectBelief::initial(&m, &mut rng);
         g.bench_with_input(BenchmarkId::new("OO-POMCP factored", n), &n, |b, _| {
             b.iter(|| {
                 let mut f = fact.clone();

@@ -7,7 +7,7 @@ use rademacher::domains::rock_sample::RockSample;
 use rademacher::domains::tiger::Tiger;
 use rademacher::model::{ActionId, Generative, ObjectFactored, Pomdp, Step};
 use rademacher::params::{Checked, ParamGuard};
-use rademacher::planner::belief::{Factored, Particles};
+use rademacher::planner::belief::{ObjectBelief, Particles};
 use rademacher::planner::search::{search, Tree};
 use rademacher::planner::{Budget, SearchParams};
 use rademacher::rng::{stream, Purpose};
@@ -120,7 +120,7 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
     g.sample_size(20);
     let p = params();
     let mut rng = stream(1, Purpose::Planner, &[]);
-    let fact = Factored::initial(m, &mut rng);
+    let fact = ObjectBelief::initial(m, &mut rng);
     let parts = Particles::initial(m, 1000, &mut rng);
     g.bench_function(format!("{name}: OO-POMCP search, 1000 sims"), |b| {
         b.iter(|| {
@@ -215,7 +215,7 @@ fn pomdp_py_anchor(c: &mut Criterion) {
     p.ucb = 1000.0;
     let p = p.check().expect("valid search parameters");
     let mut rng = stream(1, Purpose::Planner, &[]);
-    let fact = Factored::initial(&m, &mut rng);
+    let fact = ObjectBelief::initial(&m, &mut rng);
     let mut g = c.benchmark_group("pomdp-py-anchor");
     g.sample_size(30);
     g.bench_function(

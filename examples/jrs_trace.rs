@@ -8,7 +8,7 @@ use rademacher::domains::rock_sample::{RockSample, CHECK, SAMPLE};
 use rademacher::model::{Generative, Pomdp};
 use rademacher::params::ParamGuard;
 use rademacher::planner::agent::Agent;
-use rademacher::planner::belief::Factored;
+use rademacher::planner::belief::ObjectBelief;
 use rademacher::planner::{Budget, Rollout, SearchParams};
 use rademacher::rng::{stream, Purpose};
 
@@ -31,7 +31,7 @@ fn main() {
         let mut env = stream(11, Purpose::Validation, &[e, 0]);
         let mut rng = stream(11, Purpose::Validation, &[e, 1]);
         let mut s = m.true_initial_state(&mut env);
-        let mut agent = Agent::new(&m, Factored::initial(&m, &mut rng));
+        let mut agent = Agent::new(&m, ObjectBelief::initial(&m, &mut rng));
         let (mut moves, mut checks, mut good, mut bad, mut ret) = (0, 0, 0, 0, 0.0);
         let mut names = Vec::new();
         let mut steps = 0;

@@ -202,7 +202,7 @@ pub fn run(quick: bool) -> anyhow::Result<()> {
             );
         }
     }
-    let model = ObjectModel::new(bulbs);
+    let model = JointModel::new(bulbs);
     let mut search = SearchParams::new(Budget::Sims(if quick { 100 } else { 1000 }));
     search.ucb = 15.0;
     let search = search.check()?;

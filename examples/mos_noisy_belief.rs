@@ -21,7 +21,7 @@ use rademacher::model::object::ObjState;
 use rademacher::model::{Generative, ObjectFactored};
 use rademacher::params::ParamGuard;
 use rademacher::planner::agent::Agent;
-use rademacher::planner::belief::Factored;
+use rademacher::planner::belief::ObjectBelief;
 use rademacher::planner::{Budget, Rollout, SearchParams};
 use rademacher::rng::{stream, Purpose};
 
@@ -41,7 +41,7 @@ fn office(accuracy: f64, sigma: f64) -> Mos {
 
 /// `q(c)`: the probability that some unfound object is in cell `c` (an object's value is
 /// `2 cell + found`).
-fn q(b: &Factored<ObjState<Robot>>, c: usize) -> f64 {
+fn q(b: &ObjectBelief<ObjState<Robot>>, c: usize) -> f64 {
     1.0 - b.marginals.iter().map(|p| 1.0 - p[2 * c]).product::<f64>()
 }
 
@@ -67,7 +67,7 @@ fn main() {
             let mut env = stream(7, Purpose::Validation, &[e, 0]);
             let mut rng = stream(7, Purpose::Validation, &[e, 1]);
             let mut s = m.true_initial_state(&mut env);
-            let mut agent = Agent::new(&m, Factored::initial(&m, &mut rng));
+            let mut agent = Agent::new(&m, ObjectBelief::initial(&m, &mut rng));
             let mut peak: f64 = 0.0;
             for _ in 0..150 {
                 if m.is_terminal(&s) {
@@ -134,7 +134,7 @@ fn looks_alone() {
         let runs = 200;
         for run in 0..runs {
             let mut env = stream(8, Purpose::Validation, &[run]);
-            let mut b = Factored {
+            let mut b = ObjectBelief {
                 known: s,
                 marginals: (0..2).map(|j| m.object_prior(j)).collect(),
             };

@@ -6,7 +6,7 @@ use rademacher::domains::{indoor_map::Map, mos::Mos};
 use rademacher::model::{Generative, Pomdp};
 use rademacher::params::ParamGuard;
 use rademacher::planner::agent::Agent;
-use rademacher::planner::belief::Factored;
+use rademacher::planner::belief::ObjectBelief;
 use rademacher::planner::{Budget, Rollout, SearchParams};
 use rademacher::rng::{stream, Purpose};
 fn main() {
@@ -22,7 +22,7 @@ fn main() {
     let mut rng = stream(3, Purpose::Planner, &[1]);
     let mut s = m.true_initial_state(&mut env);
     println!("object at {:?}, robot {:?}", s.values(), s.known());
-    let b = Factored::initial(&m, &mut rng);
+    let b = ObjectBelief::initial(&m, &mut rng);
     let mut agent = Agent::new(&m, b);
     let mut total = 0.0;
     for t in 0..60 {

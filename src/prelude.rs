@@ -21,7 +21,7 @@ pub use crate::experiment::bound::{joint_rows_on, JointParams, JointRow};
 pub use crate::experiment::estimate::{estimate_unit_on, EstimateParams, SupMode, UnitResult};
 pub use crate::experiment::validate::{validate_row_on, ValidateParams, ValidateRow, Variant};
 pub use crate::model::object::{
-    Factorisation, ObjState, ObjectDomain, ObjectModel, ProductModel, RewardScale, Value,
+    Factorisation, JointModel, ObjState, ObjectDomain, ProductModel, RewardScale, Value,
 };
 pub use crate::model::partition::Partition;
 pub use crate::model::{ActionId, Explicit, Factored, Generative, ObjectFactored, Pomdp, Step};

@@ -8,7 +8,7 @@ use rademacher::domains::cdap::{
     ROWS, STAY, TWO_STEP,
 };
 use rademacher::model::check::{check_model, CheckConfig};
-use rademacher::model::object::{ObjState, ObjectDomain, ObjectModel};
+use rademacher::model::object::{JointModel, ObjState, ObjectDomain};
 use rademacher::model::{Explicit, Generative};
 use rademacher::params::ParamGuard;
 use rademacher::planner::episode::run_trials;
@@ -16,7 +16,7 @@ use rademacher::planner::{Budget, PlannerKind, SearchParams};
 use rademacher::rng::{stream, Purpose};
 use std::sync::Arc;
 
-fn cdap(n: usize) -> ObjectModel<Cdap> {
+fn cdap(n: usize) -> JointModel<Cdap> {
     Cdap::standard(n).unwrap().joint_model()
 }
 
@@ -172,7 +172,7 @@ fn both_planners_reach_the_goal() {
 }
 
 /// A model that states one sensor and samples from another.
-struct Mismatch(ObjectModel<Cdap>, ObjectModel<Cdap>);
+struct Mismatch(JointModel<Cdap>, JointModel<Cdap>);
 
 impl rademacher::model::Pomdp for Mismatch {
     type State = CdapState;

@@ -8,10 +8,10 @@ mod light_bulbs;
 use light_bulbs::Bulbs;
 use rademacher::model::at_belief::bayes_update;
 use rademacher::model::check::{check_model, CheckConfig};
-use rademacher::model::object::{Factorisation, ObjectModel, ProductModel, RewardScale};
+use rademacher::model::object::{Factorisation, JointModel, ProductModel, RewardScale};
 use rademacher::model::partition::Partition;
 use rademacher::model::{Explicit, Factored, Generative};
-use rademacher::planner::belief::Factored as FactoredBelief;
+use rademacher::planner::belief::ObjectBelief as FactoredBelief;
 use rademacher::rng::{stream, Purpose};
 use std::sync::Arc;
 
@@ -40,7 +40,7 @@ fn derived_models_of_the_example_pass_the_checker() {
         assert!(r.passed(), "{p} product: {:?}", r.failures);
     }
     // One observation model: the joint reading list and the per-object likelihoods agree.
-    let joint = rademacher::model::object::ObjectModel::new(d);
+    let joint = rademacher::model::object::JointModel::new(d);
     let bad = rademacher::model::check::check_likelihoods(&joint, 1e-9);
     assert!(bad.is_empty(), "{bad:?}");
 }
@@ -50,7 +50,7 @@ fn derived_models_of_the_example_pass_the_checker() {
 #[test]
 fn factored_update_of_the_example_is_exact() {
     let d = Arc::new(Bulbs { n: 3 });
-    let om = ObjectModel::new(d);
+    let om = JointModel::new(d);
     let joint = om.model();
     let mut exact = Vec::new();
     joint.initial_distribution(&mut exact);

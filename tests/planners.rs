@@ -4,10 +4,10 @@
 use rademacher::domains::rock_sample::{Robot, RockSample, CHECK, EAST, NORTH, SAMPLE, SOUTH};
 use rademacher::domains::tiger::Tiger;
 use rademacher::model::check::{check_model, CheckConfig};
-use rademacher::model::object::{ObjectDomain, ObjectModel};
+use rademacher::model::object::{JointModel, ObjectDomain};
 use rademacher::model::{Explicit, Generative, ObjectFactored, Pomdp};
 use rademacher::params::ParamGuard;
-use rademacher::planner::belief::Factored;
+use rademacher::planner::belief::ObjectBelief;
 use rademacher::planner::episode::run_trials;
 use rademacher::planner::{Budget, Filter, PlannerKind, SearchParams};
 use rademacher::rng::{stream, Purpose};
@@ -15,7 +15,7 @@ use rademacher::stats::mean_se;
 use rand::RngExt;
 
 /// The derived joint Rock Sample model.
-fn rs(m: usize, n: usize, joint: bool, seed: u64) -> ObjectModel<RockSample> {
+fn rs(m: usize, n: usize, joint: bool, seed: u64) -> JointModel<RockSample> {
     RockSample::new(m, n, joint, seed).unwrap().joint_model()
 }
 
@@ -83,7 +83,7 @@ fn factored_update_equals_joint_bayes() {
         let mut init = Vec::new();
         m.initial_distribution(&mut init);
         let mut belief = init.clone();
-        let mut fact = Factored::initial(&m, &mut rng);
+        let mut fact = ObjectBelief::initial(&m, &mut rng);
         let mut truth = m.initial_state(&mut rng);
         let (mut trans, mut obs) = (Vec::new(), Vec::new());
         let mut legal = Vec::new();
@@ -270,7 +270,7 @@ mod toy {
     use rademacher::domains::line_sense::{GenParams, Instance, ObjectToy};
     use rademacher::experiment::planner_error::{q_star, run, PlannerErrorParams};
     use rademacher::model::{Explicit, Generative, ObjectFactored, Pomdp};
-    use rademacher::planner::belief::Factored;
+    use rademacher::planner::belief::ObjectBelief;
     use rademacher::planner::PlannerKind;
     use rademacher::policy_tree::{enumerate_trees, Evaluator};
     use rademacher::rng::{stream, Purpose};
@@ -332,7 +332,7 @@ mod toy {
         let mut rng = stream(5, Purpose::Validation, &[]);
         let mut belief = Vec::new();
         m.initial_distribution(&mut belief);
-        let mut fact = Factored::initial(&toy, &mut rng);
+        let mut fact = ObjectBelief::initial(&toy, &mut rng);
         let mut truth = toy.initial_state(&mut rng);
         let (mut trans, mut obs) = (Vec::new(), Vec::new());
         for step_i in 0..12 {
@@ -547,7 +547,7 @@ mod toy {
         let mut truth = toy.initial_state(&mut rng);
         let mut b = Vec::new();
         m.initial_distribution(&mut b);
-        let mut fact = Factored::initial(&toy, &mut rng);
+        let mut fact = ObjectBelief::initial(&toy, &mut rng);
         for a in [2, 1, 3, 4] {
             let st = toy.step(&truth, a, &mut rng);
             b = bayes_update(m, &b, a, &st.obs).unwrap();

@@ -2,16 +2,16 @@
 
 use rademacher::domains::rock_ceiling::{full_information_ceiling, full_information_values};
 use rademacher::domains::rock_sample::RockSample;
-use rademacher::model::object::{ObjState, ObjectDomain, ObjectModel};
+use rademacher::model::object::{JointModel, ObjState, ObjectDomain};
 use rademacher::model::{Generative, Pomdp};
 use rademacher::rng::{stream, Purpose};
 
 /// The best discounted return over every legal action sequence of `h` steps from `s`,
 /// stepping the derived joint model itself (Rock Sample is deterministic once the rocks are
 /// known, so the best sequence is the best policy).
-fn best<D: ObjectDomain>(m: &ObjectModel<D>, s: &<ObjectModel<D> as Pomdp>::State, h: usize) -> f64
+fn best<D: ObjectDomain>(m: &JointModel<D>, s: &<JointModel<D> as Pomdp>::State, h: usize) -> f64
 where
-    ObjectModel<D>: Generative,
+    JointModel<D>: Generative,
 {
     if h == 0 || m.is_terminal(s) {
         return 0.0;

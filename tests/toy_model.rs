@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::toy_oracle::JointModel;
+use common::toy_oracle::OracleJoint;
 use rademacher::domains::line_sense::{
     cell_state, sense, CellState, FactorModel, GenParams, Instance, FAR,
 };
@@ -33,7 +33,7 @@ fn all_states(model: &impl Explicit<State = CellState>) -> Vec<CellState> {
 fn one_group_reproduces_the_joint_model() {
     for seed in 0..3 {
         let inst = instance(3, 5, seed);
-        let joint = JointModel::new(inst.clone());
+        let joint = OracleJoint::new(inst.clone());
         let fm = inst.factored(&Partition::canonical(3, 1).unwrap()).unwrap();
         let factor = &fm.factors()[0];
         let (mut t1, mut t2, mut o1, mut o2) = (vec![], vec![], vec![], vec![]);
@@ -296,12 +296,12 @@ fn observation_list_and_object_likelihoods_agree() {
     use rademacher::domains::rock_sample::RockSample;
     use rademacher::domains::tiger::Tiger;
     use rademacher::model::check::check_likelihoods;
-    use rademacher::model::object::ObjectModel;
+    use rademacher::model::object::JointModel;
     use rademacher::model::ObjectFactored;
-    let toy = ObjectModel::new(instance(3, 4, 5));
+    let toy = JointModel::new(instance(3, 4, 5));
     assert_eq!(check_likelihoods(&toy, 1e-9), Vec::<String>::new());
     for joint in [false, true] {
-        let rs = ObjectModel::new(Arc::new(RockSample::new(4, 3, joint, 1).unwrap()));
+        let rs = JointModel::new(Arc::new(RockSample::new(4, 3, joint, 1).unwrap()));
         assert_eq!(check_likelihoods(&rs, 1e-9), Vec::<String>::new());
     }
     assert!(check_likelihoods(&Tiger::default(), 1e-9).is_empty());

@@ -124,7 +124,7 @@ fn nearest_rank_quantile() {
 }
 
 mod product {
-    use super::common::toy_oracle::JointModel;
+    use super::common::toy_oracle::OracleJoint;
     use super::common::{factored, instance};
     use rademacher::bound::deviation::exact_deviation;
     use rademacher::domains::line_sense::ProductModel;
@@ -137,7 +137,7 @@ mod product {
     fn one_group_product_is_the_joint_model() {
         let inst = instance(3, 4, 7);
         let p = ProductModel::new(&factored(&inst, 1));
-        let j = JointModel::new(inst.clone());
+        let j = OracleJoint::new(inst.clone());
         let mut init = Vec::new();
         p.initial_distribution(&mut init);
         let (mut a1, mut a2) = (Vec::new(), Vec::new());

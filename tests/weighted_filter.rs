@@ -5,7 +5,7 @@ use rademacher::domains::rock_sample::{RockSample, EAST};
 use rademacher::domains::tiger::{Tiger, LISTEN};
 use rademacher::model::{Generative, ObjectFactored};
 use rademacher::params::ParamGuard;
-use rademacher::planner::belief::{Belief, Factored};
+use rademacher::planner::belief::{Belief, ObjectBelief};
 use rademacher::planner::weighted::Weighted;
 use rademacher::planner::{Budget, Deprivation, Filter, SearchParams};
 use rademacher::rng::{stream, Purpose};
@@ -35,7 +35,7 @@ fn marginal_tv(particles: usize, seed: u64) -> f64 {
         .check()
         .unwrap();
     let mut rng = stream(seed, Purpose::Validation, &[particles as u64]);
-    let mut exact = Factored::initial(&m, &mut rng);
+    let mut exact = ObjectBelief::initial(&m, &mut rng);
     let mut w = Weighted::initial(&m, particles, &mut rng);
     let mut truth = m.true_initial_state(&mut rng);
     let mut legal = Vec::new();

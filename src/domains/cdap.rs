@@ -31,7 +31,7 @@
 //!   object-oriented POMDPs*, ICRA (the seed paper's car-driving experiment).
 
 use crate::error::{Error, Result};
-use crate::model::object::{ObjState, ObjectDomain, ObjectModel, Value};
+use crate::model::object::{JointModel, ObjState, ObjectDomain, Value};
 use crate::model::{ActionId, RewardNoise};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -197,8 +197,8 @@ impl Cdap {
     }
 
     /// The joint model the planners run on.
-    pub fn joint_model(self) -> ObjectModel<Self> {
-        ObjectModel::new(Arc::new(self))
+    pub fn joint_model(self) -> JointModel<Self> {
+        JointModel::new(Arc::new(self))
     }
 
     /// The car's column after `a`.

@@ -280,7 +280,7 @@ pub type ProductModel = object::ProductModel<Instance>;
 /// `Sense(t)`, its likelihood `[z_t = e_t] prod_{j != t} ((1 - rho)[z_j = e_j] + rho [z_j =
 /// z_t])` is a product over objects, so each object's Bayes update is exact. (A factor whose
 /// sensed object lies outside it shares one coin across its bits and is not object-factored.)
-pub type ObjectToy = object::ObjectModel<Instance>;
+pub type ObjectToy = object::JointModel<Instance>;
 
 /// A state from the agent cell and the objects' cells.
 pub fn cell_state(agent: usize, cells: &[usize]) -> CellState {

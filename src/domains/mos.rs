@@ -36,7 +36,7 @@
 
 use super::indoor_map::{Map, DIRS};
 use crate::error::{check_closed, check_count, check_nonneg, Result};
-use crate::model::object::{ObjectDomain, ObjectModel, Value, MAX_OBJECTS};
+use crate::model::object::{JointModel, ObjectDomain, Value, MAX_OBJECTS};
 use crate::model::ActionId;
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
@@ -123,8 +123,8 @@ impl Mos {
         &self.map
     }
     /// The joint model the planners run on.
-    pub fn joint_model(self) -> ObjectModel<Self> {
-        ObjectModel::new(Arc::new(self))
+    pub fn joint_model(self) -> JointModel<Self> {
+        JointModel::new(Arc::new(self))
     }
     /// The cells LOOK `d` from `cell` sees, with normalisers.
     pub fn fan(&self, cell: usize, d: usize) -> &[(u16, f64)] {

@@ -25,7 +25,7 @@
 
 use crate::error::{Error, Result};
 use crate::kernels::nth_set_bit;
-use crate::model::object::{scatter_bits, ObjState, ObjectDomain, ObjectModel, Value};
+use crate::model::object::{scatter_bits, JointModel, ObjState, ObjectDomain, Value};
 use crate::model::{ActionId, RewardNoise};
 use rand::distr::Bernoulli;
 use rand::{Rng, RngExt};
@@ -143,8 +143,8 @@ impl RockSample {
     }
 
     /// The derived joint model, for the planners.
-    pub fn joint_model(self) -> ObjectModel<Self> {
-        ObjectModel::new(Arc::new(self))
+    pub fn joint_model(self) -> JointModel<Self> {
+        JointModel::new(Arc::new(self))
     }
 
     fn cell(&self, r: &Robot) -> usize {

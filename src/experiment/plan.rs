@@ -202,9 +202,9 @@ pub fn summarize(trials: &[TrialResult]) -> Option<PlanSummary> {
 #[derive(Debug)]
 enum Built {
     Tiger(Tiger),
-    RockSample(Box<crate::model::object::ObjectModel<RockSample>>),
-    Cdap(Box<crate::model::object::ObjectModel<Cdap>>),
-    Mos(Box<crate::model::object::ObjectModel<Mos>>),
+    RockSample(Box<crate::model::object::JointModel<RockSample>>),
+    Cdap(Box<crate::model::object::JointModel<Cdap>>),
+    Mos(Box<crate::model::object::JointModel<Mos>>),
 }
 
 /// A plan run as an [`Experiment`]: one unit per trial.

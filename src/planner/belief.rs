@@ -2,7 +2,7 @@
 //!
 //! The search and the episode loop see a belief only through [`Belief`]: draw a root state for
 //! a simulation, and update after a real `(a, o)`. [`Particles`] needs nothing but a generative
-//! model, so POMCP runs on any [`Generative`] domain; [`Factored`] needs the object structure
+//! model, so POMCP runs on any [`Generative`] domain; [`ObjectBelief`] needs the object structure
 //! ([`ObjectFactored`]).
 
 use super::SearchParams;
@@ -25,7 +25,7 @@ pub struct TrackInfo {
 /// What a planner carries between real steps, as the search and the episode loop see it.
 /// ```
 /// use rademacher::domains::tiger::{Tiger, LISTEN};
-/// use rademacher::planner::belief::{Belief, Factored};
+/// use rademacher::planner::belief::{Belief, ObjectBelief};
 /// use rademacher::planner::{Budget, SearchParams};
 /// use rademacher::params::ParamGuard;
 /// use rademacher::rng::{stream, Purpose};
@@ -33,7 +33,7 @@ pub struct TrackInfo {
 /// let t = Tiger::default();
 /// let sp = SearchParams::new(Budget::Sims(100)).check().unwrap();
 /// let mut rng = stream(1, Purpose::Planner, &[0]);
-/// let mut b = Factored::initial(&t, &mut rng); // OO-POMCP's exact belief
+/// let mut b = ObjectBelief::initial(&t, &mut rng); // OO-POMCP's exact belief
 /// b.update(&t, LISTEN, &0, None, &sp, &mut rng); // heard the tiger on the left
 /// assert!((b.object_marginals(&t)[0][0] - 0.85).abs() < 1e-12);
 /// ```
@@ -108,12 +108,12 @@ where
     }
 }
 
-impl<M: ObjectFactored> Belief<M> for Factored<M::State>
+impl<M: ObjectFactored> Belief<M> for ObjectBelief<M::State>
 where
     M::State: Clone,
 {
     fn sample<R: Rng + ?Sized>(&self, m: &M, rng: &mut R) -> M::State {
-        Factored::sample(self, m, rng)
+        ObjectBelief::sample(self, m, rng)
     }
     fn keeps_particles(&self) -> bool {
         false
@@ -317,14 +317,14 @@ fn fill_by_perturbation<M: Generative, R: Rng + ?Sized>(
 
 /// OO-POMCP's belief: the known part of the state and one exact distribution per object.
 #[derive(Debug, Clone)]
-pub struct Factored<S> {
+pub struct ObjectBelief<S> {
     /// A state whose known part is current (its object values are placeholders).
     pub known: S,
     /// `marginals[j][v]`: the probability that object `j` has value `v`.
     pub marginals: Vec<Vec<f64>>,
 }
 
-impl<S: Clone> Factored<S> {
+impl<S: Clone> ObjectBelief<S> {
     /// The model's prior, with the known part taken from an initial state.
     pub fn initial<M: ObjectFactored<State = S>, R: Rng + ?Sized>(m: &M, rng: &mut R) -> Self {
         Self {

@@ -29,7 +29,7 @@ use crate::error::{check_open, num, Error, Result};
 use crate::model::{Generative, ObjectFactored};
 use crate::params::{Checked, ParamGuard};
 use crate::rng::Rng64;
-use belief::{Belief, Factored, Particles};
+use belief::{Belief, ObjectBelief, Particles};
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 use weighted::Weighted;
@@ -139,7 +139,7 @@ impl PlannerKind {
                     f.run(|r| Weighted::initial(m, params.particle_count(), r))
                 }
             },
-            PlannerKind::OoPomcp => f.run(|r| Factored::initial(m, r)),
+            PlannerKind::OoPomcp => f.run(|r| ObjectBelief::initial(m, r)),
         }
     }
 }

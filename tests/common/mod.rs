@@ -151,20 +151,20 @@ pub fn checks_factor_and_product<D: rademacher::model::object::ObjectDomain>(
 /// small joint model, along `episodes` episodes of at most `steps` uniformly random legal
 /// actions from the true start (states that two predecessors reach are merged).
 pub fn factored_update_equals_joint_bayes<D: rademacher::model::object::ObjectDomain>(
-    m: &rademacher::model::object::ObjectModel<D>,
+    m: &rademacher::model::object::JointModel<D>,
     episodes: u64,
     steps: usize,
     seed: u64,
 ) {
     use rademacher::model::{Explicit, Generative, ObjectFactored};
-    use rademacher::planner::belief::Factored;
+    use rademacher::planner::belief::ObjectBelief;
     use rand::RngExt;
     let n = m.num_objects();
     for episode in 0..episodes {
         let mut rng = stream(seed, Purpose::Validation, &[episode]);
         let mut belief = Vec::new();
         m.initial_distribution(&mut belief);
-        let mut fact = Factored::initial(m, &mut rng);
+        let mut fact = ObjectBelief::initial(m, &mut rng);
         let mut truth = m.true_initial_state(&mut rng);
         let (mut trans, mut obs, mut legal) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..steps {

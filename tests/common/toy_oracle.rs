@@ -11,18 +11,18 @@ use std::sync::Arc;
 /// observation by observation. It is slow and exists as an oracle: [`FactorModel`] with one
 /// group must agree with it exactly.
 #[derive(Debug, Clone)]
-pub struct JointModel {
+pub struct OracleJoint {
     inst: Arc<Instance>,
 }
 
-impl JointModel {
+impl OracleJoint {
     /// The joint model of an instance.
     pub fn new(inst: Arc<Instance>) -> Self {
         Self { inst }
     }
 }
 
-impl Pomdp for JointModel {
+impl Pomdp for OracleJoint {
     type State = CellState;
     type Obs = u16;
     fn num_actions(&self) -> usize {
@@ -33,7 +33,7 @@ impl Pomdp for JointModel {
     }
 }
 
-impl Explicit for JointModel {
+impl Explicit for OracleJoint {
     fn expected_reward(&self, s: &CellState, a: ActionId) -> f64 {
         let p2 = match a {
             LEFT => (*s.known() as usize).saturating_sub(1),

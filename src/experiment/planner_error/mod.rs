@@ -36,7 +36,7 @@ use crate::experiment::validate::{bound_forms_on, Variants};
 use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::at_belief::{bayes_update, AtBelief};
-use crate::model::object::{ObjState, ObjectDomain, ObjectModel};
+use crate::model::object::{JointModel, ObjState, ObjectDomain};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Generative, ObjectFactored, Pomdp};
 use crate::params::{Checked, ParamGuard};

@@ -4,7 +4,7 @@ use super::*;
 
 /// The beliefs after `t` steps: the prior for `t = 0`, else one per trajectory.
 pub(crate) fn trajectories<D: ObjectDomain>(
-    toy: &ObjectModel<D>,
+    toy: &JointModel<D>,
     t: usize,
     count: usize,
     seed: u64,
@@ -39,7 +39,7 @@ pub(crate) fn trajectories<D: ObjectDomain>(
 /// `Q*`, and the bounds at every `n`, at one belief.
 pub(crate) fn belief_point<D: ObjectDomain>(
     domain: &Arc<D>,
-    toy: &ObjectModel<D>,
+    toy: &JointModel<D>,
     params: &PlannerErrorParams,
     (steps, trajectory): (usize, usize),
     (history, belief): Trajectory<D>,
@@ -135,7 +135,7 @@ pub fn run_on<D: ObjectDomain>(
     spec: &DomainSpec,
     seed: u64,
 ) -> Result<PlannerErrorRecord> {
-    let toy = ObjectModel::new(domain.clone());
+    let toy = JointModel::new(domain.clone());
     let h = params.horizon;
     let mut beliefs: Vec<BeliefPoint> = Vec::new();
     let (mut rows, mut empirical_optimum) = (Vec::new(), Vec::new());

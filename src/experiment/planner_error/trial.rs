@@ -20,7 +20,7 @@ pub(crate) struct TrialOutcome {
 
 /// Per-object marginals of a belief over the toy's states.
 pub(crate) fn exact_marginals<D: ObjectDomain>(
-    toy: &ObjectModel<D>,
+    toy: &JointModel<D>,
     belief: &[(ObjState<D::Known>, f64)],
 ) -> Vec<Vec<f64>> {
     let mut out: Vec<Vec<f64>> = (0..toy.num_objects())
@@ -47,7 +47,7 @@ pub(crate) fn marginal_tv(q: &[Vec<f64>], exact: &[Vec<f64>]) -> f64 {
 /// One checked trial: track along the trajectory's history, then search from the tracked
 /// belief with a fresh tree and compare the root values with `Q*`.
 pub(crate) struct CheckedTrial<'a, D: ObjectDomain> {
-    pub(super) toy: &'a ObjectModel<D>,
+    pub(super) toy: &'a JointModel<D>,
     pub(super) sp: &'a Checked<SearchParams>,
     pub(super) history: &'a [(ActionId, D::Obs)],
     pub(super) q_star: &'a [f64],
@@ -55,9 +55,9 @@ pub(crate) struct CheckedTrial<'a, D: ObjectDomain> {
     pub(super) rng: Rng64,
 }
 
-impl<D: ObjectDomain> WithBelief<ObjectModel<D>> for CheckedTrial<'_, D> {
+impl<D: ObjectDomain> WithBelief<JointModel<D>> for CheckedTrial<'_, D> {
     type Output = TrialOutcome;
-    fn run<B: Belief<ObjectModel<D>>>(
+    fn run<B: Belief<JointModel<D>>>(
         mut self,
         prior: impl FnOnce(&mut Rng64) -> B,
     ) -> TrialOutcome {

@@ -34,7 +34,7 @@ impl RewardScale {
 ///
 /// let rs = Arc::new(RockSample::new(4, 3, false, 1).unwrap());
 /// assert_eq!(rs.num_objects(), 3); // the rocks
-/// let joint = ObjectModel::new(rs.clone()); // the joint model, for OO-POMCP
+/// let joint = JointModel::new(rs.clone()); // the joint model, for OO-POMCP
 /// assert_eq!(joint.num_objects(), 3);
 /// let m_c = Factorisation::new(rs, &Partition::canonical(3, 3).unwrap(), RewardScale::Split)
 ///     .unwrap(); // every rock its own factor

@@ -5,11 +5,11 @@ use super::*;
 /// The joint model as an object-factored model, for OO-POMCP: each object's Bayes update uses
 /// [`ObjectDomain::object_likelihood`].
 #[derive(Debug)]
-pub struct ObjectModel<D: ObjectDomain> {
+pub struct JointModel<D: ObjectDomain> {
     model: FactorModel<D>,
 }
 
-impl<D: ObjectDomain> Clone for ObjectModel<D> {
+impl<D: ObjectDomain> Clone for JointModel<D> {
     fn clone(&self) -> Self {
         Self {
             model: self.model.clone(),
@@ -17,7 +17,7 @@ impl<D: ObjectDomain> Clone for ObjectModel<D> {
     }
 }
 
-impl<D: ObjectDomain> ObjectModel<D> {
+impl<D: ObjectDomain> JointModel<D> {
     /// The joint model of a domain.
     pub fn new(domain: Arc<D>) -> Self {
         Self {
@@ -30,7 +30,7 @@ impl<D: ObjectDomain> ObjectModel<D> {
     }
 }
 
-impl<D: ObjectDomain> Pomdp for ObjectModel<D> {
+impl<D: ObjectDomain> Pomdp for JointModel<D> {
     type State = ObjState<D::Known>;
     type Obs = D::Obs;
     fn num_actions(&self) -> usize {
@@ -44,7 +44,7 @@ impl<D: ObjectDomain> Pomdp for ObjectModel<D> {
     }
 }
 
-impl<D: ObjectDomain> Generative for ObjectModel<D> {
+impl<D: ObjectDomain> Generative for JointModel<D> {
     fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
         self.model.initial_state(rng)
     }
@@ -125,7 +125,7 @@ impl<D: ObjectDomain> Generative for ObjectModel<D> {
     }
 }
 
-impl<D: ObjectDomain> Explicit for ObjectModel<D> {
+impl<D: ObjectDomain> Explicit for JointModel<D> {
     fn expected_reward(&self, s: &Self::State, a: ActionId) -> f64 {
         self.model.expected_reward(s, a)
     }
@@ -158,7 +158,7 @@ impl<D: ObjectDomain> Explicit for ObjectModel<D> {
     }
 }
 
-impl<D: ObjectDomain> ObjectFactored for ObjectModel<D> {
+impl<D: ObjectDomain> ObjectFactored for JointModel<D> {
     fn num_objects(&self) -> usize {
         self.model.group.len()
     }

@@ -12,7 +12,7 @@
 //! - [`ProductModel`]: the product over a partition, one action for all factors, every
 //!   factor's reading placed into the joint reading, rewards added. Its policy trees are the
 //!   class of Theorem 1's left side for `M_C`.
-//! - [`ObjectModel`]: the joint model (one group holding every object) as an
+//! - [`JointModel`]: the joint model (one group holding every object) as an
 //!   [`ObjectFactored`] model, for OO-POMCP's per-object belief.
 //! - [`Factorisation`]: the factor models of a [`Partition`], for the estimators.
 //!
