@@ -114,52 +114,14 @@ pub fn reduce(u: &UnitResult, scales: &[f64], how: Reduce) -> f64 {
     }
 }
 
-/// `R_hat_{i,a} / B_i` (each training set's estimate divided by its factor's one-step reward
-/// range), max over `(i, a)`, averaged over instances: the complexity with the reward scale
-/// taken out, per factorisation and horizon.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct NormalisedRow {
-    /// The factorisation.
-    pub partition: Partition,
-    /// `H`.
-    pub horizon: usize,
-    /// Instances averaged.
-    pub instances: usize,
-    /// Mean over instances of `max_{i,a} R_hat_{i,a} / B_i`.
-    pub mean: f64,
-    /// Its standard error over instances (0 with one instance).
-    pub std_err: f64,
-}
-
-/// `max_{i,a} R_hat_{i,a} / B_i` of one unit.
+/// `max_{i,a} R_hat_{i,a} / B_i` of one unit (Figure 2a's middle row, per unit).
 pub fn normalised_max(u: &UnitResult) -> f64 {
-    u.per_training_set
+    let ranges: Vec<f64> = u
+        .per_training_set
         .iter()
-        .map(|s| s.r_hat / u.factor_reward_ranges[s.factor])
-        .fold(f64::NEG_INFINITY, f64::max)
-}
-
-/// The normalised summary of a record, in the order of its summary.
-pub fn normalised_summary(rec: &EstimateRecord) -> Vec<NormalisedRow> {
-    rec.summary
-        .iter()
-        .map(|row| {
-            let vals: Vec<f64> = rec
-                .results
-                .iter()
-                .filter(|u| u.partition == row.partition && u.horizon == row.horizon)
-                .map(normalised_max)
-                .collect();
-            let (mean, se) = crate::stats::mean_se(vals.iter().copied());
-            NormalisedRow {
-                partition: row.partition.clone(),
-                horizon: row.horizon,
-                instances: vals.len(),
-                mean,
-                std_err: se,
-            }
-        })
-        .collect()
+        .map(|s| u.factor_reward_ranges[s.factor])
+        .collect();
+    reduce(u, &ranges, Reduce::Max)
 }
 
 /// A paired comparison over instances: this factorisation minus the unfactored one.
@@ -322,21 +284,15 @@ pub fn normalisation_table(rec: &EstimateRecord) -> Result<NormalisationTable> {
     })
 }
 
-/// The normalisations of a figure's records.
+/// The normalisations of a figure's records, from their tables.
 pub fn normalisation_record(
     figure: &str,
-    records: &[EstimateRecord],
-) -> Result<NormalisationRecord> {
-    Ok(NormalisationRecord {
-        header: Header::new(
-            "normalisation",
-            NORMALISATION_SCHEMA,
-            records.first().map_or(0, |r| r.header.seed),
-        ),
+    seed: u64,
+    tables: Vec<NormalisationTable>,
+) -> NormalisationRecord {
+    NormalisationRecord {
+        header: Header::new("normalisation", NORMALISATION_SCHEMA, seed),
         figure: figure.to_string(),
-        tables: records
-            .iter()
-            .map(normalisation_table)
-            .collect::<Result<_>>()?,
-    })
+        tables,
+    }
 }

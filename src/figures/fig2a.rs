@@ -1,6 +1,7 @@
 //! Figure 2a (and its equal-range variant): the definition, the two estimate records and the drawing.
 
 use super::*;
+use crate::experiment::normalise::{normalisation_table, NormalisationTable};
 
 /// Figure 2a's definition.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -155,23 +156,48 @@ pub fn fig2a_like_records(name: &str, ctx: &Context) -> Result<(EstimateRecord, 
     Ok((sampled, exact))
 }
 
-/// Draw Figure 2a from records.
-pub fn draw_fig2a(records: &[EstimateRecord], stem: &Path) -> Result<(PathBuf, PathBuf)> {
-    let labelled: Vec<(EstimateRecord, Option<String>)> =
-        records.iter().map(|r| (r.clone(), None)).collect();
-    draw_fig2a_labelled(&labelled, stem)
+/// Draw Figure 2a from records and their normalisation tables (in the same order).
+pub fn draw_fig2a(
+    records: &[EstimateRecord],
+    tables: &[NormalisationTable],
+    stem: &Path,
+) -> Result<(PathBuf, PathBuf)> {
+    let columns: Vec<_> = records
+        .iter()
+        .zip(tables)
+        .map(|(r, t)| (r, None, t))
+        .collect();
+    draw_columns(&columns, stem)
 }
 
-/// [`draw_fig2a`], each panel's title marked with its record's partial label, if any.
+/// [`draw_fig2a`], each panel's title marked with its record's partial label, if any, and the
+/// tables computed here.
 pub fn draw_fig2a_labelled(
     records: &[(EstimateRecord, Option<String>)],
     stem: &Path,
 ) -> Result<(PathBuf, PathBuf)> {
-    use crate::experiment::normalise::{normalisation_table, NormalisationRow};
+    let tables = records
+        .iter()
+        .map(|(r, _)| normalisation_table(r))
+        .collect::<Result<Vec<_>>>()?;
+    let columns: Vec<_> = records
+        .iter()
+        .zip(&tables)
+        .map(|((r, label), t)| (r, label.as_deref(), t))
+        .collect();
+    draw_columns(&columns, stem)
+}
+
+/// One column per `(record, partial label, its normalisation table)`.
+fn draw_columns(
+    records: &[(&EstimateRecord, Option<&str>, &NormalisationTable)],
+    stem: &Path,
+) -> Result<(PathBuf, PathBuf)> {
+    use crate::experiment::normalise::NormalisationRow;
     use crate::plot::{Fig2aColumn, Fig2aLine as Line};
     let columns = records
         .iter()
-        .map(|(r, partial)| {
+        .map(|&(r, partial, table)| {
             let title = match r.params.sup {
                 SupMode::Sampled { trees, .. } => {
                     format!("sampled supremum (max over {trees} random trees)")
@@ -182,7 +208,6 @@ pub fn draw_fig2a_labelled(
                 Some(label) => format!("{title} [{label}]"),
                 None => title,
             };
-            let table = normalisation_table(r)?;
             let lines = |pick: fn(&NormalisationRow) -> (f64, f64)| -> Vec<Line> {
                 r.params
                     .partitions

@@ -109,14 +109,15 @@ pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     let stem = ctx.figure_stem(name);
     match name {
         "fig2a" | "fig2a-equal" => {
+            use crate::experiment::normalise::{normalisation_record, normalisation_table};
             let (s, e) = fig2a_like_records(name, ctx)?;
-            let norm =
-                crate::experiment::normalise::normalisation_record(name, &[s.clone(), e.clone()])?;
+            let tables = vec![normalisation_table(&s)?, normalisation_table(&e)?];
+            let norm = normalisation_record(name, s.header.seed, tables);
             write_json_atomic(
                 &ctx.results().join(format!("{name}-normalised.json")),
                 &norm,
             )?;
-            draw_fig2a(&[s, e], &stem)
+            draw_fig2a(&[s, e], &norm.tables, &stem)
         }
         "fig2b" | "fig2c" => draw_heatmap(&heatmap_record(name, ctx)?, &stem),
         "bound" => render(

@@ -306,7 +306,7 @@ pub fn check_likelihoods<M>(model: &M, tol: f64) -> Vec<String>
 where
     M: Explicit + super::ObjectFactored,
 {
-    use std::collections::BTreeMap;
+    use std::collections::{BTreeMap, BTreeSet};
     let mut init = Vec::new();
     model.initial_distribution(&mut init);
     let (mut trans, mut obs) = (Vec::new(), Vec::new());
@@ -315,64 +315,62 @@ where
     let known =
         |s: &M::State| (0..model.num_objects()).fold(s.clone(), |t, j| model.with_object(&t, j, 0));
     for a in 0..model.num_actions() {
-        let mut nexts: BTreeMap<M::State, ()> = BTreeMap::new();
+        // The next states one step from the prior, grouped by their known part.
+        let mut by_known: BTreeMap<M::State, BTreeSet<M::State>> = BTreeMap::new();
         for (s, _) in &init {
             model.transitions(s, a, &mut trans);
-            for (s2, p) in &trans {
-                if *p > 0.0 {
-                    nexts.insert(s2.clone(), ());
-                }
+            for (s2, _) in trans.iter().filter(|(_, p)| *p > 0.0) {
+                by_known.entry(known(s2)).or_default().insert(s2.clone());
             }
-        }
-        // Per (known part, reading): each next state's listed probability and product.
-        // (listed probability, product of the object factors) per next state.
-        type Pairs = Vec<(f64, f64)>;
-        let mut groups: BTreeMap<(M::State, M::Obs), Pairs> = BTreeMap::new();
-        let mut by_known: BTreeMap<M::State, Vec<M::State>> = BTreeMap::new();
-        for s2 in nexts.keys() {
-            by_known.entry(known(s2)).or_default().push(s2.clone());
         }
         for (k, states) in &by_known {
-            let mut listed: Vec<BTreeMap<M::Obs, f64>> = Vec::new();
-            for s2 in states {
-                model.observations(a, s2, &mut obs);
-                listed.push(obs.iter().copied().collect());
-            }
-            let readings: std::collections::BTreeSet<M::Obs> =
+            let listed: Vec<BTreeMap<M::Obs, f64>> = states
+                .iter()
+                .map(|s2| {
+                    model.observations(a, s2, &mut obs);
+                    obs.iter().copied().collect()
+                })
+                .collect();
+            let readings: BTreeSet<M::Obs> =
                 listed.iter().flat_map(|l| l.keys().copied()).collect();
             for o in readings {
-                for (s2, l) in states.iter().zip(&listed) {
-                    let prod: f64 = (0..model.num_objects())
-                        .map(|j| model.object_likelihood(s2, a, &o, j, model.object_value(s2, j)))
-                        .product();
-                    let p = l.get(&o).copied().unwrap_or(0.0);
-                    groups.entry((k.clone(), o)).or_default().push((p, prod));
-                }
-            }
-        }
-        for ((k, o), pairs) in &groups {
-            let mut ratio: Option<f64> = None;
-            for &(p, prod) in pairs {
-                if p > 0.0 && prod <= 0.0 {
-                    failures.push(format!(
-                        "action {a}, reading {o:?}, known {k:?}: listed with probability {p} but the object factors multiply to {prod}"
-                    ));
-                } else if p > 0.0 {
-                    let r = p / prod;
-                    match ratio {
-                        None => ratio = Some(r),
-                        Some(r0) if (r - r0).abs() > tol * r0.abs().max(r.abs()) => {
-                            failures.push(format!(
-                                "action {a}, reading {o:?}, known {k:?}: O / prod_j O_j is {r0} for one next state and {r} for another"
-                            ));
-                            break;
+                // Every state's (listed probability, product of the object factors).
+                let pairs: Vec<(f64, f64)> = states
+                    .iter()
+                    .zip(&listed)
+                    .map(|(s2, l)| {
+                        let prod: f64 = (0..model.num_objects())
+                            .map(|j| {
+                                model.object_likelihood(s2, a, &o, j, model.object_value(s2, j))
+                            })
+                            .product();
+                        (l.get(&o).copied().unwrap_or(0.0), prod)
+                    })
+                    .collect();
+                let mut ratio: Option<f64> = None;
+                for &(p, prod) in &pairs {
+                    if p > 0.0 && prod <= 0.0 {
+                        failures.push(format!(
+                            "action {a}, reading {o:?}, known {k:?}: listed with probability {p} but the object factors multiply to {prod}"
+                        ));
+                    } else if p > 0.0 {
+                        let r = p / prod;
+                        match ratio {
+                            None => ratio = Some(r),
+                            Some(r0) if (r - r0).abs() > tol * r0.abs().max(r.abs()) => {
+                                failures.push(format!(
+                                    "action {a}, reading {o:?}, known {k:?}: O / prod_j O_j is {r0} for one next state and {r} for another"
+                                ));
+                                break;
+                            }
+                            _ => {}
                         }
-                        _ => {}
+                    } else if prod > 0.0 {
+                        // Some state of the group lists `o` (it is one of the readings).
+                        failures.push(format!(
+                            "action {a}, reading {o:?}, known {k:?}: probability 0 in the list, but the object factors give {prod}"
+                        ));
                     }
-                } else if prod > 0.0 && pairs.iter().any(|x| x.0 > 0.0) {
-                    failures.push(format!(
-                        "action {a}, reading {o:?}, known {k:?}: probability 0 in the list, but the object factors give {prod}"
-                    ));
                 }
             }
         }
