@@ -289,8 +289,21 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     p.to_str().unwrap().to_string()
 }
 
+/// The corpus's cases: `cases` of them from a fixed seed, so that CI runs the same inputs every
+/// time; `PROPTEST_RNG_SEED` (and `PROPTEST_CASES`) explore others.
+fn config(cases: u32) -> ProptestConfig {
+    let mut c = ProptestConfig::default();
+    if std::env::var_os("PROPTEST_CASES").is_none() {
+        c.cases = cases;
+    }
+    if std::env::var_os("PROPTEST_RNG_SEED").is_none() {
+        c.rng_seed = proptest::test_runner::RngSeed::Fixed(0x5eed_f022);
+    }
+    c
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(config(48))]
 
     #[test]
     fn instance_files(m in mutation()) {
@@ -367,7 +380,7 @@ fn committed(name: &str) -> &'static str {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(config(64))]
 
     #[test]
     fn bound_and_heatmap_records(m in mutation(), which in 0usize..2) {
@@ -376,6 +389,30 @@ proptest! {
         let f = write(dir.path(), "rec.json", &apply(committed(name), &m));
         let figs = dir.path().join("figs");
         judge(&["figure", name, "--from", &f, "--figures", figs.to_str().unwrap()], None);
+    }
+}
+
+/// Found by the corpus (`Node(23228616415059330, 5)`): a toy instance whose tables no longer fit
+/// its sizes panicked when a figure built its factorisation; now every domain a record names is
+/// checked when it is built.
+#[test]
+fn a_record_instance_with_emptied_tables_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for field in ["r_o", "r_s"] {
+        let mut v: Value = serde_json::from_str(&seeds().estimate).unwrap();
+        v["instances"][0][field] = serde_json::json!([]);
+        let f = write(dir.path(), "est.json", &v.to_string());
+        let figs = dir.path().join("figs");
+        let e = cli(&[
+            "figure",
+            "fig2a",
+            "--from",
+            &f,
+            "--figures",
+            figs.to_str().unwrap(),
+        ])
+        .unwrap_err();
+        assert!(e.contains(field) && e.trim().lines().count() == 1, "{e}");
     }
 }
 
@@ -392,7 +429,7 @@ fn the_seed_corpus_is_valid() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(config(64))]
 
     /// A mutated figure definition gets a one-line error or draws; a refusal writes neither a
     /// record nor a figure (every check comes before any write).

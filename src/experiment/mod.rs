@@ -111,6 +111,9 @@ macro_rules! with_domain {
     ($spec:expr, |$d:ident| $body:expr) => {
         match $spec {
             $crate::experiment::DomainSpec::Toy(inst) => {
+                // Checked as Rock Sample's parameters are by `build`: a record read from a
+                // file may hold tables that do not fit its own sizes.
+                inst.validate()?;
                 let $d = ::std::sync::Arc::new(inst.clone());
                 $body
             }
