@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use rademacher::domains::rock_sample::RockSample;
 use rademacher::domains::tiger::Tiger;
-use rademacher::model::{ActionId, Generative, ObjectFactored, Pomdp, Step};
+use rademacher::model::{ActionId, Generative, ObjectFactored, Pomdp, SearchHints, Step};
 use rademacher::params::{Checked, ParamGuard};
 use rademacher::planner::belief::{ObjectBelief, Particles};
 use rademacher::planner::search::{search, Tree};
@@ -48,15 +48,16 @@ impl<M: Generative> Generative for Counting<'_, M> {
     fn legal_actions(&self, s: &M::State, out: &mut Vec<ActionId>) {
         self.0.legal_actions(s, out)
     }
-    fn initial_knowledge(&self, out: &mut Vec<i32>) {
-        self.0.initial_knowledge(out)
-    }
-    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &M::Obs, next: &M::State) {
+}
+
+impl<M: SearchHints> SearchHints for Counting<'_, M> {
+    type Knowledge = M::Knowledge;
+    fn update_knowledge(&self, k: &mut M::Knowledge, a: ActionId, o: &M::Obs, next: &M::State) {
         self.0.update_knowledge(k, a, o, next)
     }
     fn preferred_actions(
         &self,
-        k: &[i32],
+        k: &M::Knowledge,
         s: &M::State,
         legal: &[ActionId],
         out: &mut Vec<ActionId>,
@@ -73,11 +74,11 @@ fn params() -> Checked<SearchParams> {
 }
 
 /// The model steps one POMCP search from `parts` makes (counted through a wrapper).
-fn model_steps_of_a_search<M: Generative>(
+fn model_steps_of_a_search<M: SearchHints>(
     m: &M,
     p: &Checked<SearchParams>,
     parts: &Particles<M::State>,
-    knowledge: &[i32],
+    knowledge: &M::Knowledge,
     rng: &mut rademacher::rng::Rng64,
 ) -> u64
 where
@@ -122,6 +123,7 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
     let mut rng = stream(1, Purpose::Planner, &[]);
     let fact = ObjectBelief::initial(m, &mut rng);
     let parts = Particles::initial(m, 1000, &mut rng);
+    let k = m.initial_knowledge();
     g.bench_function(format!("{name}: OO-POMCP search, 1000 sims"), |b| {
         b.iter(|| {
             let mut tree = Tree::new();
@@ -131,7 +133,7 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
                 &p,
                 false,
                 |r| fact.sample(m, r),
-                &[],
+                &k,
                 &mut rng,
             ))
         })
@@ -145,12 +147,12 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
                 &p,
                 true,
                 |r| parts.sample(r),
-                &[],
+                &k,
                 &mut rng,
             ))
         })
     });
-    let steps = model_steps_of_a_search(m, &p, &parts, &[], &mut rng);
+    let steps = model_steps_of_a_search(m, &p, &parts, &k, &mut rng);
     eprintln!("{name}: one 1000-simulation search makes {steps} model steps");
     g.bench_function(format!("{name}: {steps} bare model steps"), |b| {
         b.iter(|| black_box(bare_steps(m, steps, &mut rng)))
@@ -174,8 +176,7 @@ fn reference_settings(c: &mut Criterion) {
         let p = p.check().expect("valid search parameters");
         let mut rng = stream(1, Purpose::Planner, &[]);
         let parts = Particles::initial(&m, p.particle_count(), &mut rng);
-        let mut k = Vec::new();
-        m.initial_knowledge(&mut k);
+        let k = m.initial_knowledge();
         g.bench_function(format!("RS(11,11) POMCP {rollout:?}, 1024 sims"), |b| {
             b.iter(|| {
                 let mut tree = Tree::new();
@@ -229,7 +230,7 @@ fn pomdp_py_anchor(c: &mut Criterion) {
                     &p,
                     false,
                     |r| fact.sample(&m, r),
-                    &[],
+                    &m.initial_knowledge(),
                     &mut rng,
                 ))
             })
@@ -242,7 +243,7 @@ fn pomdp_py_anchor(c: &mut Criterion) {
         &p,
         false,
         |r| fact.sample(&m, r),
-        &[],
+        &m.initial_knowledge(),
         &mut rng,
     );
     let steps = counting.1.load(Ordering::Relaxed);

@@ -2,7 +2,7 @@
 //!
 //! A domain that is not in the crate, stated once through [`ObjectDomain`]; the crate derives
 //! its factorisations `M_C`, their product and the joint model, and runs the analysis and the
-//! planners on it. `n` bulbs (the objects) are each working (0) or broken (1); a working bulb
+//! planners on it ([`ObjectHints`] gives the planners no hints here). `n` bulbs (the objects) are each working (0) or broken (1); a working bulb
 //! breaks with probability 0.1 per step. `inspect(j)` costs 1 (a shared cost, split evenly over
 //! the factors) and reads bulb `j` correctly with probability 0.8; `replace(j)` earns 10 if bulb
 //! `j` was broken and -5 if it was working, and leaves it working. An inspection of a bulb
@@ -121,6 +121,11 @@ impl ObjectDomain for Bulbs {
             (true, false) => 0.2,
         }
     }
+}
+
+/// No hints for the planners: no history summary, no preferred actions, no perturbation.
+impl ObjectHints for Bulbs {
+    type Knowledge = ();
 }
 
 /// Run the analysis and the planners; `quick` shrinks every size (for CI).

@@ -24,7 +24,9 @@ pub use crate::model::object::{
     Factorisation, JointModel, ObjState, ObjectDomain, ProductModel, RewardScale, Value,
 };
 pub use crate::model::partition::Partition;
-pub use crate::model::{ActionId, Explicit, Factored, Generative, ObjectFactored, Pomdp, Step};
+pub use crate::model::{
+    ActionId, Explicit, Factored, Generative, ObjectFactored, ObjectHints, Pomdp, SearchHints, Step,
+};
 pub use crate::params::{Checked, ParamGuard};
 pub use crate::planner::episode::{run_trials, TrialResult};
 pub use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};

@@ -8,7 +8,7 @@ use rademacher::domains::indoor_map::{Map, MAPS};
 use rademacher::domains::mos::{Mos, MosObs, Robot, FIND, LOOK, RANGE, ROOM_MOVES};
 use rademacher::model::check::{check_model, CheckConfig};
 use rademacher::model::object::{ObjState, ObjectDomain};
-use rademacher::model::Generative;
+use rademacher::model::{Generative, SearchHints};
 use rademacher::params::ParamGuard;
 use rademacher::planner::episode::{run_baseline_trial, run_trial, Baseline};
 use rademacher::planner::{Budget, PlannerKind, Rollout, SearchParams};
@@ -296,8 +296,7 @@ fn preferred_actions_come_from_the_history() {
     let d = small(2, 1.0, 0.0);
     let m = d.clone().joint_model();
     let start = d.initial_known();
-    let mut k = Vec::new();
-    m.initial_knowledge(&mut k);
+    let mut k = m.initial_knowledge();
     let (mut legal, mut p1, mut p2) = (Vec::new(), Vec::new(), Vec::new());
     let s1 = ObjState::new(start, &[0, 2]);
     let s2 = ObjState::new(start, &[26, 20]);

@@ -1,11 +1,13 @@
 //! Planners and their domains: model checks, the factored belief update against the joint Bayes
 //! update, reproducibility, deprivation handling, and Tiger against its exact optimum.
 
-use rademacher::domains::rock_sample::{Robot, RockSample, CHECK, EAST, NORTH, SAMPLE, SOUTH};
+use rademacher::domains::rock_sample::{
+    Robot, RockEvidence, RockSample, CHECK, EAST, NORTH, SAMPLE, SOUTH,
+};
 use rademacher::domains::tiger::Tiger;
 use rademacher::model::check::{check_model, CheckConfig};
 use rademacher::model::object::{JointModel, ObjectDomain};
-use rademacher::model::{Explicit, Generative, ObjectFactored, Pomdp};
+use rademacher::model::{Explicit, Generative, ObjectFactored, Pomdp, SearchHints};
 use rademacher::params::ParamGuard;
 use rademacher::planner::belief::ObjectBelief;
 use rademacher::planner::episode::run_trials;
@@ -690,6 +692,10 @@ impl<M: Generative> Generative for OnlyGenerative<M> {
     fn legal_actions(&self, s: &Self::State, out: &mut Vec<rademacher::model::ActionId>) {
         self.0.legal_actions(s, out)
     }
+}
+
+impl<M: SearchHints> SearchHints for OnlyGenerative<M> {
+    type Knowledge = M::Knowledge;
     fn perturb<R: rand::Rng + ?Sized>(
         &self,
         s: &Self::State,
@@ -747,9 +753,9 @@ fn rock_sample_knowledge_reads_the_history_only() {
         }
         t
     };
-    let (mut k, mut legal, mut pa, mut pb) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    m.initial_knowledge(&mut k);
-    assert_eq!(k, vec![0; 24]);
+    let (mut legal, mut pa, mut pb) = (Vec::new(), Vec::new(), Vec::new());
+    let mut k = m.initial_knowledge();
+    assert_eq!(k.0, vec![RockEvidence::default(); 8]);
     let mut s = s0;
     // South twice reaches rock 1 at (0, 1); check it, sample it, check rock 0 from afar.
     for a in [SOUTH, SOUTH, CHECK + 1, SAMPLE, CHECK, CHECK] {
@@ -775,9 +781,9 @@ fn rock_sample_knowledge_reads_the_history_only() {
         1 << 1,
         "rock 1 is collected after Sample on its cell"
     );
-    assert_eq!(k[3 + 1], 1, "one reading of rock 1");
-    assert_eq!(k[3 + 2], 1, "read at distance 0: certain");
-    assert_eq!(k[1], 2, "two readings of rock 0");
+    assert_eq!(k.0[1].readings, 1, "one reading of rock 1");
+    assert!(k.0[1].certain, "read at distance 0: certain");
+    assert_eq!(k.0[0].readings, 2, "two readings of rock 0");
     m.legal_actions(&s, &mut legal);
     assert!(
         !legal.contains(&(CHECK + 1)),
@@ -829,6 +835,10 @@ impl Generative for Corridor {
     }
 }
 
+impl SearchHints for Corridor {
+    type Knowledge = ();
+}
+
 #[test]
 fn an_exit_without_a_rare_observation_counts_no_deprivation() {
     use rademacher::planner::episode::run_pomcp_trial;
@@ -845,7 +855,7 @@ fn an_exit_without_a_rare_observation_counts_no_deprivation() {
 fn tiger_smart_rollout_listens() {
     let t = Tiger::default();
     let (mut out, legal) = (Vec::new(), vec![0, 1, 2]);
-    t.preferred_actions(&[], &0, &legal, &mut out);
+    t.preferred_actions(&(), &0, &legal, &mut out);
     assert_eq!(out, vec![rademacher::domains::tiger::LISTEN]);
 }
 

@@ -346,6 +346,9 @@ fn observation_list_and_object_likelihoods_agree() {
             self.0.reward_bounds()
         }
     }
+    impl rademacher::model::SearchHints for Off {
+        type Knowledge = ();
+    }
     impl ObjectFactored for Off {
         fn num_objects(&self) -> usize {
             1

@@ -32,7 +32,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::object::{JointModel, ObjState, ObjectDomain, Value};
-use crate::model::{ActionId, RewardNoise};
+use crate::model::{ActionId, ObjectHints, RewardNoise};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, Normal};
@@ -423,6 +423,12 @@ impl ObjectDomain for Cdap {
             out.extend([STAY, ONE_STEP, TWO_STEP]);
         }
     }
+}
+
+/// CDAP keeps no history summary; POMCP may reinvigorate by moving one pedestrian.
+impl ObjectHints for Cdap {
+    type Knowledge = ();
+
     fn can_perturb(&self) -> bool {
         true
     }

@@ -22,7 +22,7 @@ use crate::error::{
 };
 use crate::model::object::{self, ObjState, ObjectDomain, Value};
 use crate::model::partition::Partition;
-use crate::model::{ActionId, RewardNoise};
+use crate::model::{ActionId, ObjectHints, RewardNoise};
 use crate::stats::TruncatedNormal;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -496,4 +496,9 @@ impl ObjectDomain for Instance {
             }
         }
     }
+}
+
+/// The toy gives a planner no hints.
+impl ObjectHints for Instance {
+    type Knowledge = ();
 }

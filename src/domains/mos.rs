@@ -37,7 +37,7 @@
 use super::indoor_map::{Map, DIRS};
 use crate::error::{check_closed, check_count, check_nonneg, Result};
 use crate::model::object::{JointModel, ObjectDomain, Value, MAX_OBJECTS};
-use crate::model::ActionId;
+use crate::model::{ActionId, ObjectHints};
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
@@ -428,39 +428,62 @@ impl ObjectDomain for Mos {
                 .map(|k| ROOM_MOVES + k),
         );
     }
-    /// Per object: the last cell it was detected at (-1: none), and 1 once FIND found it.
-    fn initial_knowledge(&self, out: &mut Vec<i32>) {
-        out.clear();
-        out.extend((0..self.n).flat_map(|_| [-1, 0]));
+}
+
+/// What smart knowledge keeps of one object (history only, or the Known baseline's gift).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Sighting {
+    /// The cell it was last detected at, while no later reading ruled that cell out.
+    pub last_seen: Option<u16>,
+    /// Whether FIND has found it.
+    pub found: bool,
+}
+
+/// The history summary of smart knowledge: one [`Sighting`] per object.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct MosKnowledge(pub Vec<Sighting>);
+
+impl ObjectHints for Mos {
+    type Knowledge = MosKnowledge;
+
+    fn initial_knowledge(&self) -> MosKnowledge {
+        MosKnowledge(vec![Sighting::default(); self.n])
     }
-    fn given_knowledge(&self, values: &[Value], k: &mut [i32]) {
-        (0..self.n).for_each(|j| k[2 * j] = i32::from(values[j] / 2));
+    fn given_knowledge(&self, values: &[Value], k: &mut MosKnowledge) {
+        for (e, v) in k.0.iter_mut().zip(values) {
+            e.last_seen = Some(v / 2);
+        }
     }
-    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &MosObs, next: &Robot) {
-        for j in 0..self.n {
+    fn update_knowledge(&self, k: &mut MosKnowledge, a: ActionId, o: &MosObs, next: &Robot) {
+        for (j, e) in k.0.iter_mut().enumerate() {
             match (a, o[j]) {
-                (FIND, 1) => k[2 * j + 1] = 1,
-                (FIND, _) if k[2 * j] == i32::from(next.cell) => k[2 * j] = -1,
-                (_, c) if c >= 2 => k[2 * j] = i32::from(c - 2),
-                (_, 0) if (LOOK..FIND).contains(&a) && k[2 * j] >= 0 => {
-                    let fan = self.fan(next.cell as usize, a - LOOK);
-                    if fan
-                        .binary_search_by_key(&(k[2 * j] as u16), |e| e.0)
-                        .is_ok()
-                    {
-                        k[2 * j] = -1;
+                (FIND, 1) => e.found = true,
+                (FIND, _) if e.last_seen == Some(next.cell) => e.last_seen = None,
+                (_, c) if c >= 2 => e.last_seen = Some(c - 2),
+                (_, 0) if (LOOK..FIND).contains(&a) => {
+                    if let Some(seen) = e.last_seen {
+                        let fan = self.fan(next.cell as usize, a - LOOK);
+                        if fan.binary_search_by_key(&seen, |f| f.0).is_ok() {
+                            e.last_seen = None;
+                        }
                     }
                 }
                 _ => {}
             }
         }
     }
-    fn preferred_actions(&self, k: &[i32], r: &Robot, legal: &[ActionId], out: &mut Vec<ActionId>) {
+    fn preferred_actions(
+        &self,
+        k: &MosKnowledge,
+        r: &Robot,
+        legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
         out.clear();
         let c = r.cell as usize;
-        let targets = (0..self.n)
-            .filter(|&j| k[2 * j + 1] == 0 && k[2 * j] >= 0)
-            .map(|j| k[2 * j] as usize);
+        let targets = (k.0.iter())
+            .filter(|e| !e.found)
+            .filter_map(|e| e.last_seen.map(usize::from));
         let near = targets.map(|t| (self.map.distance(c, t), t)).min();
         match near {
             Some((0, _)) => out.push(FIND),

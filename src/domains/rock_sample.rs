@@ -11,7 +11,8 @@
 //!   actions (as the reference's `GenerateLegal`), so only pure knowledge meets them.
 //! - A check reads correctly with probability `(1 + 2^(-d/20)) / 2` at Euclidean distance `d`.
 //! - `gamma = 0.95`; RS(7,8) and RS(11,11) use the standard layouts, other sizes a seeded one.
-//! - Smart knowledge ([`ObjectDomain::preferred_actions`]) reads a per-rock history summary.
+//! - Smart knowledge ([`ObjectHints::preferred_actions`]) reads a per-rock history summary,
+//!   [`RockKnowledge`].
 //!
 //! Stated once as an [`ObjectDomain`]: the rocks are the objects (0 bad, 1 good); the robot's
 //! cell and whether it has exited are the known part ([`RockSample::joint_model`] is the
@@ -26,7 +27,7 @@
 use crate::error::{Error, Result};
 use crate::kernels::nth_set_bit;
 use crate::model::object::{scatter_bits, JointModel, ObjState, ObjectDomain, Value};
-use crate::model::{ActionId, RewardNoise};
+use crate::model::{ActionId, ObjectHints, RewardNoise};
 use rand::distr::Bernoulli;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -530,34 +531,59 @@ impl ObjectDomain for RockSample {
             }
         }
     }
-    /// Per rock `i`, `k[3i..3i+3]`: good minus bad readings, readings, and certain (read at
-    /// distance 0, where a check is exact). Collected rocks are in the known part.
-    fn initial_knowledge(&self, out: &mut Vec<i32>) {
-        out.clear();
-        out.resize(3 * self.rocks.len(), 0);
+}
+
+/// What Silver's smart knowledge keeps of one rock's readings (history only).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RockEvidence {
+    /// Good readings minus bad ones.
+    pub net: i32,
+    /// Readings so far.
+    pub readings: i32,
+    /// Whether it was read at distance 0, where a check is exact.
+    pub certain: bool,
+}
+
+/// The history summary of smart knowledge: one [`RockEvidence`] per rock (collected rocks are
+/// in the known part).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RockKnowledge(pub Vec<RockEvidence>);
+
+impl ObjectHints for RockSample {
+    type Knowledge = RockKnowledge;
+
+    fn initial_knowledge(&self) -> RockKnowledge {
+        RockKnowledge(vec![RockEvidence::default(); self.rocks.len()])
     }
-    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &u64, next: &Robot) {
+    fn update_knowledge(&self, k: &mut RockKnowledge, a: ActionId, o: &u64, next: &Robot) {
         for i in self.checked(a).filter(|_| *o != 0).into_iter().flatten() {
             let good = if self.joint { o >> i & 1 == 1 } else { *o == 1 };
-            k[3 * i] += if good { 1 } else { -1 };
-            k[3 * i + 1] += 1;
-            k[3 * i + 2] |= i32::from(self.accuracy[self.cell(next)][i] >= 1.0);
+            let e = &mut k.0[i];
+            e.net += if good { 1 } else { -1 };
+            e.readings += 1;
+            e.certain |= self.accuracy[self.cell(next)][i] >= 1.0;
         }
     }
     /// Silver's smart moves, from the history only: sample a rock with more good than bad
     /// readings; go east once every remaining rock looks bad; else move only towards rocks not
-    /// known bad, and check uncertain rocks (|count| < 2, under 5 readings, not certain; Joint
+    /// known bad, and check uncertain rocks (|net| < 2, under 5 readings, not certain; Joint
     /// RS: its one check while any rock is uncertain).
-    fn preferred_actions(&self, k: &[i32], r: &Robot, legal: &[ActionId], out: &mut Vec<ActionId>) {
+    fn preferred_actions(
+        &self,
+        k: &RockKnowledge,
+        r: &Robot,
+        legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
         out.clear();
-        let rock = |i: usize| &k[3 * i..3 * i + 3];
-        if legal.contains(&SAMPLE) && self.rock_here(r).is_some_and(|i| rock(i)[0] > 0) {
+        let rock = |i: usize| k.0[i];
+        if legal.contains(&SAMPLE) && self.rock_here(r).is_some_and(|i| rock(i).net > 0) {
             return out.push(SAMPLE);
         }
         let open = || (0..self.rocks.len()).filter(|i| r.collected >> i & 1 == 0);
         // Directions towards rocks not known bad; none at all means every rock left looks bad.
         let (mut any, mut n, mut e, mut s, mut w) = (false, false, false, false, false);
-        for i in open().filter(|&i| rock(i)[0] >= 0) {
+        for i in open().filter(|&i| rock(i).net >= 0) {
             let (x, y) = self.rocks[i];
             (any, n, e, s, w) = (true, n || y > r.y, e || x > r.x, s || y < r.y, w || x < r.x);
         }
@@ -569,7 +595,10 @@ impl ObjectDomain for RockSample {
                 out.push(a);
             }
         }
-        let uncertain = |i: usize| rock(i)[0].abs() < 2 && rock(i)[1] < 5 && rock(i)[2] == 0;
+        let uncertain = |i: usize| {
+            let e = rock(i);
+            e.net.abs() < 2 && e.readings < 5 && !e.certain
+        };
         for i in open().filter(|&i| uncertain(i)) {
             if self.joint {
                 return out.push(CHECK);

@@ -5,7 +5,7 @@
 //! opening resets the tiger uniformly (its observation is then a fair coin). Kept for tests and
 //! a micro-benchmark; one object (the tiger's side), no known part.
 
-use crate::model::{ActionId, Explicit, Generative, ObjectFactored, Pomdp, Step};
+use crate::model::{ActionId, Explicit, Generative, ObjectFactored, Pomdp, SearchHints, Step};
 use rand::{Rng, RngExt};
 
 /// `Listen`.
@@ -106,19 +106,6 @@ impl Generative for Tiger {
         u8::from(rng.random_bool(0.5))
     }
 
-    /// Move the tiger to the other door.
-    /// Smart knowledge (Silver's): listen.
-    fn preferred_actions(&self, _k: &[i32], _s: &u8, _legal: &[ActionId], out: &mut Vec<ActionId>) {
-        out.clear();
-        out.push(LISTEN);
-    }
-    fn can_perturb(&self) -> bool {
-        true
-    }
-    fn perturb<R: Rng + ?Sized>(&self, s: &u8, _last: (ActionId, &u8), _rng: &mut R) -> Option<u8> {
-        Some(1 - *s)
-    }
-
     fn step<R: Rng + ?Sized>(&self, s: &u8, a: ActionId, rng: &mut R) -> Step<u8, u8> {
         let reward = Self::reward(*s, a);
         if a == LISTEN {
@@ -140,6 +127,23 @@ impl Generative for Tiger {
                 reward,
             }
         }
+    }
+}
+
+impl SearchHints for Tiger {
+    type Knowledge = ();
+
+    /// Smart knowledge (Silver's): listen.
+    fn preferred_actions(&self, _k: &(), _s: &u8, _legal: &[ActionId], out: &mut Vec<ActionId>) {
+        out.clear();
+        out.push(LISTEN);
+    }
+    fn can_perturb(&self) -> bool {
+        true
+    }
+    /// Move the tiger to the other door.
+    fn perturb<R: Rng + ?Sized>(&self, s: &u8, _last: (ActionId, &u8), _rng: &mut R) -> Option<u8> {
+        Some(1 - *s)
     }
 }
 

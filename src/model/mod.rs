@@ -18,8 +18,11 @@
 
 pub mod at_belief;
 pub mod check;
+pub mod hints;
 pub mod object;
 pub mod partition;
+
+pub use hints::{ObjectHints, SearchHints};
 
 use rand::{Rng, RngExt};
 use std::fmt::Debug;
@@ -140,64 +143,6 @@ pub trait Generative: Pomdp {
         self.legal_actions(s, buf);
         (!buf.is_empty()).then(|| buf[rng.random_range(0..buf.len())])
     }
-
-    /// A rollout action that reads the simulated state `s`, hidden part included, among
-    /// `legal` (`Rollout::HiddenState`). It is not a policy an agent could follow, and no
-    /// comparison with the reference uses it. Default: none.
-    fn hidden_state_action<R: Rng + ?Sized>(
-        &self,
-        _s: &Self::State,
-        _legal: &[ActionId],
-        _rng: &mut R,
-    ) -> Option<ActionId> {
-        None
-    }
-
-    /// The history summary that preferred actions read, at the start of an episode, into
-    /// `out` (cleared). It is a function of the action-observation history only, never of the
-    /// hidden state. Default: empty (no knowledge).
-    fn initial_knowledge(&self, out: &mut Vec<i32>) {
-        out.clear();
-    }
-
-    /// Update the summary by a step `(a, o)` that led to `next`; only `next`'s known part (what
-    /// the agent knows, such as the robot's cell) may be read. Default: nothing.
-    fn update_knowledge(&self, _k: &mut [i32], _a: ActionId, _o: &Self::Obs, _next: &Self::State) {}
-
-    /// Write into the summary what the Known baseline is given in advance, the true start `s`
-    /// (MOS: every object's cell). Only that baseline calls it. Default: nothing.
-    fn given_knowledge(&self, _s: &Self::State, _k: &mut [i32]) {}
-
-    /// The preferred actions (smart knowledge) among `legal`, into `out` (cleared), from the
-    /// summary `k` and `s`'s known part only; empty when the domain prefers none. Default: none.
-    fn preferred_actions(
-        &self,
-        _k: &[i32],
-        _s: &Self::State,
-        _legal: &[ActionId],
-        out: &mut Vec<ActionId>,
-    ) {
-        out.clear();
-    }
-
-    /// A small random change of `s` that keeps what the agent knows (for example, flip one
-    /// rock's quality), used by POMCP to reinvigorate a thin particle belief after the real
-    /// step `last = (a, o)`; `None` when there is none, or when the change is rejected as
-    /// inconsistent with `o`. Default: none.
-    fn perturb<R: Rng + ?Sized>(
-        &self,
-        _s: &Self::State,
-        _last: (ActionId, &Self::Obs),
-        _rng: &mut R,
-    ) -> Option<Self::State> {
-        None
-    }
-
-    /// Whether [`Generative::perturb`] has perturbations at all, so that a `None` from it is a
-    /// rejection worth retrying rather than the end of them. Default: no.
-    fn can_perturb(&self) -> bool {
-        false
-    }
 }
 
 /// A model whose state is a known part plus independent objects with finite domains, and whose
@@ -213,7 +158,7 @@ pub trait Generative: Pomdp {
 /// assert_eq!(t.num_objects(), 1);
 /// assert_eq!(t.object_prior(0), vec![0.5, 0.5]);
 /// ```
-pub trait ObjectFactored: Generative {
+pub trait ObjectFactored: SearchHints {
     /// Number of objects.
     fn num_objects(&self) -> usize;
     /// Size of object `j`'s domain.

@@ -8,35 +8,33 @@
 use super::belief::{Belief, TrackInfo};
 use super::search::{search, SearchResult, Tree};
 use super::SearchParams;
-use crate::model::{ActionId, Generative};
+use crate::model::{ActionId, SearchHints};
 use crate::params::Checked;
 use rand::Rng;
 
 /// One planner between real steps.
 #[derive(Debug, Clone)]
-pub struct Agent<B, S, O> {
+pub struct Agent<B, S, O, K> {
     /// The belief it searches from.
     pub belief: B,
     /// The search tree, rerooted after every real step.
     pub tree: Tree<S, O>,
-    /// The real history's summary, for smart knowledge (empty until [`Agent::new`] fills it).
-    pub knowledge: Vec<i32>,
+    /// The real history's summary, for smart knowledge ([`SearchHints::Knowledge`]).
+    pub knowledge: K,
     /// Seconds spent in belief updates so far (a measurement; the tree's rerooting excluded).
     pub update_seconds: f64,
 }
 
-impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
+impl<B, S: Clone, O: Copy + Eq + std::hash::Hash, K> Agent<B, S, O, K> {
     /// A planner at `belief`, with an empty tree and the model's initial history summary.
     pub fn new<M>(m: &M, belief: B) -> Self
     where
-        M: Generative<State = S, Obs = O>,
+        M: SearchHints<State = S, Obs = O, Knowledge = K>,
     {
-        let mut knowledge = Vec::new();
-        m.initial_knowledge(&mut knowledge);
         Self {
             belief,
             tree: Tree::new(),
-            knowledge,
+            knowledge: m.initial_knowledge(),
             update_seconds: 0.0,
         }
     }
@@ -44,7 +42,7 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
     /// Search from the current belief with the tree kept from earlier steps.
     pub fn plan<M, R>(&mut self, m: &M, params: &Checked<SearchParams>, rng: &mut R) -> SearchResult
     where
-        M: Generative<State = S, Obs = O>,
+        M: SearchHints<State = S, Obs = O, Knowledge = K>,
         B: Belief<M>,
         R: Rng + ?Sized,
     {
@@ -72,7 +70,7 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash> Agent<B, S, O> {
         rng: &mut R,
     ) -> TrackInfo
     where
-        M: Generative<State = S, Obs = O>,
+        M: SearchHints<State = S, Obs = O, Knowledge = K>,
         B: Belief<M>,
         R: Rng + ?Sized,
     {

@@ -6,7 +6,7 @@
 //! ([`ObjectFactored`]).
 
 use super::SearchParams;
-use crate::model::{ActionId, Generative, ObjectFactored};
+use crate::model::{ActionId, ObjectFactored, SearchHints};
 use crate::params::Checked;
 use rand::{Rng, RngExt};
 
@@ -37,7 +37,7 @@ pub struct TrackInfo {
 /// b.update(&t, LISTEN, &0, None, &sp, &mut rng); // heard the tiger on the left
 /// assert!((b.object_marginals(&t)[0][0] - 0.85).abs() < 1e-12);
 /// ```
-pub trait Belief<M: Generative>: Clone {
+pub trait Belief<M: SearchHints>: Clone {
     /// Draw the root state of one simulation.
     fn sample<R: Rng + ?Sized>(&self, m: &M, rng: &mut R) -> M::State;
     /// Whether the search tree must keep the states its simulations pass through (POMCP's
@@ -68,7 +68,7 @@ pub trait Belief<M: Generative>: Clone {
     fn pin(&mut self, m: &M, s: &M::State);
 }
 
-impl<M: Generative> Belief<M> for Particles<M::State>
+impl<M: SearchHints> Belief<M> for Particles<M::State>
 where
     M::State: Clone,
 {
@@ -159,7 +159,7 @@ pub struct Particles<S> {
 
 impl<S: Clone> Particles<S> {
     /// `n` states from the model's initial belief.
-    pub fn initial<M: Generative<State = S>, R: Rng + ?Sized>(
+    pub fn initial<M: SearchHints<State = S>, R: Rng + ?Sized>(
         m: &M,
         n: usize,
         rng: &mut R,
@@ -186,7 +186,7 @@ impl<S: Clone> Particles<S> {
     ///    back to the prediction that ignores `o` (the reference stops planning instead);
     /// 3. add [`SearchParams::transform_count`] transforms: a previous particle propagated
     ///    through `a`, then changed by the domain's perturbation, which keeps a change only as
-    ///    often as it reproduces `o` ([`Generative::perturb`]); at most
+    ///    often as it reproduces `o` ([`SearchHints::perturb`]); at most
     ///    [`SearchParams::transform_attempts`] tries per transform (the reference's 1000).
     ///
     /// With `fill_to = Some(n)` (ours): the child's particles are filled up to `n` by rejection
@@ -202,7 +202,7 @@ impl<S: Clone> Particles<S> {
         rng: &mut R,
     ) -> TrackInfo
     where
-        M: Generative<State = S>,
+        M: SearchHints<State = S>,
         R: Rng + ?Sized,
     {
         let mut info = TrackInfo::default();
@@ -272,7 +272,7 @@ where
 /// Silver's transforms: [`SearchParams::transform_count`] previous particles propagated through
 /// `a` and perturbed, each kept only as often as it reproduces `o`, with at most
 /// [`SearchParams::transform_attempts`] tries per transform.
-pub(crate) fn add_transforms<M: Generative, R: Rng + ?Sized>(
+pub(crate) fn add_transforms<M: SearchHints, R: Rng + ?Sized>(
     m: &M,
     next: &mut Vec<M::State>,
     previous: &[M::State],
@@ -298,7 +298,7 @@ pub(crate) fn add_transforms<M: Generative, R: Rng + ?Sized>(
 
 /// Perturbations of `next`'s states appended until it holds `want` (ours, `fill_to`); a rejected
 /// perturbation (inconsistent with `o`) is retried, up to `4 want` times.
-fn fill_by_perturbation<M: Generative, R: Rng + ?Sized>(
+fn fill_by_perturbation<M: SearchHints, R: Rng + ?Sized>(
     m: &M,
     next: &mut Vec<M::State>,
     want: usize,

@@ -9,7 +9,7 @@ use super::belief::{Belief, Particles};
 use super::search::rollout_action;
 use super::{Budget, PlannerKind, Rollout, SearchParams, WithBelief};
 use crate::error::Result;
-use crate::model::{Generative, ObjectFactored};
+use crate::model::{ObjectFactored, SearchHints};
 use crate::params::Checked;
 use crate::rng::{stream, Purpose, Rng64};
 use rand::RngExt;
@@ -115,7 +115,7 @@ pub fn run_baseline_trial<M: ObjectFactored>(
 /// Play one POMCP episode on any generative model (no object structure needed). The weighted
 /// filter needs the observation likelihood of an [`ObjectFactored`] model ([`run_trial`]), so
 /// it is refused here.
-pub fn run_pomcp_trial<M: Generative>(
+pub fn run_pomcp_trial<M: SearchHints>(
     m: &M,
     params: &Checked<SearchParams>,
     max_steps: usize,
@@ -135,7 +135,7 @@ pub fn run_pomcp_trial<M: Generative>(
 }
 
 /// An episode's model, streams and true start state.
-struct Episode<'a, M: Generative> {
+struct Episode<'a, M: SearchHints> {
     m: &'a M,
     params: &'a Checked<SearchParams>,
     max_steps: usize,
@@ -146,7 +146,7 @@ struct Episode<'a, M: Generative> {
     baseline: Option<Baseline>,
 }
 
-impl<'a, M: Generative> Episode<'a, M> {
+impl<'a, M: SearchHints> Episode<'a, M> {
     fn new(
         m: &'a M,
         params: &'a Checked<SearchParams>,
@@ -284,7 +284,7 @@ impl<'a, M: Generative> Episode<'a, M> {
     }
 }
 
-impl<M: Generative> WithBelief<M> for Episode<'_, M> {
+impl<M: SearchHints> WithBelief<M> for Episode<'_, M> {
     type Output = TrialResult;
     fn run<B: Belief<M>>(mut self, prior: impl FnOnce(&mut Rng64) -> B) -> TrialResult {
         let belief = prior(&mut self.rng);

@@ -26,7 +26,7 @@ pub mod search;
 pub mod weighted;
 
 use crate::error::{check_open, num, Error, Result};
-use crate::model::{Generative, ObjectFactored};
+use crate::model::{ObjectFactored, SearchHints};
 use crate::params::{Checked, ParamGuard};
 use crate::rng::Rng64;
 use belief::{Belief, ObjectBelief, Particles};
@@ -68,11 +68,11 @@ pub enum Rollout {
     /// Uniformly random legal actions.
     #[default]
     Legal,
-    /// Uniformly random preferred actions ([`crate::model::Generative::preferred_actions`],
+    /// Uniformly random preferred actions ([`crate::model::SearchHints::preferred_actions`],
     /// from the simulation's history summary), legal ones where the domain prefers none.
     Smart,
     /// A heuristic that reads the simulated hidden state
-    /// ([`crate::model::Generative::hidden_state_action`]); not a policy an agent could follow.
+    /// ([`crate::model::SearchHints::hidden_state_action`]); not a policy an agent could follow.
     HiddenState,
 }
 
@@ -108,7 +108,7 @@ pub enum PlannerKind {
 /// let factored = PlannerKind::OoPomcp.with_prior(&Tiger::default(), &sp, Memory);
 /// assert!(particles > factored); // 1000 particles against two probabilities
 /// ```
-pub trait WithBelief<M: Generative> {
+pub trait WithBelief<M: SearchHints> {
     /// What the code returns.
     type Output;
     /// Run, drawing the prior belief with `prior` from a stream of the caller's choice.

@@ -5,7 +5,7 @@
 //! return and its children by observation.
 
 use super::{Budget, Knowledge, Rollout, SearchParams};
-use crate::model::{ActionId, Generative};
+use crate::model::{ActionId, SearchHints};
 use crate::params::Checked;
 use rand::{Rng, RngExt};
 use rustc_hash::FxHashMap as HashMap;
@@ -151,7 +151,7 @@ pub struct SearchResult {
 }
 
 /// Run simulations from the root, each starting from `sample_root()` with the root's history
-/// summary `knowledge` ([`Generative::initial_knowledge`], updated by the real steps), until
+/// summary `knowledge` ([`SearchHints::initial_knowledge`], updated by the real steps), until
 /// the budget is spent; then pick the root action with the best mean return.
 pub fn search<M, R, F>(
     m: &M,
@@ -159,11 +159,11 @@ pub fn search<M, R, F>(
     params: &Checked<SearchParams>,
     keep_particles: bool,
     mut sample_root: F,
-    knowledge: &[i32],
+    knowledge: &M::Knowledge,
     rng: &mut R,
 ) -> SearchResult
 where
-    M: Generative,
+    M: SearchHints,
     R: Rng + ?Sized,
     F: FnMut(&mut R) -> M::State,
 {
@@ -177,7 +177,7 @@ where
         smart: params.uses_knowledge(),
         legal: Vec::new(),
         preferred: Vec::new(),
-        knowledge: Vec::with_capacity(knowledge.len()),
+        knowledge: knowledge.clone(),
     };
     // Under a time budget the tree grows with the clock; it stops at the node ceiling that
     // keeps every worker's tree within half the memory limit (crate::limits).
@@ -202,8 +202,7 @@ where
         }
         let s = sample_root(rng);
         if sim.smart {
-            sim.knowledge.clear();
-            sim.knowledge.extend_from_slice(knowledge);
+            sim.knowledge.clone_from(knowledge);
         }
         sim.simulate(tree, 0, s, 0, rng);
         sims += 1;
@@ -227,7 +226,7 @@ where
 }
 
 /// One search's model, parameters and scratch buffers.
-struct Sim<'a, M: Generative> {
+struct Sim<'a, M: SearchHints> {
     m: &'a M,
     params: &'a Checked<SearchParams>,
     keep_particles: bool,
@@ -237,10 +236,10 @@ struct Sim<'a, M: Generative> {
     legal: Vec<ActionId>,
     preferred: Vec<ActionId>,
     /// The simulation's history summary.
-    knowledge: Vec<i32>,
+    knowledge: M::Knowledge,
 }
 
-impl<M: Generative> Sim<'_, M> {
+impl<M: SearchHints> Sim<'_, M> {
     /// The actions a knowledge level offers in `s`, into `self.legal`.
     fn offered(&mut self, s: &M::State, pure: bool) {
         if pure {
@@ -351,10 +350,10 @@ impl<M: Generative> Sim<'_, M> {
 /// `knowledge`: a preferred action at random (smart), the hidden-state policy's, or a legal
 /// (pure: any) action at random; `None` when no action is offered. `buffers` are scratch
 /// space for the legal and preferred actions.
-pub fn rollout_action<M: Generative, R: Rng + ?Sized>(
+pub fn rollout_action<M: SearchHints, R: Rng + ?Sized>(
     m: &M,
     rollout: Rollout,
-    knowledge: &[i32],
+    knowledge: &M::Knowledge,
     s: &M::State,
     (legal, preferred): (&mut Vec<ActionId>, &mut Vec<ActionId>),
     rng: &mut R,

@@ -38,7 +38,7 @@
 
 use super::belief::{add_transforms, weighted_marginals, Belief, TrackInfo};
 use super::{Deprivation, SearchParams};
-use crate::model::{ActionId, Generative, ObjectFactored};
+use crate::model::{ActionId, ObjectFactored, SearchHints};
 use crate::params::Checked;
 use rand::distr::weighted::WeightedIndex;
 use rand::distr::Distribution;
@@ -57,7 +57,7 @@ pub struct Weighted<S> {
 
 impl<S: Clone> Weighted<S> {
     /// `n` equally weighted states from the model's initial belief.
-    pub fn initial<M: Generative<State = S>, R: Rng + ?Sized>(
+    pub fn initial<M: SearchHints<State = S>, R: Rng + ?Sized>(
         m: &M,
         n: usize,
         rng: &mut R,

@@ -150,7 +150,7 @@ pub fn checks_factor_and_product<D: rademacher::model::object::ObjectDomain>(
 /// OO-POMCP's per-object update equals the exact joint Bayes update over every state of a
 /// small joint model, along `episodes` episodes of at most `steps` uniformly random legal
 /// actions from the true start (states that two predecessors reach are merged).
-pub fn factored_update_equals_joint_bayes<D: rademacher::model::object::ObjectDomain>(
+pub fn factored_update_equals_joint_bayes<D: rademacher::model::ObjectHints>(
     m: &rademacher::model::object::JointModel<D>,
     episodes: u64,
     steps: usize,

@@ -38,7 +38,7 @@ use crate::io::Header;
 use crate::model::at_belief::{bayes_update, AtBelief};
 use crate::model::object::{JointModel, ObjState, ObjectDomain};
 use crate::model::partition::Partition;
-use crate::model::{ActionId, Explicit, Generative, ObjectFactored, Pomdp};
+use crate::model::{ActionId, Explicit, Generative, ObjectFactored, ObjectHints, Pomdp};
 use crate::params::{Checked, ParamGuard};
 use crate::planner::agent::Agent;
 use crate::planner::belief::Belief;

@@ -3,7 +3,7 @@
 use super::*;
 
 /// The beliefs after `t` steps: the prior for `t = 0`, else one per trajectory.
-pub(crate) fn trajectories<D: ObjectDomain>(
+pub(crate) fn trajectories<D: ObjectHints>(
     toy: &JointModel<D>,
     t: usize,
     count: usize,
@@ -37,7 +37,7 @@ pub(crate) fn trajectories<D: ObjectDomain>(
 }
 
 /// `Q*`, and the bounds at every `n`, at one belief.
-pub(crate) fn belief_point<D: ObjectDomain>(
+pub(crate) fn belief_point<D: ObjectHints>(
     domain: &Arc<D>,
     toy: &JointModel<D>,
     params: &PlannerErrorParams,
@@ -129,7 +129,7 @@ pub fn run(
 }
 
 /// [`run`] on a built domain; `spec` names it in the record.
-pub fn run_on<D: ObjectDomain>(
+pub fn run_on<D: ObjectHints>(
     params: &Checked<PlannerErrorParams>,
     domain: Arc<D>,
     spec: &DomainSpec,

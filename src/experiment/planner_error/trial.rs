@@ -19,7 +19,7 @@ pub(crate) struct TrialOutcome {
 }
 
 /// Per-object marginals of a belief over the toy's states.
-pub(crate) fn exact_marginals<D: ObjectDomain>(
+pub(crate) fn exact_marginals<D: ObjectHints>(
     toy: &JointModel<D>,
     belief: &[(ObjState<D::Known>, f64)],
 ) -> Vec<Vec<f64>> {
@@ -46,7 +46,7 @@ pub(crate) fn marginal_tv(q: &[Vec<f64>], exact: &[Vec<f64>]) -> f64 {
 
 /// One checked trial: track along the trajectory's history, then search from the tracked
 /// belief with a fresh tree and compare the root values with `Q*`.
-pub(crate) struct CheckedTrial<'a, D: ObjectDomain> {
+pub(crate) struct CheckedTrial<'a, D: ObjectHints> {
     pub(super) toy: &'a JointModel<D>,
     pub(super) sp: &'a Checked<SearchParams>,
     pub(super) history: &'a [(ActionId, D::Obs)],
@@ -55,7 +55,7 @@ pub(crate) struct CheckedTrial<'a, D: ObjectDomain> {
     pub(super) rng: Rng64,
 }
 
-impl<D: ObjectDomain> WithBelief<JointModel<D>> for CheckedTrial<'_, D> {
+impl<D: ObjectHints> WithBelief<JointModel<D>> for CheckedTrial<'_, D> {
     type Output = TrialOutcome;
     fn run<B: Belief<JointModel<D>>>(
         mut self,

@@ -241,47 +241,6 @@ pub trait ObjectDomain: Sync + Send {
         self.legal_actions(k, buf);
         (!buf.is_empty()).then(|| buf[rng.random_range(0..buf.len())])
     }
-    /// A rollout action that reads the simulated state, hidden objects included
-    /// ([`Generative::hidden_state_action`]); `values` holds every object, by index (it is
-    /// offered for the joint model only).
-    fn hidden_state_action<R: Rng + ?Sized>(
-        &self,
-        _k: &Self::Known,
-        _values: &[Value],
-        _legal: &[ActionId],
-        _rng: &mut R,
-    ) -> Option<ActionId> {
-        None
-    }
-    /// The history summary at the start ([`Generative::initial_knowledge`]). Default: empty.
-    fn initial_knowledge(&self, out: &mut Vec<i32>) {
-        out.clear();
-    }
-    /// Update the summary by `(a, o)`, reading the next known part only.
-    fn update_knowledge(&self, _k: &mut [i32], _a: ActionId, _o: &Self::Obs, _next: &Self::Known) {}
-    /// Write into the summary what a Known baseline is given: every object's value
-    /// ([`Generative::given_knowledge`]). Default: nothing.
-    fn given_knowledge(&self, _values: &[Value], _k: &mut [i32]) {}
-    /// The preferred actions among `legal`, from the summary and the known part only, into
-    /// `out` (cleared; empty: none). Offered for the joint model only.
-    fn preferred_actions(
-        &self,
-        _k: &[i32],
-        _known: &Self::Known,
-        _legal: &[ActionId],
-        out: &mut Vec<ActionId>,
-    ) {
-        out.clear();
-    }
-    /// A small random change of the joint model's objects (POMCP's reinvigoration); `false`
-    /// when the domain has none.
-    fn perturb<R: Rng + ?Sized>(&self, _values: &mut [Value], _rng: &mut R) -> bool {
-        false
-    }
-    /// Whether [`ObjectDomain::perturb`] has perturbations. Default: no.
-    fn can_perturb(&self) -> bool {
-        false
-    }
     /// Replace values that cannot matter within `remaining` steps by a shared stand-in
     /// ([`Explicit::abstract_state`]). Default: none.
     fn abstract_values(

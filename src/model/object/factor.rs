@@ -37,10 +37,6 @@ impl<D: ObjectDomain> FactorModel<D> {
         let n = domain.num_objects();
         Self::new(domain, (0..n).collect(), 1)
     }
-    /// Whether this is the joint model (its group holds every object).
-    fn is_joint(&self) -> bool {
-        self.group.len() == self.domain.num_objects()
-    }
 
     /// The objects of this factor.
     pub fn group(&self) -> &[usize] {
@@ -238,73 +234,6 @@ impl<D: ObjectDomain> Generative for FactorModel<D> {
         rng: &mut R,
     ) -> Option<ActionId> {
         self.domain.random_legal_action(s.known(), buf, rng)
-    }
-    fn hidden_state_action<R: Rng + ?Sized>(
-        &self,
-        s: &Self::State,
-        legal: &[ActionId],
-        rng: &mut R,
-    ) -> Option<ActionId> {
-        // The heuristic reads objects by index, so it is offered for the joint model only.
-        self.is_joint()
-            .then(|| {
-                self.domain
-                    .hidden_state_action(s.known(), s.values(), legal, rng)
-            })
-            .flatten()
-    }
-    fn initial_knowledge(&self, out: &mut Vec<i32>) {
-        if self.is_joint() {
-            self.domain.initial_knowledge(out);
-        } else {
-            out.clear();
-        }
-    }
-    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &D::Obs, next: &Self::State) {
-        if self.is_joint() {
-            self.domain.update_knowledge(k, a, o, next.known());
-        }
-    }
-    fn given_knowledge(&self, s: &Self::State, k: &mut [i32]) {
-        if self.is_joint() {
-            self.domain.given_knowledge(s.values(), k);
-        }
-    }
-    fn preferred_actions(
-        &self,
-        k: &[i32],
-        s: &Self::State,
-        legal: &[ActionId],
-        out: &mut Vec<ActionId>,
-    ) {
-        out.clear();
-        if self.is_joint() {
-            self.domain.preferred_actions(k, s.known(), legal, out);
-        }
-    }
-    /// The domain's change, kept only as often as the changed state would give the real last
-    /// reading (Silver's local move, which rejects a flip that contradicts the observation): with
-    /// probability `prod_j O_j(o | v'_j, a)`, drawn only when that is below 1.
-    fn perturb<R: Rng + ?Sized>(
-        &self,
-        s: &Self::State,
-        (a, o): (ActionId, &D::Obs),
-        rng: &mut R,
-    ) -> Option<Self::State> {
-        let mut t = *s;
-        if !self.domain.perturb(t.values_mut(), rng) {
-            return None;
-        }
-        let p: f64 = (self.group.iter().enumerate())
-            .map(|(k, &j)| {
-                self.domain
-                    .object_likelihood(s.known(), a, o, j, t.values()[k])
-            })
-            .product();
-        (p >= 1.0 || rng.random::<f64>() < p).then_some(t)
-    }
-    fn can_perturb(&self) -> bool {
-        self.domain.can_perturb()
     }
 }
 

@@ -28,6 +28,10 @@ impl<D: ObjectDomain> JointModel<D> {
     pub fn model(&self) -> &FactorModel<D> {
         &self.model
     }
+    /// The domain.
+    pub fn domain(&self) -> &D {
+        self.model.domain()
+    }
 }
 
 impl<D: ObjectDomain> Pomdp for JointModel<D> {
@@ -86,43 +90,6 @@ impl<D: ObjectDomain> Generative for JointModel<D> {
     ) -> Option<ActionId> {
         self.model.random_legal_action(s, buf, rng)
     }
-    fn hidden_state_action<R: Rng + ?Sized>(
-        &self,
-        s: &Self::State,
-        legal: &[ActionId],
-        rng: &mut R,
-    ) -> Option<ActionId> {
-        self.model.hidden_state_action(s, legal, rng)
-    }
-    fn initial_knowledge(&self, out: &mut Vec<i32>) {
-        self.model.initial_knowledge(out);
-    }
-    fn update_knowledge(&self, k: &mut [i32], a: ActionId, o: &D::Obs, next: &Self::State) {
-        self.model.update_knowledge(k, a, o, next);
-    }
-    fn given_knowledge(&self, s: &Self::State, k: &mut [i32]) {
-        self.model.given_knowledge(s, k);
-    }
-    fn preferred_actions(
-        &self,
-        k: &[i32],
-        s: &Self::State,
-        legal: &[ActionId],
-        out: &mut Vec<ActionId>,
-    ) {
-        self.model.preferred_actions(k, s, legal, out);
-    }
-    fn perturb<R: Rng + ?Sized>(
-        &self,
-        s: &Self::State,
-        last: (ActionId, &D::Obs),
-        rng: &mut R,
-    ) -> Option<Self::State> {
-        self.model.perturb(s, last, rng)
-    }
-    fn can_perturb(&self) -> bool {
-        self.model.can_perturb()
-    }
 }
 
 impl<D: ObjectDomain> Explicit for JointModel<D> {
@@ -158,7 +125,7 @@ impl<D: ObjectDomain> Explicit for JointModel<D> {
     }
 }
 
-impl<D: ObjectDomain> ObjectFactored for JointModel<D> {
+impl<D: ObjectHints> ObjectFactored for JointModel<D> {
     fn num_objects(&self) -> usize {
         self.model.group.len()
     }
@@ -201,5 +168,59 @@ impl<D: ObjectDomain> ObjectFactored for JointModel<D> {
     }
     fn known_step(&self, s: &Self::State, a: ActionId) -> Self::State {
         s.with_known(self.model.domain.known_step(s.known(), a))
+    }
+}
+
+impl<D: ObjectHints> SearchHints for JointModel<D> {
+    type Knowledge = D::Knowledge;
+
+    fn initial_knowledge(&self) -> D::Knowledge {
+        self.domain().initial_knowledge()
+    }
+    fn update_knowledge(&self, k: &mut D::Knowledge, a: ActionId, o: &D::Obs, next: &Self::State) {
+        self.domain().update_knowledge(k, a, o, next.known());
+    }
+    fn given_knowledge(&self, s: &Self::State, k: &mut D::Knowledge) {
+        self.domain().given_knowledge(s.values(), k);
+    }
+    fn preferred_actions(
+        &self,
+        k: &D::Knowledge,
+        s: &Self::State,
+        legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        self.domain().preferred_actions(k, s.known(), legal, out);
+    }
+    fn hidden_state_action<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        legal: &[ActionId],
+        rng: &mut R,
+    ) -> Option<ActionId> {
+        self.domain()
+            .hidden_state_action(s.known(), s.values(), legal, rng)
+    }
+    /// The domain's change, kept only as often as the changed state would give the real last
+    /// reading (Silver's local move, which rejects a flip that contradicts the observation):
+    /// with probability `prod_j O_j(o | v'_j, a)`, drawn only when that is below 1.
+    fn perturb<R: Rng + ?Sized>(
+        &self,
+        s: &Self::State,
+        (a, o): (ActionId, &D::Obs),
+        rng: &mut R,
+    ) -> Option<Self::State> {
+        let d = self.domain();
+        let mut t = *s;
+        if !d.perturb(t.values_mut(), rng) {
+            return None;
+        }
+        let p: f64 = (0..d.num_objects())
+            .map(|j| d.object_likelihood(s.known(), a, o, j, t.values()[j]))
+            .product();
+        (p >= 1.0 || rng.random::<f64>() < p).then_some(t)
+    }
+    fn can_perturb(&self) -> bool {
+        self.domain().can_perturb()
     }
 }

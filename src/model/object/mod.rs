@@ -43,7 +43,10 @@
 //! ```
 
 use super::partition::Partition;
-use super::{ActionId, Explicit, Factored, Generative, ObjectFactored, Pomdp, RewardNoise, Step};
+use super::{
+    ActionId, Explicit, Factored, Generative, ObjectFactored, ObjectHints, Pomdp, RewardNoise,
+    SearchHints, Step,
+};
 use crate::error::{Error, Result};
 use rand::{Rng, RngExt};
 use serde::de::DeserializeOwned;

@@ -1,0 +1,159 @@
+//! # What a planner may be told beyond the model
+//!
+//! A model ([`Generative`], [`ObjectDomain`]) says what the world does. A planner may also be
+//! given hints that are not part of any POMDP: a history summary and the actions it prefers
+//! (Silver and Veness's "smart" knowledge), a rollout policy that peeks at the simulated state,
+//! and a small change of a state for reinvigorating a thin particle belief. They live here,
+//! apart from the model, so that a domain without hints implements one line, and the analysis
+//! (which never reads them) does not see them.
+//!
+//! - [`SearchHints`]: the hints for a [`Generative`] model, which the planners read.
+//! - [`ObjectHints`]: the same hints stated once for an [`ObjectDomain`]; the joint model
+//!   ([`super::object::JointModel`]) turns them into [`SearchHints`].
+//!
+//! The summary is the domain's own type ([`SearchHints::Knowledge`]), `()` for a domain that
+//! keeps none. It is a function of the action-observation history only, never of the hidden
+//! state; only the Known baseline is given more ([`SearchHints::given_knowledge`]).
+//!
+//! ```
+//! use rademacher::model::{Generative, SearchHints};
+//! use rademacher::domains::tiger::{Tiger, LISTEN};
+//!
+//! let t = Tiger::default();
+//! let k = t.initial_knowledge(); // Tiger keeps no summary: `()`
+//! let mut preferred = Vec::new();
+//! t.preferred_actions(&k, &0, &[0, 1, 2], &mut preferred);
+//! assert_eq!(preferred, vec![LISTEN]); // listening is Tiger's preferred action
+//! ```
+
+use super::object::{ObjectDomain, Value};
+use super::{ActionId, Generative};
+use rand::Rng;
+use std::fmt::Debug;
+
+/// A planner's hints for a generative model (module docs). Every method has a default that
+/// gives no hint, so `impl SearchHints for M { type Knowledge = (); }` is a complete impl.
+pub trait SearchHints: Generative {
+    /// The history summary that [`SearchHints::preferred_actions`] reads; `()` for none.
+    type Knowledge: Clone + Debug + Default + Send + Sync;
+
+    /// The summary at the start of an episode. Default: `Knowledge::default()`.
+    fn initial_knowledge(&self) -> Self::Knowledge {
+        Self::Knowledge::default()
+    }
+
+    /// Update the summary by a step `(a, o)` that led to `next`; only `next`'s known part (what
+    /// the agent knows, such as the robot's cell) may be read. Default: nothing.
+    fn update_knowledge(
+        &self,
+        _k: &mut Self::Knowledge,
+        _a: ActionId,
+        _o: &Self::Obs,
+        _next: &Self::State,
+    ) {
+    }
+
+    /// Write into the summary what the Known baseline is given in advance, the true start `s`
+    /// (MOS: every object's cell). Only that baseline calls it. Default: nothing.
+    fn given_knowledge(&self, _s: &Self::State, _k: &mut Self::Knowledge) {}
+
+    /// The preferred actions (smart knowledge) among `legal`, into `out` (cleared), from the
+    /// summary `k` and `s`'s known part only; empty when the domain prefers none. Default: none.
+    fn preferred_actions(
+        &self,
+        _k: &Self::Knowledge,
+        _s: &Self::State,
+        _legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        out.clear();
+    }
+
+    /// A rollout action that reads the simulated state `s`, hidden part included, among
+    /// `legal` (`Rollout::HiddenState`). It is not a policy an agent could follow, and no
+    /// comparison with the reference uses it. Default: none.
+    fn hidden_state_action<R: Rng + ?Sized>(
+        &self,
+        _s: &Self::State,
+        _legal: &[ActionId],
+        _rng: &mut R,
+    ) -> Option<ActionId> {
+        None
+    }
+
+    /// A small random change of `s` that keeps what the agent knows (for example, flip one
+    /// rock's quality), used by POMCP to reinvigorate a thin particle belief after the real
+    /// step `last = (a, o)`; `None` when there is none, or when the change is rejected as
+    /// inconsistent with `o`. Default: none.
+    fn perturb<R: Rng + ?Sized>(
+        &self,
+        _s: &Self::State,
+        _last: (ActionId, &Self::Obs),
+        _rng: &mut R,
+    ) -> Option<Self::State> {
+        None
+    }
+
+    /// Whether [`SearchHints::perturb`] has perturbations at all, so that a `None` from it is
+    /// a rejection worth retrying rather than the end of them. Default: no.
+    fn can_perturb(&self) -> bool {
+        false
+    }
+}
+
+/// [`SearchHints`] stated once for an object-factored domain, in the domain's terms: the known
+/// part, and every object's value by index. They reach the planners through the joint model
+/// only (a factor of some objects has no use for them). Every method has a no-hint default.
+pub trait ObjectHints: ObjectDomain {
+    /// The history summary ([`SearchHints::Knowledge`]); `()` for none.
+    type Knowledge: Clone + Debug + Default + Send + Sync;
+
+    /// The summary at the start ([`SearchHints::initial_knowledge`]).
+    fn initial_knowledge(&self) -> Self::Knowledge {
+        Self::Knowledge::default()
+    }
+    /// Update the summary by `(a, o)`, reading the next known part only.
+    fn update_knowledge(
+        &self,
+        _k: &mut Self::Knowledge,
+        _a: ActionId,
+        _o: &Self::Obs,
+        _next: &Self::Known,
+    ) {
+    }
+    /// Write into the summary what a Known baseline is given: every object's value
+    /// ([`SearchHints::given_knowledge`]). Default: nothing.
+    fn given_knowledge(&self, _values: &[Value], _k: &mut Self::Knowledge) {}
+    /// The preferred actions among `legal`, from the summary and the known part only, into
+    /// `out` (cleared; empty: none).
+    fn preferred_actions(
+        &self,
+        _k: &Self::Knowledge,
+        _known: &Self::Known,
+        _legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        out.clear();
+    }
+    /// A rollout action that reads the simulated state, hidden objects included
+    /// ([`SearchHints::hidden_state_action`]); `values` holds every object, by index.
+    fn hidden_state_action<R: Rng + ?Sized>(
+        &self,
+        _k: &Self::Known,
+        _values: &[Value],
+        _legal: &[ActionId],
+        _rng: &mut R,
+    ) -> Option<ActionId> {
+        None
+    }
+    /// A small random change of the objects' values (POMCP's reinvigoration); `false` when
+    /// the domain has none. The joint model keeps it only as often as the changed state would
+    /// give the real last reading.
+    fn perturb<R: Rng + ?Sized>(&self, _values: &mut [Value], _rng: &mut R) -> bool {
+        false
+    }
+    /// Whether [`ObjectHints::perturb`] has perturbations. Default: no.
+    fn can_perturb(&self) -> bool {
+        false
+    }
+}
