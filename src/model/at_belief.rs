@@ -6,7 +6,8 @@
 //! reached after real steps, unchanged. [`bayes_update`] computes that belief exactly:
 //! `b'(s') ∝ O(o | s', a) sum_s T(s' | s, a) b(s)`.
 
-use super::{ActionId, Explicit, Generative, Pomdp, RewardNoise, Step};
+use super::forward::forward;
+use super::{ActionId, Explicit, Generative, Pomdp};
 use crate::error::{Error, Result};
 use rand::{Rng, RngExt};
 use std::collections::BTreeMap;
@@ -87,48 +88,16 @@ impl<'m, M: Pomdp> AtBelief<'m, M> {
 impl<M: Pomdp> Pomdp for AtBelief<'_, M> {
     type State = M::State;
     type Obs = M::Obs;
-    fn num_actions(&self) -> usize {
-        self.model.num_actions()
-    }
-    fn discount(&self) -> f64 {
-        self.model.discount()
-    }
-    fn action_name(&self, a: ActionId) -> String {
-        self.model.action_name(a)
-    }
+    forward!(model: num_actions, discount, action_name);
 }
 
 impl<M: Explicit> Explicit for AtBelief<'_, M> {
-    fn expected_reward(&self, s: &M::State, a: ActionId) -> f64 {
-        self.model.expected_reward(s, a)
-    }
-    fn transitions(&self, s: &M::State, a: ActionId, out: &mut Vec<(M::State, f64)>) {
-        self.model.transitions(s, a, out)
-    }
-    fn observations(&self, a: ActionId, next: &M::State, out: &mut Vec<(M::Obs, f64)>) {
-        self.model.observations(a, next, out)
-    }
-    fn observation_space(&self, a: ActionId) -> Vec<M::Obs> {
-        self.model.observation_space(a)
-    }
-    fn observation_count(&self, a: ActionId) -> u64 {
-        self.model.observation_count(a)
-    }
+    forward!(model: expected_reward, transitions, observations, observation_space);
+    forward!(model: observation_count, reward_bounds, reward_noise);
+    forward!(model: deterministic_transitions, abstract_state);
     fn initial_distribution(&self, out: &mut Vec<(M::State, f64)>) {
         out.clear();
         out.extend(self.belief.iter().cloned());
-    }
-    fn reward_bounds(&self) -> (f64, f64) {
-        self.model.reward_bounds()
-    }
-    fn reward_noise(&self) -> Option<RewardNoise> {
-        self.model.reward_noise()
-    }
-    fn deterministic_transitions(&self) -> bool {
-        self.model.deterministic_transitions()
-    }
-    fn abstract_state(&self, s: &M::State, remaining: usize) -> M::State {
-        self.model.abstract_state(s, remaining)
     }
 }
 
@@ -139,18 +108,5 @@ impl<M: Generative> Generative for AtBelief<'_, M> {
         let i = self.cumulative.partition_point(|&c| c <= u);
         self.belief[i.min(self.belief.len() - 1)].0.clone()
     }
-    fn step<R: Rng + ?Sized>(
-        &self,
-        s: &M::State,
-        a: ActionId,
-        rng: &mut R,
-    ) -> Step<M::State, M::Obs> {
-        self.model.step(s, a, rng)
-    }
-    fn is_terminal(&self, s: &M::State) -> bool {
-        self.model.is_terminal(s)
-    }
-    fn legal_actions(&self, s: &M::State, out: &mut Vec<ActionId>) {
-        self.model.legal_actions(s, out)
-    }
+    forward!(model: step, is_terminal, legal_actions);
 }

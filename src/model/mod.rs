@@ -18,6 +18,7 @@
 
 pub mod at_belief;
 pub mod check;
+mod forward;
 pub mod hints;
 pub mod object;
 pub mod partition;

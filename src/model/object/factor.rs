@@ -88,15 +88,7 @@ impl<D: ObjectDomain> FactorModel<D> {
 impl<D: ObjectDomain> Pomdp for FactorModel<D> {
     type State = ObjState<D::Known>;
     type Obs = D::Obs;
-    fn num_actions(&self) -> usize {
-        self.domain.num_actions()
-    }
-    fn discount(&self) -> f64 {
-        self.domain.discount()
-    }
-    fn action_name(&self, a: ActionId) -> String {
-        self.domain.action_name(a)
-    }
+    forward!(domain: num_actions, discount, action_name);
 }
 
 impl<D: ObjectDomain> Explicit for FactorModel<D> {

@@ -37,21 +37,12 @@ impl<D: ObjectDomain> JointModel<D> {
 impl<D: ObjectDomain> Pomdp for JointModel<D> {
     type State = ObjState<D::Known>;
     type Obs = D::Obs;
-    fn num_actions(&self) -> usize {
-        self.model.num_actions()
-    }
-    fn discount(&self) -> f64 {
-        self.model.discount()
-    }
-    fn action_name(&self, a: ActionId) -> String {
-        self.model.action_name(a)
-    }
+    forward!(model: num_actions, discount, action_name);
 }
 
 impl<D: ObjectDomain> Generative for JointModel<D> {
-    fn initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
-        self.model.initial_state(rng)
-    }
+    forward!(model: initial_state, step, step_in_place, is_terminal, legal_actions);
+    forward!(model: random_legal_action);
     fn true_initial_state<R: Rng + ?Sized>(&self, rng: &mut R) -> Self::State {
         let mut vals = vec![0; self.model.group.len()];
         if self.model.domain.sample_world(rng, &mut vals) {
@@ -60,69 +51,12 @@ impl<D: ObjectDomain> Generative for JointModel<D> {
             self.model.initial_state(rng)
         }
     }
-    fn step<R: Rng + ?Sized>(
-        &self,
-        s: &Self::State,
-        a: ActionId,
-        rng: &mut R,
-    ) -> Step<Self::State, D::Obs> {
-        self.model.step(s, a, rng)
-    }
-    fn step_in_place<R: Rng + ?Sized>(
-        &self,
-        s: &mut Self::State,
-        a: ActionId,
-        rng: &mut R,
-    ) -> (D::Obs, f64) {
-        self.model.step_in_place(s, a, rng)
-    }
-    fn is_terminal(&self, s: &Self::State) -> bool {
-        self.model.is_terminal(s)
-    }
-    fn legal_actions(&self, s: &Self::State, out: &mut Vec<ActionId>) {
-        self.model.legal_actions(s, out)
-    }
-    fn random_legal_action<R: Rng + ?Sized>(
-        &self,
-        s: &Self::State,
-        buf: &mut Vec<ActionId>,
-        rng: &mut R,
-    ) -> Option<ActionId> {
-        self.model.random_legal_action(s, buf, rng)
-    }
 }
 
 impl<D: ObjectDomain> Explicit for JointModel<D> {
-    fn expected_reward(&self, s: &Self::State, a: ActionId) -> f64 {
-        self.model.expected_reward(s, a)
-    }
-    fn transitions(&self, s: &Self::State, a: ActionId, out: &mut Vec<(Self::State, f64)>) {
-        self.model.transitions(s, a, out)
-    }
-    fn observations(&self, a: ActionId, next: &Self::State, out: &mut Vec<(D::Obs, f64)>) {
-        self.model.observations(a, next, out)
-    }
-    fn observation_space(&self, a: ActionId) -> Vec<D::Obs> {
-        self.model.observation_space(a)
-    }
-    fn observation_count(&self, a: ActionId) -> u64 {
-        self.model.observation_count(a)
-    }
-    fn initial_distribution(&self, out: &mut Vec<(Self::State, f64)>) {
-        self.model.initial_distribution(out)
-    }
-    fn reward_bounds(&self) -> (f64, f64) {
-        self.model.reward_bounds()
-    }
-    fn reward_noise(&self) -> Option<RewardNoise> {
-        self.model.reward_noise()
-    }
-    fn deterministic_transitions(&self) -> bool {
-        self.model.deterministic_transitions()
-    }
-    fn abstract_state(&self, s: &Self::State, remaining: usize) -> Self::State {
-        self.model.abstract_state(s, remaining)
-    }
+    forward!(model: expected_reward, transitions, observations, observation_space);
+    forward!(model: observation_count, initial_distribution, reward_bounds, reward_noise);
+    forward!(model: deterministic_transitions, abstract_state);
 }
 
 impl<D: ObjectHints> ObjectFactored for JointModel<D> {

@@ -42,6 +42,7 @@
 //! assert!(lo < hi);
 //! ```
 
+use super::forward::forward;
 use super::partition::Partition;
 use super::{
     ActionId, Explicit, Factored, Generative, ObjectFactored, ObjectHints, Pomdp, RewardNoise,

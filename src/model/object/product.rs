@@ -40,15 +40,7 @@ impl<D: ObjectDomain> ProductModel<D> {
 impl<D: ObjectDomain> Pomdp for ProductModel<D> {
     type State = ObjState<D::Known>;
     type Obs = D::Obs;
-    fn num_actions(&self) -> usize {
-        self.joint.num_actions()
-    }
-    fn discount(&self) -> f64 {
-        self.joint.discount()
-    }
-    fn action_name(&self, a: ActionId) -> String {
-        self.joint.action_name(a)
-    }
+    forward!(joint: num_actions, discount, action_name);
 }
 
 impl<D: ObjectDomain> Explicit for ProductModel<D> {
