@@ -1,11 +1,11 @@
 //! `rademacher estimate`: the empirical Rademacher complexity table and JSON.
 
 use super::args::{count, seed, DomainArgs, FactorArgs, ModelArgs};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Args, ValueEnum};
 use rademacher::experiment::estimate::{
     export_samples, load_record, run_specs as run_estimate, EstimateParams, EstimateRecord,
-    RunOptions, SupMode, DEFAULT_MAX_NODES,
+    SupMode, DEFAULT_MAX_NODES,
 };
 use rademacher::model::object::RewardScale;
 use rademacher::policy_tree::TreeDistribution;
@@ -82,21 +82,12 @@ pub struct EstimateArgs {
     /// Master seed.
     #[arg(long, default_value_t = 1, value_parser = seed)]
     pub seed: u64,
-    /// Write the JSON record to FILE (`-` for stdout), rewritten after every finished unit.
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
     /// Write every training set (states, observations, rewards) to FILE.
     #[arg(long, value_name = "FILE")]
     pub export_samples: Option<PathBuf>,
-    /// Continue the interrupted run recorded in FILE (written back there unless --json is given).
-    #[arg(long, value_name = "FILE")]
-    pub resume: Option<PathBuf>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Run only shard I of N (units u with u mod N = I); join the shards with `rademacher merge`.
-    #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
-    pub shard: Option<rademacher::experiment::runner::Shard>,
+    /// Record, resume, progress and shard.
+    #[command(flatten)]
+    pub run: super::run_args::RunArgs,
     /// The domain.
     #[command(flatten)]
     pub domain: DomainArgs,
@@ -143,37 +134,16 @@ pub fn run(a: EstimateArgs) -> Result<()> {
     };
     let checked = params.check_for(objects)?;
     // Every output is checked before the run, so a bad path fails at once and writes nothing.
-    for p in a.json.iter().chain(&a.export_samples) {
+    if let Some(p) = &a.export_samples {
         rademacher::io::check_output(p)?;
     }
-    let resume = match &a.resume {
-        Some(p) => Some(load_record(p).context("--resume")?),
-        None => None,
-    };
-    let to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
-    let json_path = match (&a.json, &a.resume) {
-        (Some(p), _) if !to_stdout => Some(p.clone()),
-        (None, Some(r)) => Some(r.clone()),
-        _ => None,
-    };
-    let opts = RunOptions {
-        json: json_path.as_deref(),
-        resume: resume.as_ref(),
-        shard: a.shard,
-        quiet: a.quiet,
-    };
-    let record = run_estimate(&params, &instances, a.seed, &opts)?;
+    let record = a.run.run(load_record, |opts| {
+        run_estimate(&params, &instances, a.seed, opts)
+    })?;
     if let Some(path) = &a.export_samples {
         rademacher::io::write_export(path, &export_samples(&checked, &instances, a.seed)?)?;
     }
-    if to_stdout {
-        rademacher::io::print_json(&record)?;
-    } else {
-        print_table(&record)?;
-        if let Some(p) = json_path {
-            eprintln!("wrote {}", p.display());
-        }
-    }
+    a.run.finish(&record, |r| Ok(print_table(r)?))?;
     Ok(())
 }
 

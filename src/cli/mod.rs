@@ -20,6 +20,7 @@ mod figure;
 mod instance;
 mod merge;
 pub(crate) mod plan;
+mod run_args;
 mod validate;
 
 use clap::{Parser, Subcommand};

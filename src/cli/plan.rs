@@ -10,15 +10,13 @@ use rademacher::domains::mos::Mos;
 use rademacher::domains::rock_sample::RockSample;
 use rademacher::domains::tiger::Tiger;
 use rademacher::experiment::plan::{
-    load_record, run as run_plan, CdapSpec, MosSpec, PlanDomain, PlanParams,
+    load_record, run as run_plan, CdapSpec, MosSpec, PlanDomain, PlanParams, PlanRecord,
 };
-use rademacher::experiment::runner::RunOptions;
 use rademacher::model::Explicit;
 use rademacher::planner::episode::Baseline;
 use rademacher::planner::{
     Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams,
 };
-use std::path::PathBuf;
 use std::time::Duration;
 
 /// The planners.
@@ -156,18 +154,9 @@ pub struct PlanArgs {
     /// Master seed (also the random Rock Sample layout's).
     #[arg(long, default_value_t = 1, value_parser = seed)]
     pub seed: u64,
-    /// Write the JSON record to FILE (`-` for stdout), rewritten after every finished trial.
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-    /// Continue the interrupted run recorded in FILE (written back there unless --json is given).
-    #[arg(long, value_name = "FILE")]
-    pub resume: Option<PathBuf>,
-    /// Run only shard I of N (trials t with t mod N = I); join the shards with `rademacher merge`.
-    #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
-    pub shard: Option<rademacher::experiment::runner::Shard>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    /// Record, resume, progress and shard.
+    #[command(flatten)]
+    pub run: super::run_args::RunArgs,
 }
 
 fn parse_size(text: &str) -> Result<(usize, usize)> {
@@ -302,27 +291,20 @@ pub fn run(a: PlanArgs) -> Result<()> {
         steps,
         trials: a.trials,
     };
-    let to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
-    let path = a
-        .json
-        .clone()
-        .filter(|_| !to_stdout)
-        .or_else(|| a.resume.clone());
-    let resume = a.resume.as_deref().map(load_record).transpose()?;
-    let record = run_plan(
-        &params,
-        a.seed,
-        &RunOptions {
-            json: path.as_deref(),
-            resume: resume.as_ref(),
-            shard: a.shard,
-            quiet: a.quiet || to_stdout,
-        },
-    )?;
-    if to_stdout {
-        rademacher::io::print_json(&record)?;
-        return Ok(());
-    }
+    let record = a
+        .run
+        .run(load_record, |opts| run_plan(&params, a.seed, opts))?;
+    a.run
+        .finish(&record, |record| print_summary(&a, kind, size, record))
+}
+
+/// The readable lines of a plan run.
+fn print_summary(
+    a: &PlanArgs,
+    kind: PlannerKind,
+    size: Option<(usize, usize)>,
+    record: &PlanRecord,
+) -> Result<()> {
     let Some(s) = &record.summary else {
         bail!("no trial ran");
     };
@@ -333,7 +315,9 @@ pub fn run(a: PlanArgs) -> Result<()> {
             .map_or(String::new(), |b| format!(" ({} baseline)", flag_value(&b))),
         flag_value(&a.domain),
         size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),
-        a.shard.map_or(String::new(), |s| format!(", shard {s}")),
+        a.run
+            .shard
+            .map_or(String::new(), |s| format!(", shard {s}")),
         s.discounted_return_mean,
         s.discounted_return_std_err,
         s.undiscounted_return_mean,
@@ -352,9 +336,6 @@ pub fn run(a: PlanArgs) -> Result<()> {
             "out of particles (the reference's rule): {} steps played by the rollout policy",
             s.rollout_steps_total
         );
-    }
-    if let Some(p) = path {
-        eprintln!("wrote {}", p.display());
     }
     Ok(())
 }

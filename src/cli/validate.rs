@@ -4,7 +4,6 @@ use super::args::{count, number, seed, DomainArgs, FactorArgs, ModelArgs};
 use anyhow::Result;
 use clap::Args;
 use rademacher::experiment::estimate::DEFAULT_MAX_NODES;
-use rademacher::experiment::runner::RunOptions;
 use rademacher::experiment::validate::{
     load_record, run as run_validate, ValidateParams, ValidateRecord,
 };
@@ -40,9 +39,6 @@ pub struct ValidateArgs {
     /// Master seed (the instance is instance 0 of this seed unless --instance is given).
     #[arg(long, default_value_t = 1, value_parser = seed)]
     pub seed: u64,
-    /// Write the JSON record to FILE (`-` for stdout).
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
     /// Also write the samples of M_C that trial 0 of each row drew (a `joint-samples` file,
     /// read back by `bound --joint --samples`).
     #[arg(long, value_name = "FILE")]
@@ -58,15 +54,9 @@ pub struct ValidateArgs {
     /// UCB constant for --planner [default: the instance's reward range].
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub ucb: Option<f64>,
-    /// Continue the interrupted run recorded in FILE (written back there unless --json is given).
-    #[arg(long, value_name = "FILE")]
-    pub resume: Option<PathBuf>,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Run only shard I of N (units u with u mod N = I); join the shards with `rademacher merge`.
-    #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
-    pub shard: Option<rademacher::experiment::runner::Shard>,
+    /// Record, resume, progress and shard.
+    #[command(flatten)]
+    pub run: super::run_args::RunArgs,
     /// The domain.
     #[command(flatten)]
     pub domain: DomainArgs,
@@ -80,7 +70,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     let (instances, _, instance_file) = a.domain.resolve(&a.model, Some(1), 1, a.seed)?;
     let objects = instances[0].num_objects()?;
     let parts = a.factorisations.partitions(objects)?;
-    if let Some(p) = &a.json {
+    if let Some(p) = &a.run.json {
         rademacher::io::check_output(p)?;
     }
     if !a.planner.is_empty() {
@@ -101,38 +91,16 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     if let Some(p) = &a.export_samples {
         rademacher::io::check_output(p)?;
     }
-    let to_stdout = a.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
-    let path = a
-        .json
-        .clone()
-        .filter(|_| !to_stdout)
-        .or_else(|| a.resume.clone());
-    let resume = a.resume.as_deref().map(load_record).transpose()?;
-    let record = run_validate(
-        &params,
-        &instances[0],
-        a.seed,
-        &RunOptions {
-            json: path.as_deref(),
-            resume: resume.as_ref(),
-            shard: a.shard,
-            quiet: a.quiet,
-        },
-    )?;
+    let record = a.run.run(load_record, |opts| {
+        run_validate(&params, &instances[0], a.seed, opts)
+    })?;
     if let Some(p) = &a.export_samples {
         let file =
             rademacher::experiment::validate::export_trial_samples(&params, &instances[0], a.seed)?;
         rademacher::io::write_json_atomic(p, &file)?;
         eprintln!("wrote {}", p.display());
     }
-    if to_stdout {
-        rademacher::io::print_json(&record)?;
-    } else {
-        print_table(&record)?;
-        if let Some(p) = path {
-            eprintln!("wrote {}", p.display());
-        }
-    }
+    a.run.finish(&record, |r| Ok(print_table(r)?))?;
     Ok(())
 }
 
@@ -189,7 +157,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &rademacher::experiment::DomainSpec
         max_joint_n: DEFAULT_MAX_JOINT_N,
     };
     let rec = run(&params, inst, a.seed)?;
-    match a.json.as_deref() {
+    match a.run.json.as_deref() {
         Some(p) if p.as_os_str() == "-" => rademacher::io::print_json(&rec)?,
         other => {
             out!(
