@@ -13,7 +13,7 @@
 //! - [`bound`]: Theorem 1 (verbatim and per-factor), its inversion, validation against the
 //!   exact uniform deviation, and the planner-error check.
 //! - [`planner`]: POMCP and OO-POMCP, one tree search over a [`planner::belief::Belief`].
-//! - [`experiment`]: the layer that names domains ([`experiment::DomainSpec`]), the estimate
+//! - [`experiment`]: the layer that names domains ([`domains::spec::DomainSpec`]), the estimate
 //!   and plan drivers, the runner (resume, `--shard`, merge) and the figures' sweeps.
 //! - [`params`]: checked parameter sets.
 //! - [`plot`]: the figures, drawn from result JSON.

@@ -229,7 +229,7 @@ fn bound_and_validate_render() {
     let vpath = dir.path().join("validate.json");
     run_validate(
         &vp,
-        &rademacher::experiment::DomainSpec::Toy(inst.clone()),
+        &rademacher::domains::spec::DomainSpec::Toy(inst.clone()),
         1,
         &rademacher::experiment::runner::RunOptions {
             json: Some(&vpath),
@@ -289,7 +289,7 @@ fn planner_error_renders_a_panel_per_step_count() {
     };
     let rec = run(
         &p,
-        &rademacher::experiment::DomainSpec::Toy(inst.clone()),
+        &rademacher::domains::spec::DomainSpec::Toy(inst.clone()),
         1,
     )
     .unwrap();

@@ -452,7 +452,12 @@ mod toy {
     #[test]
     fn planner_error_shrinks_with_n() {
         let p = check_params(vec![30, 3000], 24, 0);
-        let rec = run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 1).unwrap();
+        let rec = run(
+            &p,
+            &rademacher::domains::spec::DomainSpec::Toy(inst(4, 10)),
+            1,
+        )
+        .unwrap();
         check_bound_values(&rec);
         for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
             let stat = |n: usize| {
@@ -479,7 +484,12 @@ mod toy {
     fn empirical_optimum_is_covered_and_consistent() {
         let mut p = check_params(vec![10, 100], 24, 0);
         p.planners = vec![PlannerKind::OoPomcp];
-        let rec = run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 3).unwrap();
+        let rec = run(
+            &p,
+            &rademacher::domains::spec::DomainSpec::Toy(inst(4, 10)),
+            3,
+        )
+        .unwrap();
         check_bound_values(&rec);
         assert_eq!(rec.empirical_optimum.len(), 2);
         for (ni, row) in rec.empirical_optimum.iter().enumerate() {
@@ -618,12 +628,24 @@ mod toy {
     #[test]
     fn planner_error_away_from_the_prior() {
         let p = check_params(vec![10, 3000], 80, 3);
-        let rec = run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 2).unwrap();
+        let rec = run(
+            &p,
+            &rademacher::domains::spec::DomainSpec::Toy(inst(4, 10)),
+            2,
+        )
+        .unwrap();
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
             .unwrap()
-            .install(|| run(&p, &rademacher::experiment::DomainSpec::Toy(inst(4, 10)), 2).unwrap());
+            .install(|| {
+                run(
+                    &p,
+                    &rademacher::domains::spec::DomainSpec::Toy(inst(4, 10)),
+                    2,
+                )
+                .unwrap()
+            });
         assert_eq!(
             serde_json::to_string(&one).unwrap(),
             serde_json::to_string(&rec).unwrap(),

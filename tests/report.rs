@@ -253,7 +253,7 @@ fn t3_t4_validation() {
     };
     let rec = run_validate(
         &p,
-        &rademacher::experiment::DomainSpec::Toy(inst.clone()),
+        &rademacher::domains::spec::DomainSpec::Toy(inst.clone()),
         SEED,
         &rademacher::experiment::runner::RunOptions {
             quiet: true,

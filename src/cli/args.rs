@@ -3,9 +3,9 @@
 
 use clap::{Args, ValueEnum};
 use rademacher::domains::line_sense::{GenParams, Instance};
+use rademacher::domains::spec::{DomainSpec, RockSampleParams};
 use rademacher::error::{Error, Result};
 use rademacher::experiment::estimate::generate_instances;
-use rademacher::experiment::{DomainSpec, RockSampleParams};
 use rademacher::model::partition::Partition;
 use std::path::PathBuf;
 

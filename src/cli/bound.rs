@@ -357,7 +357,7 @@ fn several(
 }
 
 /// The one instance `--domain`, `--instance` and `--seed` name.
-fn asked_instance(a: &BoundArgs) -> Result<rademacher::experiment::DomainSpec> {
+fn asked_instance(a: &BoundArgs) -> Result<rademacher::domains::spec::DomainSpec> {
     let model = super::args::ModelArgs::from_instance(a.instance.clone());
     let (specs, _, _) = a.domain.resolve(&model, Some(1), 1, a.seed)?;
     Ok(specs.into_iter().next().expect("one instance"))

@@ -140,7 +140,7 @@ fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
     Ok(())
 }
 
-fn run_planner_check(a: &ValidateArgs, inst: &rademacher::experiment::DomainSpec) -> Result<()> {
+fn run_planner_check(a: &ValidateArgs, inst: &rademacher::domains::spec::DomainSpec) -> Result<()> {
     use rademacher::experiment::planner_error::{run, PlannerErrorParams, DEFAULT_MAX_JOINT_N};
     let params = PlannerErrorParams {
         planners: a.planner.iter().map(|p| p.kind()).collect(),
@@ -149,7 +149,9 @@ fn run_planner_check(a: &ValidateArgs, inst: &rademacher::experiment::DomainSpec
         horizon: a.horizon,
         ucb: match a.ucb {
             Some(c) => c,
-            None => rademacher::with_domain!(inst, |d| rademacher::experiment::reward_range(&*d)),
+            None => {
+                rademacher::with_domain!(inst, |d| rademacher::domains::spec::reward_range(&*d))
+            }
         },
         delta: a.delta,
         sigma_draws: a.sigma_draws,

@@ -23,6 +23,7 @@ use crate::error::{
 use crate::model::object::{self, ObjState, ObjectDomain, Value};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, ObjectHints, RewardNoise};
+use crate::rng::{stream, Purpose};
 use crate::stats::TruncatedNormal;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -251,6 +252,23 @@ impl Instance {
     ) -> Result<FactoredLineSense> {
         object::Factorisation::new(self.clone(), partition, scale)
     }
+}
+
+/// Generate the instances of a run: instance `i` from the stream `(seed, instance, i)`,
+/// refused when `count` of them would not fit the memory ceiling.
+pub fn generate_instances(gen: &GenParams, count: usize, seed: u64) -> Result<Vec<Instance>> {
+    // Checked before any is made: the first instance's size (as JSON, a generous measure of
+    // its memory) times the count, against the memory ceiling.
+    let first = Instance::generate(gen, &mut stream(seed, Purpose::Instance, &[0]))?;
+    let each = serde_json::to_vec(&first).map_or(4096, |v| v.len()) as f64;
+    crate::limits::Limits::current().memory(
+        "these instances",
+        "--instances",
+        each * count as f64,
+    )?;
+    (0..count)
+        .map(|i| Instance::generate(gen, &mut stream(seed, Purpose::Instance, &[i as u64])))
+        .collect()
 }
 
 /// `(min, max)` realised reward of a factor with `group_len` objects among `m` factors.

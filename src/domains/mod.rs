@@ -1,7 +1,7 @@
 //! # Domains
 //!
 //! Each domain implements the traits of [`crate::model`], so the estimators, the model checker
-//! and (later) the planners run on it unchanged.
+//! and the planners run on it unchanged.
 //!
 //! - [`line_sense`]: the Appendix B toy OO-POMDP behind the paper's Figure 2.
 //! - [`tiger`]: the Tiger problem, for tests and a micro-benchmark.
@@ -11,6 +11,7 @@
 //! - [`cdap`]: Car Driving Among Pedestrians (the paper's Figure 4).
 //! - [`indoor_map`]: the text maps MOS runs on, and their loader.
 //! - [`mos`]: Multi-Object Search on shipped indoor maps (the paper's Figure 4).
+//! - [`spec`]: which domain a record names ([`spec::DomainSpec`]), and [`with_domain!`](crate::with_domain).
 
 pub mod cdap;
 pub mod indoor_map;
@@ -19,4 +20,5 @@ pub mod mos;
 pub mod rock_ceiling;
 pub mod rock_layout;
 pub mod rock_sample;
+pub mod spec;
 pub mod tiger;

@@ -343,7 +343,7 @@ pub struct JointRow {
 /// The joint-class forms of the toy's `M_C` for each partition and `n` (module docs); the
 /// samples and signs of `(partition, n, action)` come from keyed streams of `seed`.
 pub fn joint_rows(
-    spec: &crate::experiment::DomainSpec,
+    spec: &crate::domains::spec::DomainSpec,
     partitions: &[Partition],
     params: &JointParams,
     seed: u64,
@@ -514,7 +514,7 @@ pub struct JointRecord {
     /// Parameters.
     pub params: JointParams,
     /// The instance (for the toy, its tables; for another domain, its parameters).
-    pub instance: crate::experiment::DomainSpec,
+    pub instance: crate::domains::spec::DomainSpec,
     /// The rows.
     pub rows: Vec<JointRow>,
     /// The inversion, when a target error was given.

@@ -14,9 +14,9 @@
 //! normalised values (a test holds them to it). Each is reduced over `(i, a)` by its max (as
 //! Figure 2a) and by its mean.
 
+use crate::domains::spec::DomainSpec;
 use crate::error::{Error, Result};
 use crate::experiment::estimate::{EstimateRecord, SupMode, UnitResult};
-use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::object::{Factorisation, RewardScale};
 use crate::model::partition::Partition;

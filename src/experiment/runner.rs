@@ -112,7 +112,7 @@ pub struct Progress {
 /// ```
 /// use rademacher::experiment::estimate::{EstimateParams, EstimateRun, SupMode};
 /// use rademacher::experiment::runner::Experiment;
-/// use rademacher::experiment::DomainSpec;
+/// use rademacher::domains::spec::DomainSpec;
 /// use rademacher::domains::line_sense::GenParams;
 /// use rademacher::experiment::estimate::generate_instances;
 /// use rademacher::model::partition::Partition;

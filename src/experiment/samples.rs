@@ -26,9 +26,9 @@
 //! in one line naming the group, action, sample and what is wrong.
 
 use crate::bound::joint::{class_envelope, forms_over_actions, same_sample_rademacher, tightest};
+use crate::domains::spec::DomainSpec;
 use crate::error::{Error, Result};
 use crate::experiment::bound::JointRow;
-use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::object::{Factorisation, ObjState, ObjectDomain, ProductModel, RewardScale};
 use crate::model::partition::Partition;

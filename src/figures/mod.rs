@@ -18,6 +18,7 @@ pub use heatmap::heatmap_data;
 pub use crate::experiment::sweep::{check_name, Context};
 
 use crate::domains::line_sense::{GenParams, RewardScale};
+use crate::domains::spec::DomainSpec;
 use crate::error::{Error, Result};
 use crate::experiment::bound::{
     from_estimate, BoundParams, BoundRecord, SCHEMA_VERSION as BOUND_SCHEMA,
@@ -28,7 +29,6 @@ use crate::experiment::estimate::{
 use crate::experiment::planner_error::{self, PlannerErrorParams, PlannerErrorRecord};
 use crate::experiment::runner::{self};
 use crate::experiment::validate::{self, ValidateParams, ValidateRecord};
-use crate::experiment::DomainSpec;
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::model::partition::Partition;
 use crate::planner::PlannerKind;

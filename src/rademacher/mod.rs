@@ -8,6 +8,7 @@
 //! - [`sampled`]: the supremum over `P` random trees (the paper's), a lower bound.
 //! - [`exact`]: the supremum over every tree, by backward induction (ours).
 //! - [`massart`]: Massart's finite-class upper bound.
+//! - [`estimator`]: all of these for one class: [`estimate_set`] and its [`SupMode`].
 //! - The driver behind `rademacher estimate` ([`crate::experiment::estimate`]) runs units of
 //!   instance x factorisation x horizon on any domain, in parallel, reproducible, resumable.
 //!
@@ -15,11 +16,13 @@
 //! - Bartlett, Mendelson (2002), *Rademacher and Gaussian complexities*.
 //! - Massart (2000), *Some applications of concentration inequalities to statistics*.
 
+pub mod estimator;
 pub mod exact;
 pub mod massart;
 pub mod sampled;
 pub mod signs;
 pub mod training;
 
+pub use estimator::{estimate_set, Estimate, Estimator, SupMode};
 pub use signs::{MeanSe, SigmaMode, SignDraws};
 pub use training::{draw_training_set, Sample, TrainingSet};

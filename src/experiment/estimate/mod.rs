@@ -10,21 +10,16 @@
 //! the thread count, and a resumed run gives the same JSON as an uninterrupted one.
 
 use crate::domains::line_sense::{GenParams, Instance};
+use crate::domains::spec::DomainSpec;
 use crate::error::{Error, Result};
 use crate::experiment::runner::{self, check_header, Experiment, Progress, Shard};
-use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::object::{Factorisation, ObjectDomain, RewardScale};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
 use crate::params::Checked;
-use crate::policy_tree::{count_trees, TreeDistribution, TreeSampler};
-use crate::rademacher::exact::exact_sup;
-use crate::rademacher::massart::{class_bound, finite_bound};
-use crate::rademacher::sampled::{column_max, f_matrix};
-use crate::rademacher::signs::{SigmaMode, SignDraws, MAX_EXACT_K};
-use crate::rademacher::training::{keyed_training_set, TrainingSet};
-use crate::rng::{mix64, stream, stream_key, Purpose};
+pub use crate::rademacher::estimator::training_set_for;
+use crate::rademacher::signs::{SigmaMode, MAX_EXACT_K};
 use crate::with_domain;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -37,23 +32,7 @@ pub const SCHEMA_VERSION: u32 = 1;
 /// Default cap on the nodes one exact induction may visit.
 pub const DEFAULT_MAX_NODES: u64 = 50_000_000;
 
-/// How the supremum over trees is taken.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case", tag = "mode")]
-pub enum SupMode {
-    /// The max over `trees` random trees (the paper's): a lower bound.
-    Sampled {
-        /// `P`.
-        trees: usize,
-        /// How the random trees are drawn.
-        distribution: TreeDistribution,
-    },
-    /// The supremum over every tree, by backward induction.
-    Exact {
-        /// Cap on the nodes of one induction.
-        max_nodes: u64,
-    },
-}
+pub use crate::rademacher::estimator::SupMode;
 
 /// Everything that defines an estimate run (besides the seed and the instances).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -80,6 +59,15 @@ pub struct EstimateParams {
 }
 
 impl EstimateParams {
+    /// What the estimator of one class needs of these parameters.
+    pub fn estimator(&self) -> crate::rademacher::Estimator {
+        crate::rademacher::Estimator {
+            samples: self.samples,
+            sigma: self.sigma,
+            sup: self.sup,
+        }
+    }
+
     /// The checked set, for a domain of `objects` objects.
     pub fn check_for(&self, objects: usize) -> Result<Checked<Self>> {
         self.check_ranges(objects)?;
@@ -270,17 +258,8 @@ pub(crate) fn coords(
     ]
 }
 
-/// The training set a run uses for these coordinates.
-pub fn training_set_for<M: Generative>(
-    m: &M,
-    seed: u64,
-    k: usize,
-    c: &[u64; 5],
-) -> TrainingSet<M::State, M::Obs> {
-    keyed_training_set(m, seed, Purpose::TrainingSet, k, c)
-}
-
-/// Estimate `R_hat` for one factor model and root action (any model implementing the traits).
+/// Estimate `R_hat` for one factor model and root action: [`crate::rademacher::estimate_set`]
+/// with the run's estimator, recorded with the factor and the action's name.
 pub fn estimate_set<M: Explicit + Generative>(
     m: &M,
     params: &Checked<EstimateParams>,
@@ -289,48 +268,18 @@ pub fn estimate_set<M: Explicit + Generative>(
     c: &[u64; 5],
 ) -> Result<SetResult> {
     let (factor, action) = (c[3] as usize, c[4] as usize);
-    let k = params.samples;
-    let ts = training_set_for(m, seed, k, c);
-    let signs = SignDraws::new(params.sigma, k, &mut stream(seed, Purpose::Signs, c))?;
-    let count = count_trees(m, action, horizon);
-    let (per_draw, massart_sampled, distinct, nodes) = match params.sup {
-        SupMode::Sampled {
-            trees,
-            distribution,
-        } => {
-            let sampler = TreeSampler::new(m, horizon, distribution);
-            let base = stream_key(seed, Purpose::Trees, c);
-            let f = f_matrix(
-                m,
-                &ts,
-                horizon,
-                &sampler,
-                (0..trees as u64).map(|p| mix64(base ^ mix64(p))),
-            );
-            (
-                column_max(&f, &signs),
-                Some(finite_bound(&f)),
-                Some(f.rows),
-                None,
-            )
-        }
-        SupMode::Exact { max_nodes } => {
-            let (v, nodes) = exact_sup(m, &ts, horizon, &signs, max_nodes)?;
-            (v, None, None, Some(nodes))
-        }
-    };
-    let est = signs.mean_se(&per_draw);
+    let e = crate::rademacher::estimate_set(m, &params.estimator(), horizon, seed, c)?;
     Ok(SetResult {
         factor,
         action,
         action_name: m.action_name(action),
-        r_hat: est.mean,
-        std_err: est.std_err,
-        massart_bound: class_bound(m, &ts, horizon, count.ln())?,
-        massart_bound_sampled: massart_sampled,
-        tree_count_log10: count.log10,
-        distinct_trees: distinct,
-        nodes,
+        r_hat: e.r_hat,
+        std_err: e.std_err,
+        massart_bound: e.massart_bound,
+        massart_bound_sampled: e.massart_bound_sampled,
+        tree_count_log10: e.tree_count_log10,
+        distinct_trees: e.distinct_trees,
+        nodes: e.nodes,
     })
 }
 
@@ -383,18 +332,4 @@ pub fn load_record(path: &Path) -> Result<EstimateRecord> {
     crate::io::read_json(path, "an estimate record")
 }
 
-/// Generate the instances of a run: instance `i` from the stream `(seed, instance, i)`.
-pub fn generate_instances(gen: &GenParams, count: usize, seed: u64) -> Result<Vec<Instance>> {
-    // Checked before any is made: the first instance's size (as JSON, a generous measure of
-    // its memory) times the count, against the memory ceiling.
-    let first = Instance::generate(gen, &mut stream(seed, Purpose::Instance, &[0]))?;
-    let each = serde_json::to_vec(&first).map_or(4096, |v| v.len()) as f64;
-    crate::limits::Limits::current().memory(
-        "these instances",
-        "--instances",
-        each * count as f64,
-    )?;
-    (0..count)
-        .map(|i| Instance::generate(gen, &mut stream(seed, Purpose::Instance, &[i as u64])))
-        .collect()
-}
+pub use crate::domains::line_sense::generate_instances;

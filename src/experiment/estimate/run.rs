@@ -87,7 +87,7 @@ pub fn estimate_unit_on<D: ObjectDomain>(
         argmax: (sets[best].factor, sets[best].action),
         actions: factors[0].num_actions(),
         k_states: factors.iter().map(|f| f.object_configurations()).sum(),
-        reward_range: crate::experiment::reward_range(&**domain),
+        reward_range: crate::domains::spec::reward_range(&**domain),
         factor_reward_ranges: factors
             .iter()
             .map(|f| {

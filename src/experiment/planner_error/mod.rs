@@ -31,9 +31,9 @@ use crate::bound::joint::{class_envelope, joint_forms_at, JointForm};
 /// POMCP's particles in the planner-error check, whatever the simulation budget.
 const PARTICLES: usize = 1000;
 use crate::bound::BoundTerms;
+use crate::domains::spec::DomainSpec;
 use crate::error::{Error, Result};
 use crate::experiment::validate::{bound_forms_on, Variants};
-use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::at_belief::{bayes_update, AtBelief};
 use crate::model::object::{JointModel, ObjState, ObjectDomain};

@@ -33,9 +33,9 @@ pub use run::*;
 
 use crate::bound::joint::{ClassEnvelope, JointForm};
 use crate::bound::BoundTerms;
+use crate::domains::spec::DomainSpec;
 use crate::error::{Error, Result};
 use crate::experiment::runner::Shard;
-use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::partition::Partition;
 use crate::params::Checked;

@@ -11,9 +11,9 @@ use crate::bound::joint::{
 use crate::bound::{
     paper, paper_finite, per_factor, BoundForm, BoundTerms, PaperInputs, PerFactorInputs,
 };
+use crate::domains::spec::DomainSpec;
 use crate::error::{Error, Result};
 use crate::experiment::runner::{self, check_header, Experiment, Progress, RunOptions, Shard};
-use crate::experiment::DomainSpec;
 use crate::io::Header;
 use crate::model::object::{Factorisation, ObjectDomain, ProductModel, RewardScale};
 use crate::model::partition::Partition;
@@ -51,7 +51,7 @@ pub fn bound_forms_on<D: ObjectDomain>(
         .fold(0.0, f64::max);
     let p = PaperInputs {
         r_hat_max,
-        r_max: crate::experiment::reward_range(&**domain),
+        r_max: crate::domains::spec::reward_range(&**domain),
         gamma: domain.discount(),
         actions,
         k_states,

@@ -27,11 +27,14 @@
 use crate::error::{Error, Result};
 use crate::kernels::nth_set_bit;
 use crate::model::object::{scatter_bits, JointModel, ObjState, ObjectDomain, Value};
-use crate::model::{ActionId, ObjectHints, RewardNoise};
+use crate::model::{ActionId, RewardNoise};
 use rand::distr::Bernoulli;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
+
+mod hints;
+pub use hints::{RockEvidence, RockKnowledge};
 
 /// Most rocks (the rock qualities are a `u32` bit set; a joint reading is a `2^n` vector).
 pub const MAX_ROCKS: usize = 16;
@@ -530,88 +533,5 @@ impl ObjectDomain for RockSample {
                 out.push(CHECK + i);
             }
         }
-    }
-}
-
-/// What Silver's smart knowledge keeps of one rock's readings (history only).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct RockEvidence {
-    /// Good readings minus bad ones.
-    pub net: i32,
-    /// Readings so far.
-    pub readings: i32,
-    /// Whether it was read at distance 0, where a check is exact.
-    pub certain: bool,
-}
-
-/// The history summary of smart knowledge: one [`RockEvidence`] per rock (collected rocks are
-/// in the known part).
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct RockKnowledge(pub Vec<RockEvidence>);
-
-impl ObjectHints for RockSample {
-    type Knowledge = RockKnowledge;
-
-    fn initial_knowledge(&self) -> RockKnowledge {
-        RockKnowledge(vec![RockEvidence::default(); self.rocks.len()])
-    }
-    fn update_knowledge(&self, k: &mut RockKnowledge, a: ActionId, o: &u64, next: &Robot) {
-        for i in self.checked(a).filter(|_| *o != 0).into_iter().flatten() {
-            let good = if self.joint { o >> i & 1 == 1 } else { *o == 1 };
-            let e = &mut k.0[i];
-            e.net += if good { 1 } else { -1 };
-            e.readings += 1;
-            e.certain |= self.accuracy[self.cell(next)][i] >= 1.0;
-        }
-    }
-    /// Silver's smart moves, from the history only: sample a rock with more good than bad
-    /// readings; go east once every remaining rock looks bad; else move only towards rocks not
-    /// known bad, and check uncertain rocks (|net| < 2, under 5 readings, not certain; Joint
-    /// RS: its one check while any rock is uncertain).
-    fn preferred_actions(
-        &self,
-        k: &RockKnowledge,
-        r: &Robot,
-        legal: &[ActionId],
-        out: &mut Vec<ActionId>,
-    ) {
-        out.clear();
-        let rock = |i: usize| k.0[i];
-        if legal.contains(&SAMPLE) && self.rock_here(r).is_some_and(|i| rock(i).net > 0) {
-            return out.push(SAMPLE);
-        }
-        let open = || (0..self.rocks.len()).filter(|i| r.collected >> i & 1 == 0);
-        // Directions towards rocks not known bad; none at all means every rock left looks bad.
-        let (mut any, mut n, mut e, mut s, mut w) = (false, false, false, false, false);
-        for i in open().filter(|&i| rock(i).net >= 0) {
-            let (x, y) = self.rocks[i];
-            (any, n, e, s, w) = (true, n || y > r.y, e || x > r.x, s || y < r.y, w || x < r.x);
-        }
-        if !any {
-            return out.push(EAST);
-        }
-        for (go, a) in [(n, NORTH), (e, EAST), (s, SOUTH), (w, WEST)] {
-            if go && legal.contains(&a) {
-                out.push(a);
-            }
-        }
-        let uncertain = |i: usize| {
-            let e = rock(i);
-            e.net.abs() < 2 && e.readings < 5 && !e.certain
-        };
-        for i in open().filter(|&i| uncertain(i)) {
-            if self.joint {
-                return out.push(CHECK);
-            }
-            out.push(CHECK + i);
-        }
-    }
-    fn can_perturb(&self) -> bool {
-        true
-    }
-    /// Flip one rock's quality.
-    fn perturb<R: Rng + ?Sized>(&self, values: &mut [Value], rng: &mut R) -> bool {
-        values[rng.random_range(0..values.len())] ^= 1;
-        true
     }
 }
