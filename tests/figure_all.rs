@@ -58,7 +58,7 @@ fn figure_all_redraws_the_long_figures_from_their_records() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    for name in rademacher::figures::LONG_FIGURES {
+    for name in rademacher::figures::names(|f| f.long()) {
         let line = err
             .lines()
             .find(|l| l.starts_with(&format!("{name}: ")))

@@ -2,9 +2,7 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
-use rademacher::figures::{
-    fig4_mos, make, redraw, run_shard, Context, FIGURES, LONG_FIGURES, SHARDED,
-};
+use rademacher::figures::{find, names, Context, Figure};
 use std::path::PathBuf;
 
 /// Arguments of `rademacher figure`.
@@ -50,29 +48,23 @@ pub struct FigureArgs {
 
 /// Run `rademacher figure`.
 pub fn run(a: FigureArgs) -> Result<()> {
-    let names: Vec<&str> = match a.name.as_str() {
-        "all" => FIGURES.to_vec(),
-        n if FIGURES.contains(&n) || LONG_FIGURES.contains(&n) => vec![n],
-        other => bail!(
-            "figure '{other}' is unknown: allowed {}, all, {}",
-            FIGURES.join(", "),
-            LONG_FIGURES.join(", ")
-        ),
+    let all = a.name == "all";
+    let figures: Vec<&dyn Figure> = if all {
+        names(|f| !f.long())
+            .into_iter()
+            .map(find)
+            .collect::<Result<_, _>>()?
+    } else {
+        vec![find(&a.name).map_err(|_| {
+            anyhow::anyhow!(
+                "figure '{}' is unknown: allowed {}, all, {}",
+                a.name,
+                names(|f| !f.long()).join(", "),
+                names(|f| f.long()).join(", ")
+            )
+        })?]
     };
-    let long = LONG_FIGURES.contains(&a.name.as_str());
-    if !a.from.is_empty() && long {
-        bail!(
-            "--from does not apply to {}: it reuses every finished point record (--no-run redraws from them)",
-            a.name
-        );
-    }
-    if a.no_run && !long {
-        bail!(
-            "--no-run applies to {}; redraw other figures with --from FILE",
-            LONG_FIGURES.join(", ")
-        );
-    }
-    if !a.from.is_empty() && names.len() > 1 {
+    if !a.from.is_empty() && all {
         bail!("--from redraws one figure; name it instead of 'all'");
     }
     let ctx = Context {
@@ -88,37 +80,31 @@ pub fn run(a: FigureArgs) -> Result<()> {
         if !a.from.is_empty() {
             bail!("--shard runs a sweep; --from only redraws: give one of them");
         }
-        let names: Vec<&str> = if a.name == "all" {
-            SHARDED.to_vec()
-        } else {
-            names
-        };
-        for name in names {
-            for f in run_shard(name, &ctx)? {
-                eprintln!("{name}: wrote {}", f.display());
+        for f in figures.iter().filter(|f| !all || f.shards()) {
+            for file in f.run_shard(&ctx)? {
+                eprintln!("{}: wrote {}", f.name(), file.display());
             }
         }
         return Ok(());
     }
-    for name in names {
+    for f in &figures {
         let t = std::time::Instant::now();
-        let (png, svg) = if a.no_run && fig4_mos::SWEEPS.contains(&name) {
-            fig4_mos::redraw(name, &ctx)?
-        } else if a.no_run {
-            rademacher::figures::fig4::redraw(name, &ctx)?
+        let (png, svg) = if a.no_run {
+            f.redraw(&ctx)?
         } else if a.from.is_empty() {
-            make(name, &ctx)?
+            f.make(&ctx)?
         } else {
-            redraw(name, &a.from, &ctx)?
+            f.redraw_from(&a.from, &ctx)?
         };
         eprintln!(
-            "{name}: wrote {} and {} ({:.1} s)",
+            "{}: wrote {} and {} ({:.1} s)",
+            f.name(),
             png.display(),
             svg.display(),
             t.elapsed().as_secs_f64()
         );
     }
-    if a.name == "all" && a.from.is_empty() {
+    if all && a.from.is_empty() {
         redraw_long_figures(&ctx)?;
     }
     Ok(())
@@ -127,7 +113,7 @@ pub fn run(a: FigureArgs) -> Result<()> {
 /// `figure all`'s second part: every hours-long figure redrawn from the records present, never
 /// run. Each line says how to rerun it and what its points cost when they were recorded.
 fn redraw_long_figures(ctx: &Context) -> Result<()> {
-    for name in LONG_FIGURES {
+    for name in names(|f| f.long()) {
         let summary = ctx.results().join(format!("{name}.json"));
         if !summary.exists() && !ctx.results().join(name).is_dir() {
             eprintln!(
@@ -135,11 +121,7 @@ fn redraw_long_figures(ctx: &Context) -> Result<()> {
             );
             continue;
         }
-        let (png, svg) = if fig4_mos::SWEEPS.contains(&name) {
-            fig4_mos::redraw(name, ctx)?
-        } else {
-            rademacher::figures::fig4::redraw(name, ctx)?
-        };
+        let (png, svg) = find(name)?.redraw(ctx)?;
         eprintln!(
             "{name}: redrawn from its records into {} and {}; rerun with `rademacher figure {name}` ({})",
             png.display(),

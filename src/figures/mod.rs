@@ -48,178 +48,269 @@ pub use fig2a::*;
 pub use heatmap_figure::*;
 pub use theory::*;
 
-/// The figures, in the order `all` makes them.
-pub const FIGURES: [&str; 7] = [
-    "fig2a",
-    "fig2a-equal",
-    "fig2b",
-    "fig2c",
-    "bound",
-    "validate",
-    "planner-error",
-];
+/// The files a figure is drawn into: its PNG and its SVG.
+pub type Drawn = (PathBuf, PathBuf);
 
-/// Figures that take hours and are made only by name, never by `all`.
-pub const LONG_FIGURES: [&str; 9] = [
-    fig4::NAME,
-    fig4::CDAP,
-    fig4::CDAP_TIME,
-    fig4_mos::TIME,
-    fig4::SCALING,
-    fig4_mos::NAME,
-    fig4_mos::SCALING,
-    fig4_mos::UCB_SCAN,
-    fig4_mos::UCB_SCAN_POMCP,
-];
+/// One figure: its name, how its experiment is run and its record written, and how it is
+/// drawn from records. Each figure's file implements it; [`ALL`] lists them.
+pub trait Figure: Sync {
+    /// The name `rademacher figure NAME` takes, also the stem of its definition
+    /// (`analysis/NAME.json`), its result and its drawing.
+    fn name(&self) -> &'static str;
 
-/// The figures whose sweeps shard (the others are drawn from these results, or run in
-/// seconds).
-pub const SHARDED: [&str; 3] = ["fig2a", "fig2a-equal", "validate"];
+    /// Whether a full-scale run takes hours: `figure all` then only redraws it from the
+    /// records present. Default: no.
+    fn long(&self) -> bool {
+        false
+    }
 
-/// Run one shard (`ctx.shard`) of a figure's sweeps, drawing nothing; returns the result files
-/// written, for `rademacher merge`.
-pub fn run_shard(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
-    match name {
-        "fig2a" | "fig2a-equal" => {
-            fig2a_like_records(name, ctx)?;
-            Ok(vec![
-                ctx.sweep_result(&format!("{name}-sampled")),
-                ctx.sweep_result(&format!("{name}-exact")),
-            ])
-        }
-        "validate" => {
-            validate_record(ctx)?;
-            Ok(vec![ctx.sweep_result("validate")])
-        }
-        n if fig4::SWEEPS.contains(&n) => fig4::make(n, ctx),
-        n if fig4_mos::SWEEPS.contains(&n) => fig4_mos::make(n, ctx),
-        other => Err(Error::invalid(
+    /// Run (or reuse, or resume) its experiment from the definition, write the record, and
+    /// draw it.
+    fn make(&self, ctx: &Context) -> Result<Drawn>;
+
+    /// Draw it from result files the user names (`--from`), computing nothing. Default: not
+    /// offered (a long figure redraws from its own records, [`Figure::redraw`]).
+    fn redraw_from(&self, _from: &[PathBuf], _ctx: &Context) -> Result<Drawn> {
+        Err(Error::invalid(
+            "--from",
+            format!(
+                "it does not apply to {}, which reuses every finished point record (--no-run redraws from them)",
+                self.name()
+            ),
+        ))
+    }
+
+    /// Draw it from the records present under the results folder, running nothing
+    /// (`--no-run`). Default: not offered.
+    fn redraw(&self, _ctx: &Context) -> Result<Drawn> {
+        Err(Error::invalid(
+            "--no-run",
+            format!(
+                "it applies to {} only; redraw other figures with --from FILE",
+                names(|f| f.long()).join(", ")
+            ),
+        ))
+    }
+
+    /// Whether its sweep runs in shards ([`Figure::run_shard`]). Default: no.
+    fn shards(&self) -> bool {
+        false
+    }
+
+    /// Run one shard (`ctx.shard`) of its sweep, drawing nothing; returns the result files
+    /// written, for `rademacher merge`. Default: it has no sweep to shard.
+    fn run_shard(&self, _ctx: &Context) -> Result<Vec<PathBuf>> {
+        Err(Error::invalid(
             "--shard",
             format!(
-                "figure {other} has no sweep to shard: allowed {}, {} (merge their shards, then run the rest unsharded)",
-                SHARDED.join(", "),
-                LONG_FIGURES.join(", ")
+                "figure {} has no sweep to shard: allowed {} (merge their shards, then run the rest unsharded)",
+                self.name(),
+                names(|f| f.shards()).join(", "),
             ),
+        ))
+    }
+}
+
+/// Every figure: first those `figure all` makes, in its order, then the long ones it only
+/// redraws.
+pub static ALL: [&dyn Figure; 16] = [
+    &Fig2aFigure("fig2a"),
+    &Fig2aFigure("fig2a-equal"),
+    &HeatmapFigure("fig2b"),
+    &HeatmapFigure("fig2c"),
+    &BoundRecordFigure,
+    &ValidateRecordFigure,
+    &PlannerErrorRecordFigure,
+    &fig4::Sweep(fig4::NAME),
+    &fig4::Sweep(fig4::CDAP),
+    &fig4::Sweep(fig4::CDAP_TIME),
+    &fig4_mos::Sweep(fig4_mos::TIME),
+    &fig4::Sweep(fig4::SCALING),
+    &fig4_mos::Sweep(fig4_mos::NAME),
+    &fig4_mos::Sweep(fig4_mos::SCALING),
+    &fig4_mos::Sweep(fig4_mos::UCB_SCAN),
+    &fig4_mos::Sweep(fig4_mos::UCB_SCAN_POMCP),
+];
+
+/// The names of the figures that `keep` keeps, in [`ALL`]'s order.
+pub fn names(keep: impl Fn(&dyn Figure) -> bool) -> Vec<&'static str> {
+    ALL.iter().filter(|f| keep(**f)).map(|f| f.name()).collect()
+}
+
+/// The figure named `name`.
+pub fn find(name: &str) -> Result<&'static dyn Figure> {
+    ALL.iter()
+        .copied()
+        .find(|f| f.name() == name)
+        .ok_or_else(|| {
+            Error::range(
+                "figure",
+                name,
+                format!(
+                    "one of {}, all, {}",
+                    names(|f| !f.long()).join(", "),
+                    names(|f| f.long()).join(", ")
+                ),
+            )
+        })
+}
+
+/// Make the figure named `name` ([`Figure::make`]).
+pub fn make(name: &str, ctx: &Context) -> Result<Drawn> {
+    find(name)?.make(ctx)
+}
+
+/// Redraw the figure named `name` from the result files `from` ([`Figure::redraw_from`]).
+pub fn redraw(name: &str, from: &[PathBuf], ctx: &Context) -> Result<Drawn> {
+    find(name)?.redraw_from(from, ctx)
+}
+
+/// The one result file a figure redrawn `--from` takes.
+fn one<'a>(name: &str, from: &'a [PathBuf]) -> Result<&'a PathBuf> {
+    match from {
+        [p] => Ok(p),
+        _ => Err(Error::invalid(
+            "--from",
+            format!("figure {name} takes one result file, {} given", from.len()),
         )),
     }
 }
 
-/// Make one figure (its experiment, result and drawing); returns the files drawn.
-pub fn make(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
-    let stem = ctx.figure_stem(name);
-    match name {
-        "fig2a" | "fig2a-equal" => {
-            use crate::experiment::normalise::{normalisation_record, normalisation_table};
-            let (s, e) = fig2a_like_records(name, ctx)?;
-            let tables = vec![normalisation_table(&s)?, normalisation_table(&e)?];
-            let norm = normalisation_record(name, s.header.seed, tables);
-            write_json_atomic(
-                &ctx.results().join(format!("{name}-normalised.json")),
-                &norm,
-            )?;
-            draw_fig2a(&[s, e], &norm.tables, &stem)
-        }
-        "fig2b" | "fig2c" => draw_heatmap(&heatmap_record(name, ctx)?, &stem),
-        "bound" => render(
-            &BoundFigure {
-                record: &bound_record(ctx)?,
-            },
-            &stem,
-        ),
-        "validate" => draw_validate(&validate_record(ctx)?, &stem),
-        "planner-error" => render(
-            &PlannerErrorFigure {
-                record: &planner_error_record(ctx)?,
-            },
-            &stem,
-        ),
-        n if fig4::SWEEPS.contains(&n) => {
-            let files = fig4::make(n, ctx)?;
-            Ok((files[0].clone(), files[1].clone()))
-        }
-        n if fig4_mos::SWEEPS.contains(&n) => {
-            let files = fig4_mos::make(n, ctx)?;
-            Ok((files[0].clone(), files[1].clone()))
-        }
-        other => Err(Error::range(
-            "figure",
-            other,
-            format!("one of {}, all", FIGURES.join(", ")),
-        )),
-    }
-}
+/// Figure 2a and its equal-scale variant: the sampled and exact estimate records.
+struct Fig2aFigure(&'static str);
 
-/// Redraw a figure from existing result files, without computing anything.
-pub fn redraw(name: &str, from: &[PathBuf], ctx: &Context) -> Result<(PathBuf, PathBuf)> {
-    let stem = ctx.figure_stem(name);
-    let one = || -> Result<&PathBuf> {
-        match from {
-            [p] => Ok(p),
-            _ => Err(Error::invalid(
+impl Figure for Fig2aFigure {
+    fn name(&self) -> &'static str {
+        self.0
+    }
+    fn make(&self, ctx: &Context) -> Result<Drawn> {
+        use crate::experiment::normalise::{normalisation_record, normalisation_table};
+        let name = self.0;
+        let (s, e) = fig2a_like_records(name, ctx)?;
+        let tables = vec![normalisation_table(&s)?, normalisation_table(&e)?];
+        let norm = normalisation_record(name, s.header.seed, tables);
+        write_json_atomic(
+            &ctx.results().join(format!("{name}-normalised.json")),
+            &norm,
+        )?;
+        draw_fig2a(&[s, e], &norm.tables, &ctx.figure_stem(name))
+    }
+    fn redraw_from(&self, from: &[PathBuf], ctx: &Context) -> Result<Drawn> {
+        let name = self.0;
+        if from.is_empty() || from.len() > 2 {
+            return Err(Error::invalid(
                 "--from",
-                format!("figure {name} takes one result file, {} given", from.len()),
-            )),
+                format!("{name} takes one or two estimate records (sampled, exact)"),
+            ));
         }
-    };
-    match name {
-        "fig2a" | "fig2a-equal" => {
-            if from.is_empty() || from.len() > 2 {
-                return Err(Error::invalid(
-                    "--from",
-                    format!("{name} takes one or two estimate records (sampled, exact)"),
-                ));
-            }
-            let recs = from
-                .iter()
-                .map(|p| {
-                    let rec = estimate::load_record(p)?;
-                    let exp = estimate::EstimateRun::of_record(&rec)?;
-                    let what = format!("--from {}", p.display());
-                    let cov = runner::check_input(&exp, &rec, &what, ctx.allow_partial)?;
-                    Ok((rec, cov.partial_label()))
-                })
-                .collect::<Result<Vec<_>>>()?;
-            draw_fig2a_labelled(&recs, &stem)
-        }
-        "fig2b" | "fig2c" => {
-            let p = one()?;
-            let header = crate::io::read_header(p)?;
-            header.expect(p, "heatmap", 1)?;
-            draw_heatmap(&read_json(p, "a heatmap record")?, &stem)
-        }
-        "bound" => {
-            let p = one()?;
-            let header = crate::io::read_header(p)?;
-            header.expect(p, "bound", BOUND_SCHEMA)?;
-            render(
-                &BoundFigure {
-                    record: &read_json(p, "a bound record")?,
-                },
-                &stem,
-            )
-        }
-        "validate" => {
-            let p = one()?;
-            let rec = validate::load_record(p)?;
-            let exp = validate::ValidateRun::of_record(&rec)?;
-            runner::check_input(&exp, &rec, &format!("--from {}", p.display()), false)?;
-            draw_validate(&rec, &stem)
-        }
-        "planner-error" => {
-            let p = one()?;
-            let header = crate::io::read_header(p)?;
-            header.expect(p, "planner-error", planner_error::SCHEMA_VERSION)?;
-            render(
-                &PlannerErrorFigure {
-                    record: &read_json(p, "a planner-error record")?,
-                },
-                &stem,
-            )
-        }
-        other => Err(Error::range(
-            "figure",
-            other,
-            format!("one of {}", FIGURES.join(", ")),
-        )),
+        let recs = from
+            .iter()
+            .map(|p| {
+                let rec = estimate::load_record(p)?;
+                let exp = estimate::EstimateRun::of_record(&rec)?;
+                let what = format!("--from {}", p.display());
+                let cov = runner::check_input(&exp, &rec, &what, ctx.allow_partial)?;
+                Ok((rec, cov.partial_label()))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        draw_fig2a_labelled(&recs, &ctx.figure_stem(name))
+    }
+    fn shards(&self) -> bool {
+        true
+    }
+    fn run_shard(&self, ctx: &Context) -> Result<Vec<PathBuf>> {
+        let name = self.0;
+        fig2a_like_records(name, ctx)?;
+        Ok(vec![
+            ctx.sweep_result(&format!("{name}-sampled")),
+            ctx.sweep_result(&format!("{name}-exact")),
+        ])
+    }
+}
+
+/// Figures 2b and 2c: the heatmaps.
+struct HeatmapFigure(&'static str);
+
+impl Figure for HeatmapFigure {
+    fn name(&self) -> &'static str {
+        self.0
+    }
+    fn make(&self, ctx: &Context) -> Result<Drawn> {
+        draw_heatmap(&heatmap_record(self.0, ctx)?, &ctx.figure_stem(self.0))
+    }
+    fn redraw_from(&self, from: &[PathBuf], ctx: &Context) -> Result<Drawn> {
+        let p = one(self.0, from)?;
+        crate::io::read_header(p)?.expect(p, "heatmap", 1)?;
+        draw_heatmap(&read_json(p, "a heatmap record")?, &ctx.figure_stem(self.0))
+    }
+}
+
+/// Theorem 1's bounds against n.
+struct BoundRecordFigure;
+
+impl Figure for BoundRecordFigure {
+    fn name(&self) -> &'static str {
+        "bound"
+    }
+    fn make(&self, ctx: &Context) -> Result<Drawn> {
+        let record = bound_record(ctx)?;
+        render(&BoundFigure { record: &record }, &ctx.figure_stem("bound"))
+    }
+    fn redraw_from(&self, from: &[PathBuf], ctx: &Context) -> Result<Drawn> {
+        let p = one("bound", from)?;
+        crate::io::read_header(p)?.expect(p, "bound", BOUND_SCHEMA)?;
+        let record = read_json(p, "a bound record")?;
+        render(&BoundFigure { record: &record }, &ctx.figure_stem("bound"))
+    }
+}
+
+/// The bounds against the exact joint deviation.
+struct ValidateRecordFigure;
+
+impl Figure for ValidateRecordFigure {
+    fn name(&self) -> &'static str {
+        "validate"
+    }
+    fn make(&self, ctx: &Context) -> Result<Drawn> {
+        draw_validate(&validate_record(ctx)?, &ctx.figure_stem("validate"))
+    }
+    fn redraw_from(&self, from: &[PathBuf], ctx: &Context) -> Result<Drawn> {
+        let p = one("validate", from)?;
+        let rec = validate::load_record(p)?;
+        let exp = validate::ValidateRun::of_record(&rec)?;
+        runner::check_input(&exp, &rec, &format!("--from {}", p.display()), false)?;
+        draw_validate(&rec, &ctx.figure_stem("validate"))
+    }
+    fn shards(&self) -> bool {
+        true
+    }
+    fn run_shard(&self, ctx: &Context) -> Result<Vec<PathBuf>> {
+        validate_record(ctx)?;
+        Ok(vec![ctx.sweep_result("validate")])
+    }
+}
+
+/// A planner's real error against the bounds.
+struct PlannerErrorRecordFigure;
+
+impl Figure for PlannerErrorRecordFigure {
+    fn name(&self) -> &'static str {
+        "planner-error"
+    }
+    fn make(&self, ctx: &Context) -> Result<Drawn> {
+        let record = planner_error_record(ctx)?;
+        render(
+            &PlannerErrorFigure { record: &record },
+            &ctx.figure_stem("planner-error"),
+        )
+    }
+    fn redraw_from(&self, from: &[PathBuf], ctx: &Context) -> Result<Drawn> {
+        let p = one("planner-error", from)?;
+        crate::io::read_header(p)?.expect(p, "planner-error", planner_error::SCHEMA_VERSION)?;
+        let record = read_json(p, "a planner-error record")?;
+        render(
+            &PlannerErrorFigure { record: &record },
+            &ctx.figure_stem("planner-error"),
+        )
     }
 }
