@@ -10,7 +10,7 @@ use rademacher::model::check::{check_model, CheckConfig};
 use rademacher::model::object::{ObjState, ObjectDomain};
 use rademacher::model::{Generative, SearchHints};
 use rademacher::params::ParamGuard;
-use rademacher::planner::episode::{run_baseline_trial, run_trial, Baseline};
+use rademacher::planner::episode::{run_trial, run_trial_with, Baseline};
 use rademacher::planner::{Budget, PlannerKind, Rollout, SearchParams};
 use rademacher::rng::{stream, Purpose};
 use std::sync::Arc;
@@ -351,12 +351,28 @@ fn planners_beat_random_and_known_leads() {
     let steps = 120;
     let oo = run(&|t| run_trial(&m, PlannerKind::OoPomcp, &p, steps, 7, t).undiscounted_return);
     let random = run(&|t| {
-        run_baseline_trial(&m, Baseline::Random, PlannerKind::OoPomcp, &p, steps, 7, t)
-            .undiscounted_return
+        run_trial_with(
+            &m,
+            Some(Baseline::Random),
+            PlannerKind::OoPomcp,
+            &p,
+            steps,
+            7,
+            t,
+        )
+        .undiscounted_return
     });
     let known = run(&|t| {
-        run_baseline_trial(&m, Baseline::Known, PlannerKind::OoPomcp, &p, steps, 7, t)
-            .undiscounted_return
+        run_trial_with(
+            &m,
+            Some(Baseline::Known),
+            PlannerKind::OoPomcp,
+            &p,
+            steps,
+            7,
+            t,
+        )
+        .undiscounted_return
     });
     let se = |a: (f64, f64), b: (f64, f64)| (a.1 * a.1 + b.1 * b.1).sqrt();
     assert!(

@@ -19,7 +19,7 @@ use crate::experiment::runner::{self, check_header, Experiment, Progress, RunOpt
 use crate::io::Header;
 use crate::model::{Generative, ObjectFactored};
 use crate::params::{Checked, ParamGuard};
-use crate::planner::episode::{run_baseline_trial, run_trial, Baseline, TrialResult};
+use crate::planner::episode::{run_trial_with, Baseline, TrialResult};
 use crate::planner::{Budget, PlannerKind, SearchParams};
 use crate::stats::mean_se;
 use serde::{Deserialize, Serialize};
@@ -339,10 +339,15 @@ impl PlanRun {
 
     fn trial<M: ObjectFactored>(&self, m: &M, t: usize) -> TrialResult {
         let p = &self.params;
-        match p.baseline {
-            None => run_trial(m, p.planner, &self.search, p.steps, self.seed, t),
-            Some(b) => run_baseline_trial(m, b, p.planner, &self.search, p.steps, self.seed, t),
-        }
+        run_trial_with(
+            m,
+            p.baseline,
+            p.planner,
+            &self.search,
+            p.steps,
+            self.seed,
+            t,
+        )
     }
 }
 

@@ -82,7 +82,7 @@ pub fn run_trial<M: ObjectFactored>(
     seed: u64,
     trial: usize,
 ) -> TrialResult {
-    kind.with_prior(m, params, Episode::new(m, params, max_steps, seed, trial))
+    run_trial_with(m, None, kind, params, max_steps, seed, trial)
 }
 
 /// The baselines of the paper's MOS experiment, beside the planners.
@@ -96,11 +96,12 @@ pub enum Baseline {
     Random,
 }
 
-/// Play one episode of a baseline: `Known` plans with `kind` from the true world, `Random`
-/// draws each action uniformly among the legal ones (from the planner stream).
-pub fn run_baseline_trial<M: ObjectFactored>(
+/// Play one episode of the planner `kind`, or of a baseline: `Known` plans with `kind` from
+/// the true world, `Random` draws each action uniformly among the legal ones (from the planner
+/// stream). With no baseline it is [`run_trial`].
+pub fn run_trial_with<M: ObjectFactored>(
     m: &M,
-    baseline: Baseline,
+    baseline: Option<Baseline>,
     kind: PlannerKind,
     params: &Checked<SearchParams>,
     max_steps: usize,
@@ -108,7 +109,7 @@ pub fn run_baseline_trial<M: ObjectFactored>(
     trial: usize,
 ) -> TrialResult {
     let mut episode = Episode::new(m, params, max_steps, seed, trial);
-    episode.baseline = Some(baseline);
+    episode.baseline = baseline;
     kind.with_prior(m, params, episode)
 }
 
