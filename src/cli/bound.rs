@@ -4,10 +4,10 @@ use super::args::{count, number};
 use anyhow::{bail, Result};
 use clap::Args;
 use rademacher::experiment::bound::{
-    from_estimate, from_numbers, BoundParams, BoundRecord, Numbers, VariantAt, SCHEMA_VERSION,
+    from_estimate, from_numbers, BoundParams, BoundRecord, Numbers, VariantAt,
 };
 use rademacher::experiment::estimate::load_record;
-use rademacher::io::{write_json_atomic, Header};
+use rademacher::io::write_json_atomic;
 use rademacher::model::partition::Partition;
 use std::path::PathBuf;
 
@@ -178,12 +178,7 @@ pub fn run(a: BoundArgs) -> Result<()> {
             (rows, 0)
         }
     };
-    let record = BoundRecord {
-        header: Header::new("bound", SCHEMA_VERSION, seed),
-        params,
-        labels: Default::default(),
-        rows,
-    };
+    let record = BoundRecord::new(params, rows, seed);
     match a.json.as_deref() {
         Some(p) if p.as_os_str() == "-" => rademacher::io::print_json(&record)?,
         other => {
@@ -273,9 +268,7 @@ fn print_table(r: &BoundRecord) -> std::io::Result<()> {
 
 /// `rademacher bound --joint`.
 fn run_joint(a: &BoundArgs) -> Result<()> {
-    use rademacher::experiment::bound::{
-        joint_rows, JointParams, JointRecord, JOINT_SCHEMA_VERSION,
-    };
+    use rademacher::experiment::bound::{joint_record, JointParams};
     if a.sigma_draws < 2 {
         bail!(
             "--sigma-draws = {} is out of range: allowed at least 2",
@@ -310,50 +303,23 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
         Some(_) if a.ns == [1000] => (0..11).map(|k| 10usize << k).collect(),
         _ => a.ns.clone(),
     };
-    let rows_delta = a.target_error.map(|_| a.delta / ns.len() as f64);
     let params = JointParams {
         ns,
-        delta: rows_delta.unwrap_or(a.delta),
+        delta: a.delta,
         horizon,
         sigma_draws: a.sigma_draws,
         instance_file: a.instance.as_ref().map(|p| p.display().to_string()),
-        rows_delta,
+        rows_delta: None,
     };
-    let rows = joint_rows(
+    let record = joint_record(
         &inst,
         &partitions,
-        &params,
+        params,
+        a.target_error,
         a.seed,
         rademacher::experiment::estimate::DEFAULT_MAX_NODES,
     )?;
-    let inversion = match (a.target_error, rows_delta) {
-        (Some(eps), Some(d)) => Some(rademacher::experiment::bound::invert_joint(&rows, eps, d)?),
-        _ => None,
-    };
-    let record = JointRecord {
-        header: Header::new("bound-joint", JOINT_SCHEMA_VERSION, a.seed),
-        params: JointParams {
-            delta: a.delta,
-            ..params
-        },
-        instance: inst,
-        simultaneous: several(&rows, a.delta)?,
-        rows,
-        inversion,
-    };
     print_joint(a, &record)
-}
-
-/// Every row as one statement at `delta`, when there are several.
-fn several(
-    rows: &[rademacher::experiment::bound::JointRow],
-    delta: f64,
-) -> Result<Option<rademacher::experiment::bound::Simultaneous>> {
-    Ok(if rows.len() > 1 {
-        Some(rademacher::experiment::bound::simultaneous(rows, delta)?)
-    } else {
-        None
-    })
 }
 
 /// The one instance `--domain`, `--instance` and `--seed` name.
@@ -365,7 +331,7 @@ fn asked_instance(a: &BoundArgs) -> Result<rademacher::domains::spec::DomainSpec
 
 /// `rademacher bound --joint --samples FILE`.
 fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
-    use rademacher::experiment::bound::{JointParams, JointRecord, JOINT_SCHEMA_VERSION};
+    use rademacher::experiment::bound::{JointParams, JointRecord};
     use rademacher::experiment::samples;
     let file = samples::load(path)?;
     let inst = asked_instance(a)?;
@@ -387,21 +353,15 @@ fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
         a.delta,
         rademacher::experiment::estimate::DEFAULT_MAX_NODES,
     ))?;
-    let record = JointRecord {
-        header: Header::new("bound-joint", JOINT_SCHEMA_VERSION, file.header.seed),
-        params: JointParams {
-            ns: rows.iter().map(|r| r.n).collect(),
-            delta: a.delta,
-            horizon: file.horizon,
-            sigma_draws: a.sigma_draws,
-            instance_file: a.instance.as_ref().map(|p| p.display().to_string()),
-            rows_delta: None,
-        },
-        instance: inst,
-        simultaneous: several(&rows, a.delta)?,
-        rows,
-        inversion: None,
+    let params = JointParams {
+        ns: rows.iter().map(|r| r.n).collect(),
+        delta: a.delta,
+        horizon: file.horizon,
+        sigma_draws: a.sigma_draws,
+        instance_file: a.instance.as_ref().map(|p| p.display().to_string()),
+        rows_delta: None,
     };
+    let record = JointRecord::new(params, inst, rows, None, file.header.seed)?;
     print_joint(a, &record)
 }
 

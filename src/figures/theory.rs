@@ -192,12 +192,7 @@ pub fn bound_record(ctx: &Context) -> Result<BoundRecord> {
         numbers: None,
     };
     let rows = from_estimate(&source, &params)?;
-    let record = BoundRecord {
-        header: Header::new("bound", BOUND_SCHEMA, source.header.seed),
-        params,
-        labels: Default::default(),
-        rows,
-    };
+    let record = BoundRecord::new(params, rows, source.header.seed);
     write_json_atomic(&ctx.results().join("bound.json"), &record)?;
     Ok(record)
 }
