@@ -147,30 +147,3 @@ fn scaling_figure(record: &Fig4Record) -> ScalingFigure {
         lines,
     }
 }
-
-/// One of these sweeps as a [`super::Figure`]: hours at full scale, so `figure all` only
-/// redraws it; it shards, and `--no-run` redraws it from the point records present.
-#[derive(Debug)]
-pub struct Sweep(pub &'static str);
-
-impl super::Figure for Sweep {
-    fn name(&self) -> &'static str {
-        self.0
-    }
-    fn long(&self) -> bool {
-        true
-    }
-    fn make(&self, ctx: &Context) -> Result<super::Drawn> {
-        let files = make(self.0, ctx)?;
-        Ok((files[0].clone(), files[1].clone()))
-    }
-    fn redraw(&self, ctx: &Context) -> Result<super::Drawn> {
-        redraw(self.0, ctx)
-    }
-    fn shards(&self) -> bool {
-        true
-    }
-    fn run_shard(&self, ctx: &Context) -> Result<Vec<PathBuf>> {
-        make(self.0, ctx)
-    }
-}

@@ -121,16 +121,59 @@ pub static ALL: [&dyn Figure; 16] = [
     &BoundRecordFigure,
     &ValidateRecordFigure,
     &PlannerErrorRecordFigure,
-    &fig4::Sweep(fig4::NAME),
-    &fig4::Sweep(fig4::CDAP),
-    &fig4::Sweep(fig4::CDAP_TIME),
-    &fig4_mos::Sweep(fig4_mos::TIME),
-    &fig4::Sweep(fig4::SCALING),
-    &fig4_mos::Sweep(fig4_mos::NAME),
-    &fig4_mos::Sweep(fig4_mos::SCALING),
-    &fig4_mos::Sweep(fig4_mos::UCB_SCAN),
-    &fig4_mos::Sweep(fig4_mos::UCB_SCAN_POMCP),
+    &Sweep::new(fig4::NAME, fig4::make, fig4::redraw),
+    &Sweep::new(fig4::CDAP, fig4::make, fig4::redraw),
+    &Sweep::new(fig4::CDAP_TIME, fig4::make, fig4::redraw),
+    &Sweep::new(fig4_mos::TIME, fig4_mos::make, fig4_mos::redraw),
+    &Sweep::new(fig4::SCALING, fig4::make, fig4::redraw),
+    &Sweep::new(fig4_mos::NAME, fig4_mos::make, fig4_mos::redraw),
+    &Sweep::new(fig4_mos::SCALING, fig4_mos::make, fig4_mos::redraw),
+    &Sweep::new(fig4_mos::UCB_SCAN, fig4_mos::make, fig4_mos::redraw),
+    &Sweep::new(fig4_mos::UCB_SCAN_POMCP, fig4_mos::make, fig4_mos::redraw),
 ];
+
+/// A sweep of plan runs as a figure (Figure 4 and its MOS, CDAP and scaling studies): hours
+/// at full scale, so `figure all` only redraws it; it shards, and `--no-run` redraws it from
+/// the point records present.
+#[derive(Debug)]
+pub struct Sweep {
+    name: &'static str,
+    make: fn(&str, &Context) -> Result<Vec<PathBuf>>,
+    redraw: fn(&str, &Context) -> Result<Drawn>,
+}
+
+impl Sweep {
+    /// The sweep `name`, run point by point by `make` and drawn by `redraw`.
+    pub const fn new(
+        name: &'static str,
+        make: fn(&str, &Context) -> Result<Vec<PathBuf>>,
+        redraw: fn(&str, &Context) -> Result<Drawn>,
+    ) -> Self {
+        Self { name, make, redraw }
+    }
+}
+
+impl Figure for Sweep {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+    fn long(&self) -> bool {
+        true
+    }
+    fn make(&self, ctx: &Context) -> Result<Drawn> {
+        let files = (self.make)(self.name, ctx)?;
+        Ok((files[0].clone(), files[1].clone()))
+    }
+    fn redraw(&self, ctx: &Context) -> Result<Drawn> {
+        (self.redraw)(self.name, ctx)
+    }
+    fn shards(&self) -> bool {
+        true
+    }
+    fn run_shard(&self, ctx: &Context) -> Result<Vec<PathBuf>> {
+        (self.make)(self.name, ctx)
+    }
+}
 
 /// The names of the figures that `keep` keeps, in [`ALL`]'s order.
 pub fn names(keep: impl Fn(&dyn Figure) -> bool) -> Vec<&'static str> {

@@ -46,10 +46,16 @@ pub struct Estimator {
     pub sup: SupMode,
 }
 
-/// One class's estimate.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Estimate {
-    /// `R_hat`.
+/// One class's estimate: one training set's factor and root action, and `R_hat` on it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SetResult {
+    /// Factor index `i`.
+    pub factor: usize,
+    /// Root action `a`.
+    pub action: ActionId,
+    /// The action's name.
+    pub action_name: String,
+    /// `R_hat_{i,a}`.
     pub r_hat: f64,
     /// Its Monte Carlo standard error over sign draws (0 with exact signs).
     pub std_err: f64,
@@ -96,7 +102,7 @@ pub fn estimate_set<M: Explicit + Generative>(
     horizon: usize,
     seed: u64,
     key: &[u64; 5],
-) -> Result<Estimate> {
+) -> Result<SetResult> {
     let (k, action) = (est.samples, key[4] as ActionId);
     let ts = training_set_for(m, seed, k, key);
     let signs = SignDraws::new(est.sigma, k, &mut stream(seed, Purpose::Signs, key))?;
@@ -128,7 +134,10 @@ pub fn estimate_set<M: Explicit + Generative>(
         }
     };
     let mean = signs.mean_se(&per_draw);
-    Ok(Estimate {
+    Ok(SetResult {
+        factor: key[3] as usize,
+        action,
+        action_name: m.action_name(action),
         r_hat: mean.mean,
         std_err: mean.std_err,
         massart_bound: class_bound(m, &ts, horizon, count.ln())?,

@@ -23,6 +23,6 @@ pub mod sampled;
 pub mod signs;
 pub mod training;
 
-pub use estimator::{estimate_set, Estimate, Estimator, SupMode};
+pub use estimator::{estimate_set, Estimator, SetResult, SupMode};
 pub use signs::{MeanSe, SigmaMode, SignDraws};
 pub use training::{draw_training_set, Sample, TrainingSet};

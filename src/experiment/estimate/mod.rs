@@ -130,30 +130,7 @@ impl EstimateParams {
     }
 }
 
-/// One training set's estimate.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SetResult {
-    /// Factor index `i`.
-    pub factor: usize,
-    /// Root action `a`.
-    pub action: ActionId,
-    /// The action's name.
-    pub action_name: String,
-    /// `R_hat_{i,a}`.
-    pub r_hat: f64,
-    /// Its Monte Carlo standard error over sign draws (0 with exact signs).
-    pub std_err: f64,
-    /// Massart's bound for the whole class.
-    pub massart_bound: f64,
-    /// Massart's bound for the sampled trees (sampled mode only).
-    pub massart_bound_sampled: Option<f64>,
-    /// log10 of the number of trees in the class.
-    pub tree_count_log10: f64,
-    /// Distinct `f` rows among the sampled trees (sampled mode only).
-    pub distinct_trees: Option<usize>,
-    /// Nodes the exact induction visited (exact mode only).
-    pub nodes: Option<u64>,
-}
+pub use crate::rademacher::estimator::SetResult;
 
 /// One unit: an instance, a factorisation and a horizon.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -258,8 +235,8 @@ pub(crate) fn coords(
     ]
 }
 
-/// Estimate `R_hat` for one factor model and root action: [`crate::rademacher::estimate_set`]
-/// with the run's estimator, recorded with the factor and the action's name.
+/// Estimate `R_hat` for one factor model and root action with the run's estimator
+/// ([`crate::rademacher::estimate_set`]).
 pub fn estimate_set<M: Explicit + Generative>(
     m: &M,
     params: &Checked<EstimateParams>,
@@ -267,20 +244,7 @@ pub fn estimate_set<M: Explicit + Generative>(
     seed: u64,
     c: &[u64; 5],
 ) -> Result<SetResult> {
-    let (factor, action) = (c[3] as usize, c[4] as usize);
-    let e = crate::rademacher::estimate_set(m, &params.estimator(), horizon, seed, c)?;
-    Ok(SetResult {
-        factor,
-        action,
-        action_name: m.action_name(action),
-        r_hat: e.r_hat,
-        std_err: e.std_err,
-        massart_bound: e.massart_bound,
-        massart_bound_sampled: e.massart_bound_sampled,
-        tree_count_log10: e.tree_count_log10,
-        distinct_trees: e.distinct_trees,
-        nodes: e.nodes,
-    })
+    crate::rademacher::estimate_set(m, &params.estimator(), horizon, seed, c)
 }
 
 /// Means over instances per factorisation and horizon, in the run's order.
