@@ -31,7 +31,6 @@ use crate::experiment::runner::{self};
 use crate::experiment::validate::{self, ValidateParams, ValidateRecord};
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::model::partition::Partition;
-use crate::planner::PlannerKind;
 use crate::plot::{
     render, BoundFigure, Fig2a, Heatmap, HeatmapData, PlannerErrorFigure, ValidateFigure,
 };

@@ -60,7 +60,8 @@ pub struct ValidateDef {
     pub quick_trials: usize,
 }
 
-/// The planner-error figure's definition.
+/// The planner-error figure's definition: the run's parameters as the record states them, and
+/// what the figure adds (the seed, the instance generation, the quick scale).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlannerErrorDef {
@@ -70,24 +71,9 @@ pub struct PlannerErrorDef {
     pub description: String,
     /// The master seed (the instance is instance 0 of it).
     pub seed: u64,
-    /// The planners.
-    pub planners: Vec<PlannerKind>,
-    /// Simulation counts.
-    pub ns: Vec<usize>,
-    /// Trials.
-    pub trials: usize,
-    /// Depth after the root action.
-    pub horizon: usize,
-    /// UCB constant.
-    pub ucb: f64,
-    /// Failure probability of the bounds.
-    pub delta: f64,
-    /// Sign draws for the bounds' `R_hat`.
-    pub sigma_draws: usize,
-    /// Real steps before the check (0 is the prior).
-    pub steps: Vec<usize>,
-    /// Largest `n` at which the joint-class forms are computed.
-    pub max_joint_n: usize,
+    /// The run's parameters, at full scale.
+    #[serde(flatten)]
+    pub params: PlannerErrorParams,
     /// Instance generation.
     pub generation: GenParams,
     /// `ns` for `--quick`.
@@ -100,25 +86,11 @@ pub struct PlannerErrorDef {
 pub fn planner_error_record(ctx: &Context) -> Result<PlannerErrorRecord> {
     let def: PlannerErrorDef = ctx.definition("planner-error")?;
     check_name("planner-error", &def.figure)?;
-    let params = PlannerErrorParams {
-        planners: def.planners.clone(),
-        ns: if ctx.quick {
-            def.quick_ns.clone()
-        } else {
-            def.ns.clone()
-        },
-        trials: if ctx.quick {
-            def.quick_trials
-        } else {
-            def.trials
-        },
-        horizon: def.horizon,
-        ucb: def.ucb,
-        delta: def.delta,
-        sigma_draws: def.sigma_draws,
-        steps: def.steps.clone(),
-        max_joint_n: def.max_joint_n,
-    };
+    let mut params = def.params.clone();
+    if ctx.quick {
+        params.ns.clone_from(&def.quick_ns);
+        params.trials = def.quick_trials;
+    }
     let inst = DomainSpec::Toy(generate_instances(&def.generation, 1, def.seed)?.remove(0));
     let path = ctx.results().join("planner-error.json");
     if !ctx.force && path.exists() {
