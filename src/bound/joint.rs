@@ -89,6 +89,7 @@ use crate::model::{ActionId, Explicit};
 use crate::policy_tree::{Induction, RootEntry};
 use crate::rademacher::exact::exact_sup;
 use crate::rademacher::training::TrainingSet;
+use crate::rademacher::training::UnitKey;
 use crate::rademacher::SignDraws;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -400,7 +401,7 @@ pub fn joint_bound(
 /// Per root action, the class envelope and the same-sample `R_hat` of `n` fresh samples.
 pub type PerAction = Vec<(ClassEnvelope, SameSampleRademacher)>;
 
-/// Draw `n` samples of every root action of `m` (stream coordinates `prefix` then the action),
+/// Draw `n` samples of every root action of `m` (streams keyed by `unit` with that action),
 /// compute the same-sample `R_hat` over `sigma_draws` sign vectors, and return it per action
 /// beside `envelopes[a]`, with each form's largest value over the actions (the bound on
 /// `max_a sup_pi |Q_pi - Q_hat_pi|`), in [`JointForm::ALL`] order.
@@ -413,7 +414,7 @@ pub fn joint_forms_at<M: Explicit + crate::model::Generative>(
     sigma_draws: usize,
     delta: f64,
     seed: u64,
-    prefix: [u64; 4],
+    unit: UnitKey,
     node_cap: u64,
 ) -> Result<(PerAction, Vec<(JointForm, BoundTerms)>)> {
     use crate::rademacher::training::keyed_training_set;
@@ -433,8 +434,9 @@ pub fn joint_forms_at<M: Explicit + crate::model::Generative>(
     let per_action = (0..actions)
         .into_par_iter()
         .map(|a| {
-            let c = [prefix[0], prefix[1], prefix[2], prefix[3], a as u64];
-            let ts = keyed_training_set(m, seed, Purpose::Validation, n, &c);
+            let key = UnitKey { action: a, ..unit };
+            let ts = keyed_training_set(m, seed, Purpose::Validation, n, &key);
+            let c = key.coords();
             let signs =
                 SignDraws::monte_carlo(n, sigma_draws, &mut stream(seed, Purpose::Signs, &c))?;
             Ok((

@@ -33,7 +33,7 @@ use crate::io::Header;
 use crate::model::object::{Factorisation, ObjState, ObjectDomain, ProductModel, RewardScale};
 use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Pomdp};
-use crate::rademacher::training::{keyed_training_set, Sample, TrainingSet};
+use crate::rademacher::training::{keyed_training_set, Sample, TrainingSet, UnitKey};
 use crate::rademacher::SignDraws;
 use crate::rng::{stream, Purpose};
 use serde::{Deserialize, Serialize};
@@ -81,8 +81,8 @@ pub struct SampleSet {
 
 /// The key `bound --joint` draws its samples and signs of `(partition, n, horizon, action)`
 /// under.
-pub fn default_key(p: &Partition, n: usize, horizon: usize, a: ActionId) -> [u64; 5] {
-    [p.key(), n as u64, horizon as u64, u64::MAX, a as u64]
+pub fn default_key(p: &Partition, n: usize, horizon: usize, a: ActionId) -> UnitKey {
+    UnitKey::new([p.key(), n as u64, horizon as u64], u64::MAX, a)
 }
 
 /// The samples of `M_C` drawn under `keys(partition, n, action)` for every `(partition, n)`,
@@ -93,7 +93,7 @@ pub fn export<D: ObjectDomain>(
     groups: &[(Partition, usize)],
     horizon: usize,
     seed: u64,
-    keys: impl Fn(&Partition, usize, ActionId) -> [u64; 5],
+    keys: impl Fn(&Partition, usize, ActionId) -> UnitKey,
 ) -> Result<JointSamples> {
     let mut out = Vec::new();
     for (p, n) in groups {
@@ -117,7 +117,7 @@ pub fn export<D: ObjectDomain>(
                     .collect::<Result<_>>()?;
                 Ok(SampleSet {
                     action: a,
-                    sign_key: Some(c),
+                    sign_key: Some(c.coords()),
                     samples,
                 })
             })
@@ -191,7 +191,8 @@ pub fn joint_rows_from<D: ObjectDomain>(
             })?;
             let key = set
                 .sign_key
-                .unwrap_or_else(|| default_key(&g.partition, n, h, a));
+                .map_or_else(|| default_key(&g.partition, n, h, a), UnitKey::from_coords)
+                .coords();
             let signs =
                 SignDraws::monte_carlo(n, sigma_draws, &mut stream(seed, Purpose::Signs, &key))?;
             let env = class_envelope(&product, a, h, max_nodes)?;

@@ -10,7 +10,7 @@ use super::exact::exact_sup;
 use super::massart::{class_bound, finite_bound};
 use super::sampled::{column_max, f_matrix};
 use super::signs::{SigmaMode, SignDraws};
-use super::training::{keyed_training_set, TrainingSet};
+use super::training::{keyed_training_set, TrainingSet, UnitKey};
 use crate::error::Result;
 use crate::model::{ActionId, Explicit, Generative};
 use crate::policy_tree::{count_trees, TreeDistribution, TreeSampler};
@@ -71,28 +71,29 @@ pub struct SetResult {
     pub nodes: Option<u64>,
 }
 
-/// The training set of `k` samples that the estimator draws for the coordinates `key`
-/// (`[instance, partition key, horizon, factor, action]`; [`keyed_training_set`]).
+/// The training set of `k` samples that the estimator draws for `key`
+/// ([`keyed_training_set`]).
 pub fn training_set_for<M: Generative>(
     m: &M,
     seed: u64,
     k: usize,
-    key: &[u64; 5],
+    key: &UnitKey,
 ) -> TrainingSet<M::State, M::Obs> {
     keyed_training_set(m, seed, Purpose::TrainingSet, k, key)
 }
 
-/// Estimate `R_hat` of the trees of depth `horizon` rooted at action `key[4]` on model `m` (any
+/// Estimate `R_hat` of the trees of depth `horizon` rooted at `key.action` on model `m` (any
 /// model implementing the traits), on the training set of `key` ([`training_set_for`]). Every
 /// stream is keyed by `(seed, key)`.
 ///
 /// ```
 /// use rademacher::domains::tiger::Tiger;
 /// use rademacher::rademacher::estimator::{estimate_set, Estimator, SupMode};
+/// use rademacher::rademacher::training::UnitKey;
 /// use rademacher::rademacher::SigmaMode;
 ///
 /// let est = Estimator { samples: 8, sigma: SigmaMode::Exact, sup: SupMode::Exact { max_nodes: 1 << 20 } };
-/// let e = estimate_set(&Tiger::default(), &est, 1, 7, &[0, 0, 1, 0, 0]).unwrap();
+/// let e = estimate_set(&Tiger::default(), &est, 1, 7, &UnitKey::new([0, 0, 1], 0, 0)).unwrap();
 /// assert!(e.r_hat >= 0.0 && e.std_err == 0.0); // exact signs: no Monte Carlo error
 /// assert!(e.r_hat <= e.massart_bound); // Massart's bound holds for the whole class
 /// ```
@@ -101,11 +102,11 @@ pub fn estimate_set<M: Explicit + Generative>(
     est: &Estimator,
     horizon: usize,
     seed: u64,
-    key: &[u64; 5],
+    key: &UnitKey,
 ) -> Result<SetResult> {
-    let (k, action) = (est.samples, key[4] as ActionId);
+    let (k, action, c) = (est.samples, key.action, key.coords());
     let ts = training_set_for(m, seed, k, key);
-    let signs = SignDraws::new(est.sigma, k, &mut stream(seed, Purpose::Signs, key))?;
+    let signs = SignDraws::new(est.sigma, k, &mut stream(seed, Purpose::Signs, &c))?;
     let count = count_trees(m, action, horizon);
     let (per_draw, massart_sampled, distinct, nodes) = match est.sup {
         SupMode::Sampled {
@@ -113,7 +114,7 @@ pub fn estimate_set<M: Explicit + Generative>(
             distribution,
         } => {
             let sampler = TreeSampler::new(m, horizon, distribution);
-            let base = stream_key(seed, Purpose::Trees, key);
+            let base = stream_key(seed, Purpose::Trees, &c);
             let f = f_matrix(
                 m,
                 &ts,
@@ -135,7 +136,7 @@ pub fn estimate_set<M: Explicit + Generative>(
     };
     let mean = signs.mean_se(&per_draw);
     Ok(SetResult {
-        factor: key[3] as usize,
+        factor: key.factor as usize,
         action,
         action_name: m.action_name(action),
         r_hat: mean.mean,

@@ -72,21 +72,55 @@ pub fn draw_training_set<M: Generative, R: Rng + ?Sized>(
     }
 }
 
-/// The training set of factor `c[3]` and action `c[4]` drawn from the stream `(seed, purpose,
-/// c)`. Runs name a set by its coordinates so that it can be regenerated exactly (for
+/// The coordinates that key every random stream of one training set (its samples, signs and
+/// trees): three that name the unit, in the driver's own terms, then the factor and the root
+/// action. Runs name a set by its key so that it can be regenerated exactly (for
 /// `--export-samples`, resuming, or another tool).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct UnitKey {
+    /// The unit: estimate's `(instance, partition key, horizon)`; validate's `(partition key,
+    /// n, trial)`; the joint forms' `(partition key, n, horizon)`.
+    pub unit: [u64; 3],
+    /// The factor `i`, or a tag for the product of every factor (the joint forms use
+    /// `u64::MAX`) and for other draws.
+    pub factor: u64,
+    /// The root action.
+    pub action: ActionId,
+}
+
+impl UnitKey {
+    /// The key of `unit`, factor (or tag) `factor` and root action `action`.
+    pub const fn new(unit: [u64; 3], factor: u64, action: ActionId) -> Self {
+        Self {
+            unit,
+            factor,
+            action,
+        }
+    }
+    /// The five coordinates the streams are seeded from.
+    pub fn coords(&self) -> [u64; 5] {
+        let [a, b, c] = self.unit;
+        [a, b, c, self.factor, self.action as u64]
+    }
+    /// The key of five coordinates (as a samples file records them).
+    pub fn from_coords(c: [u64; 5]) -> Self {
+        Self::new([c[0], c[1], c[2]], c[3], c[4] as ActionId)
+    }
+}
+
+/// The training set of `key`'s factor and action, drawn from the stream `(seed, purpose, key)`.
 pub fn keyed_training_set<M: Generative>(
     m: &M,
     seed: u64,
     purpose: Purpose,
     k: usize,
-    c: &[u64; 5],
+    key: &UnitKey,
 ) -> TrainingSet<M::State, M::Obs> {
     draw_training_set(
         m,
-        c[3] as usize,
-        c[4] as usize,
+        key.factor as usize,
+        key.action,
         k,
-        &mut stream(seed, purpose, c),
+        &mut stream(seed, purpose, &key.coords()),
     )
 }

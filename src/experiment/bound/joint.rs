@@ -78,7 +78,7 @@ pub fn joint_rows_on<D: crate::model::object::ObjectDomain>(
                 sigma_draws,
                 delta,
                 seed,
-                [p.key(), n as u64, horizon as u64, u64::MAX],
+                crate::experiment::samples::default_key(p, n, horizon, 0),
                 max_nodes,
             )?;
             let tightest = crate::bound::joint::tightest(&per_action, delta)?;

@@ -20,6 +20,7 @@ use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
 use crate::params::Checked;
 pub use crate::rademacher::estimator::training_set_for;
 use crate::rademacher::signs::{SigmaMode, MAX_EXACT_K};
+use crate::rademacher::training::UnitKey;
 use crate::with_domain;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -225,14 +226,12 @@ pub(crate) fn coords(
     horizon: usize,
     factor: usize,
     action: ActionId,
-) -> [u64; 5] {
-    [
-        instance as u64,
-        partition.key(),
-        horizon as u64,
+) -> UnitKey {
+    UnitKey::new(
+        [instance as u64, partition.key(), horizon as u64],
         factor as u64,
-        action as u64,
-    ]
+        action,
+    )
 }
 
 /// Estimate `R_hat` for one factor model and root action with the run's estimator
@@ -242,7 +241,7 @@ pub fn estimate_set<M: Explicit + Generative>(
     params: &Checked<EstimateParams>,
     horizon: usize,
     seed: u64,
-    c: &[u64; 5],
+    c: &UnitKey,
 ) -> Result<SetResult> {
     crate::rademacher::estimate_set(m, &params.estimator(), horizon, seed, c)
 }

@@ -1,6 +1,7 @@
 //! The beliefs, their bounds and the planners' rows: a whole planner-error run.
 
 use super::*;
+use crate::rademacher::training::UnitKey;
 
 /// The beliefs after `t` steps: the prior for `t = 0`, else one per trajectory.
 pub(crate) fn trajectories<D: ObjectHints>(
@@ -64,7 +65,7 @@ pub(crate) fn belief_point<D: ObjectHints>(
             params.sigma_draws,
             params.delta,
             seed,
-            [steps as u64, trajectory as u64, k as u64, u64::MAX - 1],
+            UnitKey::new([steps as u64, trajectory as u64, k as u64], u64::MAX - 1, 0),
             u64::MAX,
         )?;
         let r_hat: Vec<f64> = per_action.iter().map(|(_, r)| r.raw).collect();
@@ -77,13 +78,13 @@ pub(crate) fn belief_point<D: ObjectHints>(
         });
         joint.push((k == n).then_some(forms));
         empirical.push(if k == n {
-            let prefix = [steps as u64, trajectory as u64, k as u64, u64::MAX - 1];
+            let unit = UnitKey::new([steps as u64, trajectory as u64, k as u64], u64::MAX - 1, 0);
             let ones = crate::rademacher::SignDraws::ones(k);
             Some(
                 (0..at.num_actions())
                     .map(|a| {
                         // The samples joint_forms_at drew for this action.
-                        let c = [prefix[0], prefix[1], prefix[2], prefix[3], a as u64];
+                        let c = UnitKey { action: a, ..unit };
                         let ts = crate::rademacher::training::keyed_training_set(
                             &at,
                             seed,

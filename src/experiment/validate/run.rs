@@ -20,7 +20,7 @@ use crate::model::partition::Partition;
 use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
 use crate::params::Checked;
 use crate::rademacher::exact::exact_sup;
-use crate::rademacher::training::{keyed_training_set, TrainingSet};
+use crate::rademacher::training::{keyed_training_set, TrainingSet, UnitKey};
 use crate::rademacher::SignDraws;
 use crate::rng::{stream, Purpose};
 use crate::stats::quantile;
@@ -80,21 +80,15 @@ pub(crate) fn coords(
     trial: u64,
     factor: usize,
     action: ActionId,
-) -> [u64; 5] {
-    [
-        partition.key(),
-        n as u64,
-        trial,
-        factor as u64,
-        action as u64,
-    ]
+) -> UnitKey {
+    UnitKey::new([partition.key(), n as u64, trial], factor as u64, action)
 }
 
 pub(crate) fn training<M: Generative>(
     m: &M,
     seed: u64,
     n: usize,
-    c: &[u64; 5],
+    c: &UnitKey,
 ) -> TrainingSet<M::State, M::Obs> {
     keyed_training_set(m, seed, Purpose::Validation, n, c)
 }
@@ -175,7 +169,7 @@ pub fn validate_row_on<D: ObjectDomain>(
             let signs = SignDraws::monte_carlo(
                 n,
                 params.sigma_draws,
-                &mut stream(seed, Purpose::Signs, &c),
+                &mut stream(seed, Purpose::Signs, &c.coords()),
             )?;
             let (v, _) = exact_sup(&factors[i], &ts, h, &signs, params.max_nodes)?;
             Ok(signs.mean_se(&v).mean)
@@ -223,7 +217,7 @@ pub fn validate_row_on<D: ObjectDomain>(
                 let signs = SignDraws::monte_carlo(
                     n,
                     params.sigma_draws,
-                    &mut stream(seed, Purpose::Signs, &c),
+                    &mut stream(seed, Purpose::Signs, &c.coords()),
                 )?;
                 joint.r_hat.push(same_sample_rademacher(
                     &product,
