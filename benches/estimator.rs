@@ -2,7 +2,7 @@
 //! (n = 4, L = 10, k = 20, S = 1000, P = 1000).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rademacher::domains::line_sense::{GenParams, Instance};
+use rademacher::domains::line_sense::{GenParams, LineSense};
 use rademacher::experiment::estimate::{estimate_unit_on, EstimateParams, SupMode};
 use rademacher::model::partition::Partition;
 use rademacher::model::Factored;
@@ -14,9 +14,9 @@ use rademacher::rng::{stream, Purpose};
 use std::hint::black_box;
 use std::sync::Arc;
 
-fn instance() -> Arc<Instance> {
+fn instance() -> Arc<LineSense> {
     Arc::new(
-        Instance::generate(
+        LineSense::generate(
             &GenParams::default(),
             &mut stream(1, Purpose::Instance, &[0]),
         )

@@ -51,13 +51,13 @@ impl<M: Generative> Generative for Counting<'_, M> {
 }
 
 impl<M: SearchHints> SearchHints for Counting<'_, M> {
-    type Knowledge = M::Knowledge;
-    fn update_knowledge(&self, k: &mut M::Knowledge, a: ActionId, o: &M::Obs, next: &M::State) {
-        self.0.update_knowledge(k, a, o, next)
+    type Summary = M::Summary;
+    fn update_summary(&self, k: &mut M::Summary, a: ActionId, o: &M::Obs, next: &M::State) {
+        self.0.update_summary(k, a, o, next)
     }
     fn preferred_actions(
         &self,
-        k: &M::Knowledge,
+        k: &M::Summary,
         s: &M::State,
         legal: &[ActionId],
         out: &mut Vec<ActionId>,
@@ -78,7 +78,7 @@ fn model_steps_of_a_search<M: SearchHints>(
     m: &M,
     p: &Checked<SearchParams>,
     parts: &Particles<M::State>,
-    knowledge: &M::Knowledge,
+    knowledge: &M::Summary,
     rng: &mut rademacher::rng::Rng64,
 ) -> u64
 where
@@ -123,7 +123,7 @@ fn bench_domain<M: ObjectFactored>(c: &mut Criterion, name: &str, m: &M) {
     let mut rng = stream(1, Purpose::Planner, &[]);
     let fact = ObjectBelief::initial(m, &mut rng);
     let parts = Particles::initial(m, 1000, &mut rng);
-    let k = m.initial_knowledge();
+    let k = m.initial_summary();
     g.bench_function(format!("{name}: OO-POMCP search, 1000 sims"), |b| {
         b.iter(|| {
             let mut tree = Tree::new();
@@ -176,7 +176,7 @@ fn reference_settings(c: &mut Criterion) {
         let p = p.check().expect("valid search parameters");
         let mut rng = stream(1, Purpose::Planner, &[]);
         let parts = Particles::initial(&m, p.particle_count(), &mut rng);
-        let k = m.initial_knowledge();
+        let k = m.initial_summary();
         g.bench_function(format!("RS(11,11) POMCP {rollout:?}, 1024 sims"), |b| {
             b.iter(|| {
                 let mut tree = Tree::new();
@@ -230,7 +230,7 @@ fn pomdp_py_anchor(c: &mut Criterion) {
                     &p,
                     false,
                     |r| fact.sample(&m, r),
-                    &m.initial_knowledge(),
+                    &m.initial_summary(),
                     &mut rng,
                 ))
             })
@@ -243,7 +243,7 @@ fn pomdp_py_anchor(c: &mut Criterion) {
         &p,
         false,
         |r| fact.sample(&m, r),
-        &m.initial_knowledge(),
+        &m.initial_summary(),
         &mut rng,
     );
     let steps = counting.1.load(Ordering::Relaxed);

@@ -125,7 +125,7 @@ impl ObjectDomain for Bulbs {
 
 /// No hints for the planners: no history summary, no preferred actions, no perturbation.
 impl ObjectHints for Bulbs {
-    type Knowledge = ();
+    type Summary = ();
 }
 
 /// Run the analysis and the planners; `quick` shrinks every size (for CI).

@@ -15,7 +15,7 @@ mod common;
 
 use rademacher::bound::deviation::DeviationOracle;
 use rademacher::bound::joint::{class_envelope, joint_bound, same_sample_rademacher, JointForm};
-use rademacher::domains::line_sense::{GenParams, Instance};
+use rademacher::domains::line_sense::{GenParams, LineSense};
 use rademacher::model::object::{Factorisation, ProductModel, RewardScale};
 use rademacher::model::partition::Partition;
 use rademacher::model::{Explicit, Pomdp};
@@ -30,7 +30,7 @@ const DELTA: f64 = 0.05;
 /// One action's per-tuple outcomes: (probability, deviation, bound of each form).
 type Outcomes = Vec<(f64, f64, [f64; 3])>;
 
-fn outcomes(m: &ProductModel<Instance>, a: usize) -> Outcomes {
+fn outcomes(m: &ProductModel<LineSense>, a: usize) -> Outcomes {
     let actions = m.num_actions();
     // The atoms of one sample (state, next, reading; the reward is exact without noise).
     let (mut init, mut trans, mut obs) = (Vec::new(), Vec::new(), Vec::new());
@@ -110,7 +110,7 @@ fn joint_forms_against_the_exact_deviation_distribution() {
         noise_trunc: 0.0,
         ..GenParams::default()
     };
-    let inst = Arc::new(Instance::generate(&p, &mut stream(5, Purpose::Instance, &[0])).unwrap());
+    let inst = Arc::new(LineSense::generate(&p, &mut stream(5, Purpose::Instance, &[0])).unwrap());
     // (partition, the stated ratio E[bound] / q_{1-delta}(J) per form, in JointForm::ALL order)
     let stated: [(usize, [f64; 3]); 2] = [(1, [7.06, 6.93, 22.8]), (2, [7.97, 7.77, 25.6])];
     for (factors, ratio) in stated {

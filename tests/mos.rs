@@ -296,7 +296,7 @@ fn preferred_actions_come_from_the_history() {
     let d = small(2, 1.0, 0.0);
     let m = d.clone().joint_model();
     let start = d.initial_known();
-    let mut k = m.initial_knowledge();
+    let mut k = m.initial_summary();
     let (mut legal, mut p1, mut p2) = (Vec::new(), Vec::new(), Vec::new());
     let s1 = ObjState::new(start, &[0, 2]);
     let s2 = ObjState::new(start, &[26, 20]);
@@ -312,7 +312,7 @@ fn preferred_actions_come_from_the_history() {
     let target = d.map().at(x + 1, y).unwrap();
     let mut o: MosObs = [0; 16];
     o[0] = target as u16 + 2;
-    m.update_knowledge(&mut k, LOOK + 1, &o, &s1);
+    m.update_summary(&mut k, LOOK + 1, &o, &s1);
     m.preferred_actions(&k, &s1, &legal, &mut p1);
     m.preferred_actions(&k, &s2, &legal, &mut p2);
     assert_eq!(p1, p2);
@@ -328,7 +328,7 @@ fn preferred_actions_come_from_the_history() {
     assert_eq!(p1, vec![FIND]);
     // FIND reports it found: no longer a target.
     o[0] = 1;
-    m.update_knowledge(&mut k, FIND, &o, &there);
+    m.update_summary(&mut k, FIND, &o, &there);
     m.preferred_actions(&k, &there, &legal, &mut p1);
     assert!(!p1.contains(&FIND));
 }

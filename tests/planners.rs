@@ -269,7 +269,7 @@ fn rock_sample_rewards_and_legal_actions() {
 }
 
 mod toy {
-    use rademacher::domains::line_sense::{GenParams, Instance, ObjectToy};
+    use rademacher::domains::line_sense::{GenParams, LineSense, ObjectToy};
     use rademacher::experiment::planner_error::{q_star, run, PlannerErrorParams};
     use rademacher::model::{Explicit, Generative, ObjectFactored, Pomdp};
     use rademacher::planner::belief::ObjectBelief;
@@ -278,13 +278,13 @@ mod toy {
     use rademacher::rng::{stream, Purpose};
     use std::sync::Arc;
 
-    fn inst(n: usize, l: usize) -> Instance {
+    fn inst(n: usize, l: usize) -> LineSense {
         let g = GenParams {
             objects: n,
             locations: l,
             ..GenParams::default()
         };
-        Instance::generate(&g, &mut stream(3, Purpose::Instance, &[0])).unwrap()
+        LineSense::generate(&g, &mut stream(3, Purpose::Instance, &[0])).unwrap()
     }
 
     /// Q*(b, a) from the induction equals the best enumerated tree's exact Q.
@@ -717,7 +717,7 @@ impl<M: Generative> Generative for OnlyGenerative<M> {
 }
 
 impl<M: SearchHints> SearchHints for OnlyGenerative<M> {
-    type Knowledge = M::Knowledge;
+    type Summary = M::Summary;
     fn perturb<R: rand::Rng + ?Sized>(
         &self,
         s: &Self::State,
@@ -776,7 +776,7 @@ fn rock_sample_knowledge_reads_the_history_only() {
         t
     };
     let (mut legal, mut pa, mut pb) = (Vec::new(), Vec::new(), Vec::new());
-    let mut k = m.initial_knowledge();
+    let mut k = m.initial_summary();
     assert_eq!(k.0, vec![RockEvidence::default(); 8]);
     let mut s = s0;
     // South twice reaches rock 1 at (0, 1); check it, sample it, check rock 0 from afar.
@@ -784,12 +784,12 @@ fn rock_sample_knowledge_reads_the_history_only() {
         m.legal_actions(&s, &mut legal);
         assert!(legal.contains(&a), "{a} is legal here");
         let st = m.step(&s, a, &mut rng);
-        m.update_knowledge(&mut k, a, &st.obs, &st.next);
+        m.update_summary(&mut k, a, &st.obs, &st.next);
         let (mut ka, mut kb) = (k.clone(), k.clone());
         // The same (a, o) with the hidden qualities flipped leaves the same summary.
         let other = flipped(&st.next);
-        m.update_knowledge(&mut ka, EAST, &0, &st.next);
-        m.update_knowledge(&mut kb, EAST, &0, &other);
+        m.update_summary(&mut ka, EAST, &0, &st.next);
+        m.update_summary(&mut kb, EAST, &0, &other);
         assert_eq!(ka, kb);
         m.legal_actions(&st.next, &mut legal);
         m.preferred_actions(&k, &st.next, &legal, &mut pa);
@@ -858,7 +858,7 @@ impl Generative for Corridor {
 }
 
 impl SearchHints for Corridor {
-    type Knowledge = ();
+    type Summary = ();
 }
 
 #[test]

@@ -5,7 +5,7 @@ mod common;
 
 use common::toy_oracle::OracleJoint;
 use rademacher::domains::line_sense::{
-    cell_state, sense, CellState, FactorModel, GenParams, Instance, FAR,
+    cell_state, sense, CellState, FactorModel, GenParams, LineSense, FAR,
 };
 use rademacher::model::check::{check_model, CheckConfig};
 use rademacher::model::partition::Partition;
@@ -14,13 +14,13 @@ use rademacher::rng::{stream, Purpose};
 use rand::Rng;
 use std::sync::Arc;
 
-fn instance(n: usize, l: usize, seed: u64) -> Arc<Instance> {
+fn instance(n: usize, l: usize, seed: u64) -> Arc<LineSense> {
     let p = GenParams {
         objects: n,
         locations: l,
         ..GenParams::default()
     };
-    Arc::new(Instance::generate(&p, &mut stream(seed, Purpose::Instance, &[0])).unwrap())
+    Arc::new(LineSense::generate(&p, &mut stream(seed, Purpose::Instance, &[0])).unwrap())
 }
 
 fn all_states(model: &impl Explicit<State = CellState>) -> Vec<CellState> {
@@ -213,7 +213,7 @@ fn json_round_trip_is_exact() {
     for seed in 0..20 {
         let inst = instance(4, 10, seed);
         let text = serde_json::to_string(&*inst).unwrap();
-        let back: Instance = serde_json::from_str(&text).unwrap();
+        let back: LineSense = serde_json::from_str(&text).unwrap();
         assert_eq!(&back, &*inst);
     }
 }
@@ -347,7 +347,7 @@ fn observation_list_and_object_likelihoods_agree() {
         }
     }
     impl rademacher::model::SearchHints for Off {
-        type Knowledge = ();
+        type Summary = ();
     }
     impl ObjectFactored for Off {
         fn num_objects(&self) -> usize {

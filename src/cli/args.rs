@@ -2,7 +2,7 @@
 //! allowed, in one line.
 
 use clap::{Args, ValueEnum};
-use rademacher::domains::line_sense::{GenParams, Instance};
+use rademacher::domains::line_sense::{GenParams, LineSense};
 use rademacher::domains::spec::{DomainSpec, RockSampleParams};
 use rademacher::error::{Error, Result};
 use rademacher::experiment::estimate::generate_instances;
@@ -204,7 +204,7 @@ impl ModelArgs {
         count: Option<usize>,
         default_count: usize,
         seed: u64,
-    ) -> Result<(Vec<Instance>, Option<GenParams>, Option<String>)> {
+    ) -> Result<(Vec<LineSense>, Option<GenParams>, Option<String>)> {
         match &self.instance {
             Some(path) => {
                 if let Some(n) = count.filter(|&n| n != 1) {
@@ -214,7 +214,7 @@ impl ModelArgs {
                         "1 with --instance FILE (the file holds one instance)",
                     ));
                 }
-                let inst = Instance::load(path)?;
+                let inst = LineSense::load(path)?;
                 Ok((vec![inst], None, Some(path.display().to_string())))
             }
             None => {

@@ -3,7 +3,7 @@
 use super::args::{count, seed, ModelArgs};
 use anyhow::Result;
 use clap::Args;
-use rademacher::domains::line_sense::Instance;
+use rademacher::domains::line_sense::LineSense;
 use rademacher::io::write_json_atomic;
 use rademacher::rng::{stream, Purpose};
 use std::path::PathBuf;
@@ -32,7 +32,7 @@ pub fn run(a: InstanceArgs) -> Result<()> {
     }
     rademacher::io::check_output(&a.out)?;
     let gen = a.model.gen_params()?;
-    let inst = Instance::generate(
+    let inst = LineSense::generate(
         &gen,
         &mut stream(a.seed, Purpose::Instance, &[a.index as u64]),
     )?;

@@ -427,7 +427,7 @@ impl ObjectDomain for Cdap {
 
 /// CDAP keeps no history summary; POMCP may reinvigorate by moving one pedestrian.
 impl ObjectHints for Cdap {
-    type Knowledge = ();
+    type Summary = ();
 
     fn can_perturb(&self) -> bool {
         true

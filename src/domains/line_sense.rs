@@ -8,7 +8,7 @@
 //! - The reward of a step into cell `p'` is `r_s[p'] + r_o[p'][count(p')]` plus truncated
 //!   Gaussian noise, where `r_o[l][k]` is a random, non-additive function of the object count.
 //!
-//! [`Instance`] states the domain once, as an [`ObjectDomain`]; `M_C`, its product and the
+//! [`LineSense`] states the domain once, as an [`ObjectDomain`]; `M_C`, its product and the
 //! joint model are derived ([`crate::model::object`]). Factor `i` holds the agent cell and its
 //! own objects, earns `r_s / |C| + r_o[p'][count_i(p')]`, and, when the sensed object lies
 //! outside it, replaces `z_t` by a fair coin (its maximum-entropy stand-in). A reading has a
@@ -107,11 +107,11 @@ fn check_fields(n: usize, l: usize, gamma: f64, rho: f64, sd: f64, trunc: f64) -
     check_nonneg("noise_trunc", trunc)
 }
 
-/// One generated instance: the reward tables and the start cell. Exported to and loaded from
-/// JSON so a run can be repeated on the very same instance.
+/// One generated instance of the toy (the line-sense domain): the reward tables and the start
+/// cell. Exported to and loaded from JSON so a run can be repeated on the very same instance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Instance {
+pub struct LineSense {
     /// Number of objects `n`.
     pub objects: usize,
     /// Number of cells `L`.
@@ -132,7 +132,7 @@ pub struct Instance {
     pub start: usize,
 }
 
-impl Instance {
+impl LineSense {
     /// Draw an instance: `r_s[l] ~ U[0,1]`, `r_o[l][k] ~ U[0, scale k]` (`r_o[l][0] = 0`), and a
     /// uniform start cell, in that order.
     pub fn generate<R: Rng + ?Sized>(p: &GenParams, rng: &mut R) -> Result<Self> {
@@ -256,10 +256,10 @@ impl Instance {
 
 /// Generate the instances of a run: instance `i` from the stream `(seed, instance, i)`,
 /// refused when `count` of them would not fit the memory ceiling.
-pub fn generate_instances(gen: &GenParams, count: usize, seed: u64) -> Result<Vec<Instance>> {
+pub fn generate_instances(gen: &GenParams, count: usize, seed: u64) -> Result<Vec<LineSense>> {
     // Checked before any is made: the first instance's size (as JSON, a generous measure of
     // its memory) times the count, against the memory ceiling.
-    let first = Instance::generate(gen, &mut stream(seed, Purpose::Instance, &[0]))?;
+    let first = LineSense::generate(gen, &mut stream(seed, Purpose::Instance, &[0]))?;
     let each = serde_json::to_vec(&first).map_or(4096, |v| v.len()) as f64;
     crate::limits::Limits::current().memory(
         "these instances",
@@ -267,12 +267,12 @@ pub fn generate_instances(gen: &GenParams, count: usize, seed: u64) -> Result<Ve
         each * count as f64,
     )?;
     (0..count)
-        .map(|i| Instance::generate(gen, &mut stream(seed, Purpose::Instance, &[i as u64])))
+        .map(|i| LineSense::generate(gen, &mut stream(seed, Purpose::Instance, &[i as u64])))
         .collect()
 }
 
 /// `(min, max)` realised reward of a factor with `group_len` objects among `m` factors.
-fn table_bounds(inst: &Instance, m: usize, group_len: usize) -> (f64, f64) {
+fn table_bounds(inst: &LineSense, m: usize, group_len: usize) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for l in 0..inst.locations {
         for k in 0..=group_len {
@@ -289,16 +289,16 @@ fn table_bounds(inst: &Instance, m: usize, group_len: usize) -> (f64, f64) {
 /// objects, in group order ([`FAR`] for an object abstracted away).
 pub type CellState = ObjState<u8>;
 /// The model of one factor `G_i` of `M_C`.
-pub type FactorModel = object::FactorModel<Instance>;
+pub type FactorModel = object::FactorModel<LineSense>;
 /// The factored model `M_C` of one instance.
-pub type FactoredLineSense = object::Factorisation<Instance>;
+pub type FactoredLineSense = object::Factorisation<LineSense>;
 /// `M_C` assembled as one POMDP (the class of Theorem 1's left side).
-pub type ProductModel = object::ProductModel<Instance>;
+pub type ProductModel = object::ProductModel<LineSense>;
 /// The joint model as an object-factored model, for OO-POMCP. Given the reading `z` of
 /// `Sense(t)`, its likelihood `[z_t = e_t] prod_{j != t} ((1 - rho)[z_j = e_j] + rho [z_j =
 /// z_t])` is a product over objects, so each object's Bayes update is exact. (A factor whose
 /// sensed object lies outside it shares one coin across its bits and is not object-factored.)
-pub type ObjectToy = object::JointModel<Instance>;
+pub type ObjectToy = object::JointModel<LineSense>;
 
 /// A state from the agent cell and the objects' cells.
 pub fn cell_state(agent: usize, cells: &[usize]) -> CellState {
@@ -327,7 +327,7 @@ fn power(x: f64, j: usize) -> f64 {
     (0..j).fold(1.0, |acc, _| acc * x)
 }
 
-impl ObjectDomain for Instance {
+impl ObjectDomain for LineSense {
     type Known = u8;
     type Obs = u16;
 
@@ -517,6 +517,6 @@ impl ObjectDomain for Instance {
 }
 
 /// The toy gives a planner no hints.
-impl ObjectHints for Instance {
-    type Knowledge = ();
+impl ObjectHints for LineSense {
+    type Summary = ();
 }

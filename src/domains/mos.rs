@@ -441,20 +441,20 @@ pub struct Sighting {
 
 /// The history summary of smart knowledge: one [`Sighting`] per object.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct MosKnowledge(pub Vec<Sighting>);
+pub struct MosSummary(pub Vec<Sighting>);
 
 impl ObjectHints for Mos {
-    type Knowledge = MosKnowledge;
+    type Summary = MosSummary;
 
-    fn initial_knowledge(&self) -> MosKnowledge {
-        MosKnowledge(vec![Sighting::default(); self.n])
+    fn initial_summary(&self) -> MosSummary {
+        MosSummary(vec![Sighting::default(); self.n])
     }
-    fn given_knowledge(&self, values: &[Value], k: &mut MosKnowledge) {
+    fn given_summary(&self, values: &[Value], k: &mut MosSummary) {
         for (e, v) in k.0.iter_mut().zip(values) {
             e.last_seen = Some(v / 2);
         }
     }
-    fn update_knowledge(&self, k: &mut MosKnowledge, a: ActionId, o: &MosObs, next: &Robot) {
+    fn update_summary(&self, k: &mut MosSummary, a: ActionId, o: &MosObs, next: &Robot) {
         for (j, e) in k.0.iter_mut().enumerate() {
             match (a, o[j]) {
                 (FIND, 1) => e.found = true,
@@ -474,7 +474,7 @@ impl ObjectHints for Mos {
     }
     fn preferred_actions(
         &self,
-        k: &MosKnowledge,
+        k: &MosSummary,
         r: &Robot,
         legal: &[ActionId],
         out: &mut Vec<ActionId>,

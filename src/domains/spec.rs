@@ -6,7 +6,7 @@
 //!
 //! A toy spec serialises as the instance itself, so records of the toy keep their layout.
 
-use crate::domains::line_sense::Instance;
+use crate::domains::line_sense::LineSense;
 use crate::domains::rock_sample::RockSample;
 use crate::error::{Error, Result};
 use crate::model::object::ObjectDomain;
@@ -38,7 +38,7 @@ impl RockSampleParams {
 #[serde(untagged)]
 pub enum DomainSpec {
     /// The Appendix B toy: the instance's tables.
-    Toy(Instance),
+    Toy(LineSense),
     /// Rock Sample RS(m, n).
     RockSample {
         /// Its parameters.
@@ -79,7 +79,7 @@ impl DomainSpec {
     }
 
     /// The toy instance, or an error naming `what` needs it.
-    pub fn toy(&self, what: &str) -> Result<&Instance> {
+    pub fn toy(&self, what: &str) -> Result<&LineSense> {
         match self {
             Self::Toy(i) => Ok(i),
             other => Err(Error::invalid(

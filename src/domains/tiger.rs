@@ -131,7 +131,7 @@ impl Generative for Tiger {
 }
 
 impl SearchHints for Tiger {
-    type Knowledge = ();
+    type Summary = ();
 
     /// Smart knowledge (Silver's): listen.
     fn preferred_actions(&self, _k: &(), _s: &u8, _legal: &[ActionId], out: &mut Vec<ActionId>) {

@@ -1,6 +1,6 @@
 //! The data of Figure 2b/2c: `f_pi(x)` per action and sample on random trees.
 
-use crate::domains::line_sense::Instance;
+use crate::domains::line_sense::LineSense;
 use crate::error::Result;
 use crate::model::partition::Partition;
 use crate::model::{Explicit, Factored, Pomdp};
@@ -13,7 +13,7 @@ use std::sync::Arc;
 /// `f_pi(x)` for `samples` samples of every action of factor `factor` of `M_C`, each on `trees`
 /// node-uniform random trees of `horizon` (the trees of a row are shared by its samples).
 pub fn heatmap_data(
-    inst: &Instance,
+    inst: &LineSense,
     partition: &Partition,
     factor: usize,
     horizon: usize,

@@ -11,16 +11,16 @@
 //! - [`ObjectHints`]: the same hints stated once for an [`ObjectDomain`]; the joint model
 //!   ([`super::object::JointModel`]) turns them into [`SearchHints`].
 //!
-//! The summary is the domain's own type ([`SearchHints::Knowledge`]), `()` for a domain that
+//! The summary is the domain's own type ([`SearchHints::Summary`]), `()` for a domain that
 //! keeps none. It is a function of the action-observation history only, never of the hidden
-//! state; only the Known baseline is given more ([`SearchHints::given_knowledge`]).
+//! state; only the Known baseline is given more ([`SearchHints::given_summary`]).
 //!
 //! ```
 //! use rademacher::model::{Generative, SearchHints};
 //! use rademacher::domains::tiger::{Tiger, LISTEN};
 //!
 //! let t = Tiger::default();
-//! let k = t.initial_knowledge(); // Tiger keeps no summary: `()`
+//! let k = t.initial_summary(); // Tiger keeps no summary: `()`
 //! let mut preferred = Vec::new();
 //! t.preferred_actions(&k, &0, &[0, 1, 2], &mut preferred);
 //! assert_eq!(preferred, vec![LISTEN]); // listening is Tiger's preferred action
@@ -32,21 +32,21 @@ use rand::Rng;
 use std::fmt::Debug;
 
 /// A planner's hints for a generative model (module docs). Every method has a default that
-/// gives no hint, so `impl SearchHints for M { type Knowledge = (); }` is a complete impl.
+/// gives no hint, so `impl SearchHints for M { type Summary = (); }` is a complete impl.
 pub trait SearchHints: Generative {
     /// The history summary that [`SearchHints::preferred_actions`] reads; `()` for none.
-    type Knowledge: Clone + Debug + Default + Send + Sync;
+    type Summary: Clone + Debug + Default + Send + Sync;
 
-    /// The summary at the start of an episode. Default: `Knowledge::default()`.
-    fn initial_knowledge(&self) -> Self::Knowledge {
-        Self::Knowledge::default()
+    /// The summary at the start of an episode. Default: `Summary::default()`.
+    fn initial_summary(&self) -> Self::Summary {
+        Self::Summary::default()
     }
 
     /// Update the summary by a step `(a, o)` that led to `next`; only `next`'s known part (what
     /// the agent knows, such as the robot's cell) may be read. Default: nothing.
-    fn update_knowledge(
+    fn update_summary(
         &self,
-        _k: &mut Self::Knowledge,
+        _k: &mut Self::Summary,
         _a: ActionId,
         _o: &Self::Obs,
         _next: &Self::State,
@@ -55,13 +55,13 @@ pub trait SearchHints: Generative {
 
     /// Write into the summary what the Known baseline is given in advance, the true start `s`
     /// (MOS: every object's cell). Only that baseline calls it. Default: nothing.
-    fn given_knowledge(&self, _s: &Self::State, _k: &mut Self::Knowledge) {}
+    fn given_summary(&self, _s: &Self::State, _k: &mut Self::Summary) {}
 
     /// The preferred actions (smart knowledge) among `legal`, into `out` (cleared), from the
     /// summary `k` and `s`'s known part only; empty when the domain prefers none. Default: none.
     fn preferred_actions(
         &self,
-        _k: &Self::Knowledge,
+        _k: &Self::Summary,
         _s: &Self::State,
         _legal: &[ActionId],
         out: &mut Vec<ActionId>,
@@ -105,30 +105,30 @@ pub trait SearchHints: Generative {
 /// part, and every object's value by index. They reach the planners through the joint model
 /// only (a factor of some objects has no use for them). Every method has a no-hint default.
 pub trait ObjectHints: ObjectDomain {
-    /// The history summary ([`SearchHints::Knowledge`]); `()` for none.
-    type Knowledge: Clone + Debug + Default + Send + Sync;
+    /// The history summary ([`SearchHints::Summary`]); `()` for none.
+    type Summary: Clone + Debug + Default + Send + Sync;
 
-    /// The summary at the start ([`SearchHints::initial_knowledge`]).
-    fn initial_knowledge(&self) -> Self::Knowledge {
-        Self::Knowledge::default()
+    /// The summary at the start ([`SearchHints::initial_summary`]).
+    fn initial_summary(&self) -> Self::Summary {
+        Self::Summary::default()
     }
     /// Update the summary by `(a, o)`, reading the next known part only.
-    fn update_knowledge(
+    fn update_summary(
         &self,
-        _k: &mut Self::Knowledge,
+        _k: &mut Self::Summary,
         _a: ActionId,
         _o: &Self::Obs,
         _next: &Self::Known,
     ) {
     }
     /// Write into the summary what a Known baseline is given: every object's value
-    /// ([`SearchHints::given_knowledge`]). Default: nothing.
-    fn given_knowledge(&self, _values: &[Value], _k: &mut Self::Knowledge) {}
+    /// ([`SearchHints::given_summary`]). Default: nothing.
+    fn given_summary(&self, _values: &[Value], _k: &mut Self::Summary) {}
     /// The preferred actions among `legal`, from the summary and the known part only, into
     /// `out` (cleared; empty: none).
     fn preferred_actions(
         &self,
-        _k: &Self::Knowledge,
+        _k: &Self::Summary,
         _known: &Self::Known,
         _legal: &[ActionId],
         out: &mut Vec<ActionId>,

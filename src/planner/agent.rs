@@ -19,7 +19,7 @@ pub struct Agent<B, S, O, K> {
     pub belief: B,
     /// The search tree, rerooted after every real step.
     pub tree: Tree<S, O>,
-    /// The real history's summary, for smart knowledge ([`SearchHints::Knowledge`]).
+    /// The real history's summary, for smart knowledge ([`SearchHints::Summary`]).
     pub knowledge: K,
     /// Seconds spent in belief updates so far (a measurement; the tree's rerooting excluded).
     pub update_seconds: f64,
@@ -29,12 +29,12 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash, K> Agent<B, S, O, K> {
     /// A planner at `belief`, with an empty tree and the model's initial history summary.
     pub fn new<M>(m: &M, belief: B) -> Self
     where
-        M: SearchHints<State = S, Obs = O, Knowledge = K>,
+        M: SearchHints<State = S, Obs = O, Summary = K>,
     {
         Self {
             belief,
             tree: Tree::new(),
-            knowledge: m.initial_knowledge(),
+            knowledge: m.initial_summary(),
             update_seconds: 0.0,
         }
     }
@@ -42,7 +42,7 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash, K> Agent<B, S, O, K> {
     /// Search from the current belief with the tree kept from earlier steps.
     pub fn plan<M, R>(&mut self, m: &M, params: &Checked<SearchParams>, rng: &mut R) -> SearchResult
     where
-        M: SearchHints<State = S, Obs = O, Knowledge = K>,
+        M: SearchHints<State = S, Obs = O, Summary = K>,
         B: Belief<M>,
         R: Rng + ?Sized,
     {
@@ -70,7 +70,7 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash, K> Agent<B, S, O, K> {
         rng: &mut R,
     ) -> TrackInfo
     where
-        M: SearchHints<State = S, Obs = O, Knowledge = K>,
+        M: SearchHints<State = S, Obs = O, Summary = K>,
         B: Belief<M>,
         R: Rng + ?Sized,
     {
@@ -80,7 +80,7 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash, K> Agent<B, S, O, K> {
         self.update_seconds += t0.elapsed().as_secs_f64();
         if params.uses_knowledge() {
             if let Some(next) = self.belief.known() {
-                m.update_knowledge(&mut self.knowledge, a, o, next);
+                m.update_summary(&mut self.knowledge, a, o, next);
             }
         }
         if params.reuse {

@@ -180,7 +180,7 @@ impl<'a, M: SearchHints> Episode<'a, M> {
         let mut legal = Vec::new();
         let mut agent = Agent::new(m, belief);
         if self.baseline == Some(Baseline::Known) {
-            m.given_knowledge(&self.s, &mut agent.knowledge);
+            m.given_summary(&self.s, &mut agent.knowledge);
         }
         let (mut ret, mut undiscounted, mut disc) = (0.0, 0.0, 1.0);
         let (mut steps, mut sims, mut deprivations, mut fallbacks) = (0, 0, 0, 0);
@@ -242,7 +242,7 @@ impl<'a, M: SearchHints> Episode<'a, M> {
             // deprivation that is not one.
             if stranded {
                 if params.uses_knowledge() {
-                    m.update_knowledge(&mut agent.knowledge, action, &step.obs, &step.next);
+                    m.update_summary(&mut agent.knowledge, action, &step.obs, &step.next);
                 }
             } else if !m.is_terminal(&step.next) && !random {
                 let before = agent.update_seconds;
@@ -256,7 +256,7 @@ impl<'a, M: SearchHints> Episode<'a, M> {
                     // The exhausted belief knew nothing of this step: take its known part
                     // from the real state, which is what the rollout policy may read.
                     if params.uses_knowledge() {
-                        m.update_knowledge(&mut agent.knowledge, action, &step.obs, &step.next);
+                        m.update_summary(&mut agent.knowledge, action, &step.obs, &step.next);
                     }
                 }
             }

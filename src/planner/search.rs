@@ -151,7 +151,7 @@ pub struct SearchResult {
 }
 
 /// Run simulations from the root, each starting from `sample_root()` with the root's history
-/// summary `knowledge` ([`SearchHints::initial_knowledge`], updated by the real steps), until
+/// summary `knowledge` ([`SearchHints::initial_summary`], updated by the real steps), until
 /// the budget is spent; then pick the root action with the best mean return.
 pub fn search<M, R, F>(
     m: &M,
@@ -159,7 +159,7 @@ pub fn search<M, R, F>(
     params: &Checked<SearchParams>,
     keep_particles: bool,
     mut sample_root: F,
-    knowledge: &M::Knowledge,
+    knowledge: &M::Summary,
     rng: &mut R,
 ) -> SearchResult
 where
@@ -236,7 +236,7 @@ struct Sim<'a, M: SearchHints> {
     legal: Vec<ActionId>,
     preferred: Vec<ActionId>,
     /// The simulation's history summary.
-    knowledge: M::Knowledge,
+    knowledge: M::Summary,
 }
 
 impl<M: SearchHints> Sim<'_, M> {
@@ -253,7 +253,7 @@ impl<M: SearchHints> Sim<'_, M> {
     /// One step's effect on the history summary.
     fn learn(&mut self, a: ActionId, o: &M::Obs, next: &M::State) {
         if self.smart {
-            self.m.update_knowledge(&mut self.knowledge, a, o, next);
+            self.m.update_summary(&mut self.knowledge, a, o, next);
         }
     }
 
@@ -353,7 +353,7 @@ impl<M: SearchHints> Sim<'_, M> {
 pub fn rollout_action<M: SearchHints, R: Rng + ?Sized>(
     m: &M,
     rollout: Rollout,
-    knowledge: &M::Knowledge,
+    knowledge: &M::Summary,
     s: &M::State,
     (legal, preferred): (&mut Vec<ActionId>, &mut Vec<ActionId>),
     rng: &mut R,

@@ -2,7 +2,7 @@
 //! observation by observation: an oracle that the derived models are held to.
 #![allow(dead_code)]
 
-use rademacher::domains::line_sense::{CellState, FactorModel, Instance, LEFT, RIGHT};
+use rademacher::domains::line_sense::{CellState, FactorModel, LineSense, LEFT, RIGHT};
 use rademacher::model::object::ObjectDomain;
 use rademacher::model::{ActionId, Explicit, Pomdp, RewardNoise};
 use std::sync::Arc;
@@ -12,12 +12,12 @@ use std::sync::Arc;
 /// group must agree with it exactly.
 #[derive(Debug, Clone)]
 pub struct OracleJoint {
-    inst: Arc<Instance>,
+    inst: Arc<LineSense>,
 }
 
 impl OracleJoint {
     /// The joint model of an instance.
-    pub fn new(inst: Arc<Instance>) -> Self {
+    pub fn new(inst: Arc<LineSense>) -> Self {
         Self { inst }
     }
 }

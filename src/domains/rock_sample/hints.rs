@@ -17,15 +17,15 @@ pub struct RockEvidence {
 /// The history summary of smart knowledge: one [`RockEvidence`] per rock (collected rocks are
 /// in the known part).
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct RockKnowledge(pub Vec<RockEvidence>);
+pub struct RockSummary(pub Vec<RockEvidence>);
 
 impl ObjectHints for RockSample {
-    type Knowledge = RockKnowledge;
+    type Summary = RockSummary;
 
-    fn initial_knowledge(&self) -> RockKnowledge {
-        RockKnowledge(vec![RockEvidence::default(); self.rocks.len()])
+    fn initial_summary(&self) -> RockSummary {
+        RockSummary(vec![RockEvidence::default(); self.rocks.len()])
     }
-    fn update_knowledge(&self, k: &mut RockKnowledge, a: ActionId, o: &u64, next: &Robot) {
+    fn update_summary(&self, k: &mut RockSummary, a: ActionId, o: &u64, next: &Robot) {
         for i in self.checked(a).filter(|_| *o != 0).into_iter().flatten() {
             let good = if self.joint { o >> i & 1 == 1 } else { *o == 1 };
             let e = &mut k.0[i];
@@ -40,7 +40,7 @@ impl ObjectHints for RockSample {
     /// RS: its one check while any rock is uncertain).
     fn preferred_actions(
         &self,
-        k: &RockKnowledge,
+        k: &RockSummary,
         r: &Robot,
         legal: &[ActionId],
         out: &mut Vec<ActionId>,

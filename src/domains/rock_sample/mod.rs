@@ -12,7 +12,7 @@
 //! - A check reads correctly with probability `(1 + 2^(-d/20)) / 2` at Euclidean distance `d`.
 //! - `gamma = 0.95`; RS(7,8) and RS(11,11) use the standard layouts, other sizes a seeded one.
 //! - Smart knowledge ([`ObjectHints::preferred_actions`]) reads a per-rock history summary,
-//!   [`RockKnowledge`].
+//!   [`RockSummary`].
 //!
 //! Stated once as an [`ObjectDomain`]: the rocks are the objects (0 bad, 1 good); the robot's
 //! cell and whether it has exited are the known part ([`RockSample::joint_model`] is the
@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 mod hints;
-pub use hints::{RockEvidence, RockKnowledge};
+pub use hints::{RockEvidence, RockSummary};
 
 /// Most rocks (the rock qualities are a `u32` bit set; a joint reading is a `2^n` vector).
 pub const MAX_ROCKS: usize = 16;

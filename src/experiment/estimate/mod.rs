@@ -9,7 +9,7 @@
 //! purpose (training set, signs, trees), so units run in parallel with results independent of
 //! the thread count, and a resumed run gives the same JSON as an uninterrupted one.
 
-use crate::domains::line_sense::{GenParams, Instance};
+use crate::domains::line_sense::{GenParams, LineSense};
 use crate::domains::spec::DomainSpec;
 use crate::error::{Error, Result};
 use crate::experiment::runner::{self, check_header, Experiment, Progress, Shard};

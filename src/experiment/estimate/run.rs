@@ -103,7 +103,7 @@ pub fn estimate_unit_on<D: ObjectDomain>(
 /// Run every unit on toy instances (those not already in `opts.resume`), writing after each one.
 pub fn run(
     params: &EstimateParams,
-    instances: &[Instance],
+    instances: &[LineSense],
     seed: u64,
     opts: &RunOptions<'_, EstimateRecord>,
 ) -> Result<EstimateRecord> {

@@ -106,20 +106,20 @@ impl<D: ObjectHints> ObjectFactored for JointModel<D> {
 }
 
 impl<D: ObjectHints> SearchHints for JointModel<D> {
-    type Knowledge = D::Knowledge;
+    type Summary = D::Summary;
 
-    fn initial_knowledge(&self) -> D::Knowledge {
-        self.domain().initial_knowledge()
+    fn initial_summary(&self) -> D::Summary {
+        self.domain().initial_summary()
     }
-    fn update_knowledge(&self, k: &mut D::Knowledge, a: ActionId, o: &D::Obs, next: &Self::State) {
-        self.domain().update_knowledge(k, a, o, next.known());
+    fn update_summary(&self, k: &mut D::Summary, a: ActionId, o: &D::Obs, next: &Self::State) {
+        self.domain().update_summary(k, a, o, next.known());
     }
-    fn given_knowledge(&self, s: &Self::State, k: &mut D::Knowledge) {
-        self.domain().given_knowledge(s.values(), k);
+    fn given_summary(&self, s: &Self::State, k: &mut D::Summary) {
+        self.domain().given_summary(s.values(), k);
     }
     fn preferred_actions(
         &self,
-        k: &D::Knowledge,
+        k: &D::Summary,
         s: &Self::State,
         legal: &[ActionId],
         out: &mut Vec<ActionId>,
