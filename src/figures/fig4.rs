@@ -18,24 +18,16 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
     check_def(name, &def)?;
     let dir = ctx.results().join(name);
     let (trials, order) = points(name, &def, ctx.quick);
-    let mut written = Vec::new();
-    for &(i, x) in &order {
-        let s = &def.series[i];
-        let params = point_params(&def, s, x, trials);
-        let file = point_record_name(&point_file(&def, s, x), ctx);
-        let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
-        let what = format!("{name}: {}{peds} at {} simulations", s.label(), x.0);
-        let path = run_point(&params, def.seed, &dir.join(file), ctx, &what)?;
-        written.push(path);
-        if ctx.shard.is_none() {
-            redraw(name, ctx)?;
-        }
-    }
-    if ctx.shard.is_some() {
-        return Ok(written);
-    }
-    let (png, svg) = redraw(name, ctx)?;
-    Ok(vec![png, svg])
+    let points = (order.iter())
+        .map(|&(i, x)| {
+            let s = &def.series[i];
+            let file = point_record_name(&point_file(&def, s, x), ctx);
+            let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
+            let what = format!("{name}: {}{peds} at {} simulations", s.label(), x.0);
+            (point_params(&def, s, x, trials), dir.join(file), what)
+        })
+        .collect();
+    super::run_sweep(name, ctx, def.seed, points, redraw)
 }
 
 /// Rewrite sweep `name`'s summary, table and figure from the point records present (nothing

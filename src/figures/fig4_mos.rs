@@ -5,7 +5,7 @@ pub use crate::experiment::sweep::mos::*;
 
 use super::Context;
 use crate::error::Result;
-use crate::experiment::sweep::fig4::{load_point, point_record_name, run_point, write_summary};
+use crate::experiment::sweep::fig4::{load_point, point_record_name, write_summary};
 use crate::experiment::sweep::paired::PointTrials;
 use crate::io::Header;
 use crate::plot::{render, MosFigure, ScalingFigure, ScalingPoint};
@@ -19,25 +19,21 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
     check_def(name, &def)?;
     let dir = ctx.results().join(name);
     let (_, objects, maps, _, _) = scale(&def, ctx.quick);
-    let mut written = Vec::new();
+    let mut points = Vec::new();
     for &n in objects {
         for c in &def.conditions {
             for map in maps {
-                let params = point_params(&def, c, n, map, ctx.quick);
                 let file = point_record_name(&point_file(c, n, map), ctx);
                 let what = format!("{name}: {} with {n} objects on {map}", c.label);
-                written.push(run_point(&params, def.seed, &dir.join(file), ctx, &what)?);
-                if ctx.shard.is_none() {
-                    redraw(name, ctx)?;
-                }
+                points.push((
+                    point_params(&def, c, n, map, ctx.quick),
+                    dir.join(file),
+                    what,
+                ));
             }
         }
     }
-    if ctx.shard.is_some() {
-        return Ok(written);
-    }
-    let (png, svg) = redraw(name, ctx)?;
-    Ok(vec![png, svg])
+    super::run_sweep(name, ctx, def.seed, points, redraw)
 }
 
 /// Rewrite the summary, table and figure from the point records present (nothing is run).

@@ -174,6 +174,32 @@ impl Figure for Sweep {
     }
 }
 
+/// Run (or resume, or reuse) a sweep's points in order, each `(params, record file, what)`,
+/// redrawing the figure with `redraw` after each; returns the figure's files, or under
+/// `--shard` the shard records written (and draws nothing).
+fn run_sweep(
+    name: &str,
+    ctx: &Context,
+    seed: u64,
+    points: Vec<(crate::experiment::plan::PlanParams, PathBuf, String)>,
+    redraw: fn(&str, &Context) -> Result<Drawn>,
+) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    for (params, file, what) in points {
+        written.push(crate::experiment::sweep::fig4::run_point(
+            &params, seed, &file, ctx, &what,
+        )?);
+        if ctx.shard.is_none() {
+            redraw(name, ctx)?;
+        }
+    }
+    if ctx.shard.is_some() {
+        return Ok(written);
+    }
+    let (png, svg) = redraw(name, ctx)?;
+    Ok(vec![png, svg])
+}
+
 /// The names of the figures that `keep` keeps, in [`ALL`]'s order.
 pub fn names(keep: impl Fn(&dyn Figure) -> bool) -> Vec<&'static str> {
     ALL.iter().filter(|f| keep(**f)).map(|f| f.name()).collect()

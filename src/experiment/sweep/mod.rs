@@ -80,3 +80,12 @@ pub fn check_name(name: &str, got: &str) -> Result<()> {
     }
     Ok(())
 }
+
+/// The trials a point holds, as a table cell: `done`, or `done of total` while it is short.
+pub(crate) fn done_of(done: usize, total: usize) -> String {
+    if done < total {
+        format!("{done} of {total}")
+    } else {
+        done.to_string()
+    }
+}

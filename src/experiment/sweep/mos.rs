@@ -187,15 +187,10 @@ impl MosRecord {
                 .map(|(m, mean, se, _)| format!("{m} {mean:.0} ± {se:.0}"))
                 .collect();
             out += &format!(
-                "| {} | {} | {}{} | {:.0} ± {:.0} | {:.1} | {:.2} + {:.2} | {} |\n",
+                "| {} | {} | {} | {:.0} ± {:.0} | {:.1} | {:.2} + {:.2} | {} |\n",
                 self.definition.conditions[p.condition].label,
                 p.objects,
-                p.trials_done,
-                if p.trials_done < p.trials {
-                    format!(" of {}", p.trials)
-                } else {
-                    String::new()
-                },
+                super::done_of(p.trials_done, p.trials),
                 p.mean,
                 p.se,
                 p.steps_mean,

@@ -170,15 +170,10 @@ impl Fig4Record {
                 .pedestrians
                 .map_or(String::new(), |n| format!(", pedestrians = {n}"));
             out += &format!(
-                "| {}{peds} | {} | {}{} | {:.2} ± {:.2} | {reference} | {z} | {:.1} | {:.0} | {:.2} + {:.2} | {} |\n",
+                "| {}{peds} | {} | {} | {:.2} ± {:.2} | {reference} | {z} | {:.1} | {:.0} | {:.2} + {:.2} | {} |\n",
                 s.label(),
                 self.definition.budget.show(p.sims),
-                p.trials_done,
-                if p.trials_done < p.trials {
-                    format!(" of {}", p.trials)
-                } else {
-                    String::new()
-                },
+                crate::experiment::sweep::done_of(p.trials_done, p.trials),
                 p.mean,
                 p.se,
                 p.steps_mean,
