@@ -3,7 +3,7 @@
 //! [`Agent`] holds what a planner carries between real steps: its [`Belief`] (POMCP's particles
 //! or OO-POMCP's factored belief) and the reused search tree. Episodes ([`super::episode`]) and
 //! the planner-error check ([`crate::experiment::planner_error`]) drive it the same way: `plan`,
-//! then `observe` the real `(a, o)`. It needs only a [`Generative`] model and a belief.
+//! then `observe` the real `(a, o)`. It needs only a [`crate::model::Generative`] model and a belief.
 
 use super::belief::{Belief, TrackInfo};
 use super::search::{search, SearchResult, Tree};

@@ -2,7 +2,7 @@
 //!
 //! The search and the episode loop see a belief only through [`Belief`]: draw a root state for
 //! a simulation, and update after a real `(a, o)`. [`Particles`] needs nothing but a generative
-//! model, so POMCP runs on any [`Generative`] domain; [`ObjectBelief`] needs the object structure
+//! model, so POMCP runs on any [`crate::model::Generative`] domain; [`ObjectBelief`] needs the object structure
 //! ([`ObjectFactored`]).
 
 use super::SearchParams;

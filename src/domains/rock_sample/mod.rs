@@ -11,7 +11,7 @@
 //!   actions (as the reference's `GenerateLegal`), so only pure knowledge meets them.
 //! - A check reads correctly with probability `(1 + 2^(-d/20)) / 2` at Euclidean distance `d`.
 //! - `gamma = 0.95`; RS(7,8) and RS(11,11) use the standard layouts, other sizes a seeded one.
-//! - Smart knowledge ([`ObjectHints::preferred_actions`]) reads a per-rock history summary,
+//! - Smart knowledge ([`crate::model::ObjectHints::preferred_actions`]) reads a per-rock history summary,
 //!   [`RockSummary`].
 //!
 //! Stated once as an [`ObjectDomain`]: the rocks are the objects (0 bad, 1 good); the robot's
