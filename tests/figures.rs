@@ -702,3 +702,43 @@ fn log_log_slope_recovers_a_power_law() {
     assert_eq!(log_log_slope(&pts[..1]), None);
     assert_eq!(log_log_slope(&[(1.0, 0.0), (2.0, 1.0)]), None);
 }
+
+/// The figure registry and the definitions agree: every figure of `figures::ALL` has its
+/// definition `analysis/NAME.json` naming it, no name is listed twice, every definition file
+/// belongs to a figure, and `find` refuses a name it does not list, in one line that lists
+/// them all.
+#[test]
+fn every_figure_is_listed_once_with_its_definition() {
+    use rademacher::figures::{find, names, ALL};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("analysis");
+    let all = names(|_| true);
+    let mut unique = all.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    assert_eq!(unique.len(), ALL.len(), "a figure is listed twice: {all:?}");
+    for name in &all {
+        let def = root.join(format!("{name}.json"));
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&def).unwrap())
+            .unwrap_or_else(|e| panic!("{}: {e}", def.display()));
+        assert_eq!(v["figure"], *name, "{} names another figure", def.display());
+        assert_eq!(find(name).unwrap().name(), *name);
+    }
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "json") {
+            let stem = p.file_stem().unwrap().to_str().unwrap().to_string();
+            assert!(
+                all.contains(&stem.as_str()),
+                "{} belongs to no figure",
+                p.display()
+            );
+        }
+    }
+    let e = find("fig9").err().unwrap().to_string();
+    assert!(
+        e.contains("fig9") && e.contains("fig4-mos") && e.lines().count() == 1,
+        "{e}"
+    );
+    // `all` makes the short figures and only redraws the long ones.
+    assert_eq!(names(|f| !f.long()).len(), 7);
+}
