@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
-use rademacher::figures::{find, names, Context, Figure};
+use rademacher::figures::{find, names, Context, Figure, ALL};
 use std::path::PathBuf;
 
 /// Arguments of `rademacher figure`.
@@ -50,10 +50,7 @@ pub struct FigureArgs {
 pub fn run(a: FigureArgs) -> Result<()> {
     let all = a.name == "all";
     let figures: Vec<&dyn Figure> = if all {
-        names(|f| !f.long())
-            .into_iter()
-            .map(find)
-            .collect::<Result<_, _>>()?
+        ALL.iter().copied().filter(|f| !f.long()).collect()
     } else {
         vec![find(&a.name).map_err(|_| {
             anyhow::anyhow!(

@@ -70,10 +70,10 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     let (instances, _, instance_file) = a.domain.resolve(&a.model, Some(1), 1, a.seed)?;
     let objects = instances[0].num_objects()?;
     let parts = a.factorisations.partitions(objects)?;
-    if let Some(p) = &a.run.json {
-        rademacher::io::check_output(p)?;
-    }
     if !a.planner.is_empty() {
+        if let Some(p) = &a.run.json {
+            rademacher::io::check_output(p)?;
+        }
         return run_planner_check(&a, &instances[0]);
     }
     let params = ValidateParams {

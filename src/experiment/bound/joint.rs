@@ -229,19 +229,18 @@ pub fn joint_record(
     max_nodes: u64,
 ) -> Result<JointRecord> {
     let rows_delta = target_error.map(|_| params.delta / params.ns.len().max(1) as f64);
+    let params = JointParams {
+        rows_delta,
+        ..params
+    };
     let at = JointParams {
         delta: rows_delta.unwrap_or(params.delta),
-        rows_delta,
         ..params.clone()
     };
     let rows = joint_rows(instance, partitions, &at, seed, max_nodes)?;
     let inversion = match (target_error, rows_delta) {
         (Some(eps), Some(d)) => Some(invert_joint(&rows, eps, d)?),
         _ => None,
-    };
-    let params = JointParams {
-        rows_delta,
-        ..params
     };
     JointRecord::new(params, instance.clone(), rows, inversion, seed)
 }

@@ -16,7 +16,7 @@ use crate::experiment::runner::{self, check_header, Experiment, Progress, Shard}
 use crate::io::Header;
 use crate::model::object::{Factorisation, ObjectDomain, RewardScale};
 use crate::model::partition::Partition;
-use crate::model::{ActionId, Explicit, Factored, Generative, Pomdp};
+use crate::model::{ActionId, Explicit, Factored, Pomdp};
 use crate::params::Checked;
 pub use crate::rademacher::estimator::training_set_for;
 use crate::rademacher::signs::{SigmaMode, MAX_EXACT_K};
@@ -232,18 +232,6 @@ pub(crate) fn coords(
         factor as u64,
         action,
     )
-}
-
-/// Estimate `R_hat` for one factor model and root action with the run's estimator
-/// ([`crate::rademacher::estimate_set`]).
-pub fn estimate_set<M: Explicit + Generative>(
-    m: &M,
-    params: &Checked<EstimateParams>,
-    horizon: usize,
-    seed: u64,
-    c: &UnitKey,
-) -> Result<SetResult> {
-    crate::rademacher::estimate_set(m, &params.estimator(), horizon, seed, c)
 }
 
 /// Means over instances per factorisation and horizon, in the run's order.

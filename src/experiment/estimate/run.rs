@@ -61,9 +61,9 @@ pub fn estimate_unit_on<D: ObjectDomain>(
     let sets = tasks
         .par_iter()
         .map(|&(i, a)| {
-            estimate_set(
+            crate::rademacher::estimate_set(
                 &factors[i],
-                params,
+                &params.estimator(),
                 horizon,
                 seed,
                 &coords(instance, partition, horizon, i, a),
