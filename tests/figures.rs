@@ -312,7 +312,8 @@ fn planner_error_renders_a_panel_per_step_count() {
 /// A one-series Figure 4 definition at RS(7,8), `trials` trials at `sims`, the series' own UCB
 /// constant `ucb` if given, with one reference point at the first budget.
 fn fig4_def(dir: &Path, sims: &[u64], trials: usize, ucb: Option<f64>) {
-    use rademacher::experiment::plan::PlanDomain;
+    use rademacher::domains::spec::DomainName;
+    use rademacher::experiment::sweep::LineSearch;
     use rademacher::figures::fig4::{Fig4Def, Fig4Quick, Reference, Series};
     use rademacher::planner::{Knowledge, PlannerKind, Rollout};
     let def = Fig4Def {
@@ -328,18 +329,19 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize, ucb: Option<f64>) {
         pedestrians: vec![],
         noise: None,
         series: vec![Series {
-            domain: PlanDomain::Rocksample,
+            domain: DomainName::Rocksample,
             size: Some((7, 8)),
             planner: PlannerKind::Pomcp,
             tree: Knowledge::Legal,
             rollout: Rollout::Legal,
             reuse: false,
-            ucb,
-            on_deprivation: None,
-            filter: None,
+            search: LineSearch {
+                ucb,
+                ..LineSearch::default()
+            },
         }],
         reference: vec![Reference {
-            domain: PlanDomain::Rocksample,
+            domain: DomainName::Rocksample,
             size: (7, 8),
             rollout: Rollout::Legal,
             sims: sims[0],
@@ -652,7 +654,7 @@ fn committed_mos_ucb_scan_runs_at_quick_scale() {
             let point: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(results.join(file)).unwrap())
                     .unwrap();
-            let want = cond.ucb.unwrap_or(d.ucb);
+            let want = cond.search.ucb.unwrap_or(d.ucb);
             assert_eq!(point["params"]["search"]["ucb"].as_f64(), Some(want));
             assert_eq!(point["params"]["planner"].as_str(), Some(planner));
         }

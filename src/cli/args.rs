@@ -283,7 +283,7 @@ pub const BASELINES: &[&str] = &["known", "random"];
 pub const KNOWLEDGE: &[&str] = &["pure", "legal", "smart"];
 /// [`rademacher::planner::Rollout`]'s names.
 pub const ROLLOUTS: &[&str] = &["pure", "legal", "smart", "hidden-state"];
-/// [`rademacher::experiment::plan::PlanDomain`]'s names.
+/// [`rademacher::domains::spec::DomainName`]'s names.
 pub const PLAN_DOMAINS: &[&str] = &["tiger", "rocksample", "joint-rocksample", "cdap", "mos"];
 
 #[cfg(test)]
@@ -311,7 +311,7 @@ mod named_tests {
                 .collect();
             assert_eq!(back, names);
         }
-        use rademacher::experiment::plan::PlanDomain;
+        use rademacher::domains::spec::DomainName;
         use rademacher::model::object::RewardScale;
         use rademacher::planner::episode::Baseline;
         use rademacher::planner::{Knowledge, Rollout};
@@ -333,11 +333,11 @@ mod named_tests {
         check(
             PLAN_DOMAINS,
             &[
-                PlanDomain::Tiger,
-                PlanDomain::Rocksample,
-                PlanDomain::JointRocksample,
-                PlanDomain::Cdap,
-                PlanDomain::Mos,
+                DomainName::Tiger,
+                DomainName::Rocksample,
+                DomainName::JointRocksample,
+                DomainName::Cdap,
+                DomainName::Mos,
             ],
         );
     }

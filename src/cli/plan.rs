@@ -4,15 +4,8 @@
 use super::args::{count, number, seed};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
-use rademacher::domains::cdap::Cdap;
-use rademacher::domains::indoor_map::Map;
-use rademacher::domains::mos::Mos;
-use rademacher::domains::rock_sample::RockSample;
-use rademacher::domains::tiger::Tiger;
-use rademacher::experiment::plan::{
-    load_record, run as run_plan, CdapSpec, MosSpec, PlanDomain, PlanParams, PlanRecord,
-};
-use rademacher::model::Explicit;
+use rademacher::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
+use rademacher::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
 use rademacher::planner::episode::Baseline;
 use rademacher::planner::{
     Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams,
@@ -42,8 +35,8 @@ impl PlannerArg {
 #[derive(Debug, Args)]
 pub struct PlanArgs {
     /// The domain.
-    #[arg(long, value_parser = super::args::named::<PlanDomain>(super::args::PLAN_DOMAINS))]
-    pub domain: PlanDomain,
+    #[arg(long, value_parser = super::args::named::<DomainName>(super::args::PLAN_DOMAINS))]
+    pub domain: DomainName,
     /// Rock Sample's grid side and rock count, `m,n` [default: 11,11].
     #[arg(long, value_name = "M,N")]
     pub size: Option<String>,
@@ -195,44 +188,35 @@ pub fn run(a: PlanArgs) -> Result<()> {
         (s, None) => Budget::Sims(s.unwrap_or(1000) as u64),
     };
     let kind = a.planner.kind();
-    let (size, reward_range) = match a.domain {
-        PlanDomain::Tiger => {
-            if a.size.is_some() {
-                bail!("--size applies to rocksample and joint-rocksample, not tiger");
-            }
-            let (lo, hi) = Tiger::default().reward_bounds();
-            (None, hi - lo)
+    let size = match a.domain {
+        DomainName::Rocksample | DomainName::JointRocksample => {
+            Some(parse_size(a.size.as_deref().unwrap_or("11,11"))?)
         }
-        PlanDomain::Cdap => {
-            if a.size.is_some() {
-                bail!("--size applies to rocksample and joint-rocksample, not cdap");
-            }
-            let (lo, hi) = Cdap::new(a.pedestrians, a.noise_base, a.noise_slope)?
-                .joint_model()
-                .reward_bounds();
-            (None, hi - lo)
-        }
-        PlanDomain::Mos => {
-            if a.size.is_some() {
-                bail!("--size applies to rocksample and joint-rocksample, not mos");
-            }
-            let map = Map::load(&a.map)?;
-            let (lo, hi) = Mos::new(map, a.objects, a.sensor_accuracy, a.sensor_sigma)?
-                .joint_model()
-                .reward_bounds();
-            (None, hi - lo)
-        }
-        PlanDomain::Rocksample | PlanDomain::JointRocksample => {
-            let (m, n) = parse_size(a.size.as_deref().unwrap_or("11,11"))?;
-            // The size is checked here, before the model is built. The UCB default is the
-            // reference's `RewardRange = 20` (rocksample.cpp): a sample's -10 to +10; the -100
-            // of the actions that legal knowledge never offers is left out.
-            RockSample::new(m, n, a.domain == PlanDomain::JointRocksample, a.seed)?;
-            (Some((m, n)), 20.0)
-        }
+        _ if a.size.is_some() => bail!(
+            "--size applies to rocksample and joint-rocksample, not {}",
+            a.domain.as_str()
+        ),
+        _ => None,
     };
+    let domain = PlanDomain::from_parts(
+        a.domain,
+        size,
+        (a.domain == DomainName::Cdap).then_some(CdapSpec {
+            pedestrians: a.pedestrians,
+            noise_base: a.noise_base,
+            noise_slope: a.noise_slope,
+        }),
+        (a.domain == DomainName::Mos).then(|| MosSpec {
+            map: a.map.clone(),
+            objects: a.objects,
+            sensor_accuracy: a.sensor_accuracy,
+            sensor_sigma: a.sensor_sigma,
+        }),
+    )?;
+    // Built once, here: its reward range is the UCB constant's default, and the run takes it.
+    let model = domain.build(a.gamma, a.seed)?;
     let mut search = SearchParams::new(budget);
-    search.ucb = a.ucb.unwrap_or(reward_range);
+    search.ucb = a.ucb.unwrap_or_else(|| model.default_ucb());
     search.accuracy = a.accuracy;
     search.max_depth = a.max_depth;
     search.tree = a.tree;
@@ -271,19 +255,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         bail!("--steps = 0 is out of range: allowed at least 1");
     }
     let params = PlanParams {
-        domain: a.domain,
-        size,
-        cdap: (a.domain == PlanDomain::Cdap).then_some(CdapSpec {
-            pedestrians: a.pedestrians,
-            noise_base: a.noise_base,
-            noise_slope: a.noise_slope,
-        }),
-        mos: (a.domain == PlanDomain::Mos).then(|| MosSpec {
-            map: a.map.clone(),
-            objects: a.objects,
-            sensor_accuracy: a.sensor_accuracy,
-            sensor_sigma: a.sensor_sigma,
-        }),
+        domain,
         baseline: a.baseline,
         gamma: a.gamma,
         planner: kind,
@@ -291,9 +263,9 @@ pub fn run(a: PlanArgs) -> Result<()> {
         steps,
         trials: a.trials,
     };
-    let record = a
-        .run
-        .run(load_record, |opts| run_plan(&params, a.seed, opts))?;
+    let record = a.run.run(load_record, |opts| {
+        rademacher::experiment::runner::run(&PlanRun::with_model(&params, a.seed, model)?, opts)
+    })?;
     a.run
         .finish(&record, |record| print_summary(&a, kind, size, record))
 }

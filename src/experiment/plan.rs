@@ -9,11 +9,7 @@
 //! measurements: they differ between any two runs, sharded or not; every other field is
 //! bit-identical for a seed.
 
-use crate::domains::cdap::Cdap;
-use crate::domains::indoor_map::Map;
-use crate::domains::mos::Mos;
-use crate::domains::rock_sample::RockSample;
-use crate::domains::tiger::Tiger;
+use crate::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain, PlanModel};
 use crate::error::{check_half_open, Error, Result};
 use crate::experiment::runner::{self, check_header, Experiment, Progress, RunOptions, Shard};
 use crate::io::Header;
@@ -22,70 +18,23 @@ use crate::params::{Checked, ParamGuard};
 use crate::planner::episode::{run_trial_with, Baseline, TrialResult};
 use crate::planner::{Budget, PlannerKind, SearchParams};
 use crate::stats::mean_se;
+use crate::with_plan_model;
 use serde::{Deserialize, Serialize};
 
 /// Schema version of plan records.
 pub const SCHEMA_VERSION: u32 = 3;
 
-/// The domains `plan` runs on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PlanDomain {
-    /// Tiger.
-    Tiger,
-    /// Rock Sample RS(m, n).
-    Rocksample,
-    /// Joint Rock Sample: one check reads every rock.
-    JointRocksample,
-    /// Car Driving Among Pedestrians.
-    Cdap,
-    /// Multi-Object Search.
-    Mos,
-}
-
-/// CDAP's settings in a plan run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CdapSpec {
-    /// Pedestrians, 1..=15.
-    pub pedestrians: usize,
-    /// Sensor noise at the car's column (standard deviation in cells), > 0.
-    pub noise_base: f64,
-    /// Its growth per column of distance, >= 0.
-    pub noise_slope: f64,
-}
-
-/// MOS's settings in a plan run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MosSpec {
-    /// A shipped map's name or a map file's path.
-    pub map: String,
-    /// Objects, 1..=16.
-    pub objects: usize,
-    /// The probability that an object in the sensor's fan is detected, in [0, 1].
-    pub sensor_accuracy: f64,
-    /// The spread of a detection's cell around the true one (cells), >= 0.
-    pub sensor_sigma: f64,
-}
-
 /// Everything that defines a plan run (besides the seed, which also lays out Rock Sample).
+///
+/// It serialises in the layout plan records have always had: the domain's name under
+/// `domain`, Rock Sample's `size`, CDAP's `cdap` and MOS's `mos` beside it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "RawPlanParams", into = "RawPlanParams")]
 pub struct PlanParams {
-    /// The domain.
+    /// The domain and its settings.
     pub domain: PlanDomain,
-    /// Rock Sample's grid side and rocks.
-    pub size: Option<(usize, usize)>,
-    /// CDAP's pedestrians and sensor.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cdap: Option<CdapSpec>,
-    /// MOS's map, objects and sensor.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mos: Option<MosSpec>,
     /// A baseline in place of plain planning (Known: the planner starts from the true world;
     /// Random: uniform legal actions).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub baseline: Option<Baseline>,
     /// The domain's discount `gamma`, in `[0, 1)` (the search discounts with the model's).
     pub gamma: f64,
@@ -97,6 +46,58 @@ pub struct PlanParams {
     pub steps: usize,
     /// Episodes.
     pub trials: usize,
+}
+
+/// [`PlanParams`] in the record's layout.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlanParams {
+    domain: DomainName,
+    size: Option<(usize, usize)>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    cdap: Option<CdapSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    mos: Option<MosSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    baseline: Option<Baseline>,
+    gamma: f64,
+    planner: PlannerKind,
+    search: SearchParams,
+    steps: usize,
+    trials: usize,
+}
+
+impl TryFrom<RawPlanParams> for PlanParams {
+    type Error = Error;
+    fn try_from(r: RawPlanParams) -> Result<Self> {
+        Ok(Self {
+            domain: PlanDomain::from_parts(r.domain, r.size, r.cdap, r.mos)?,
+            baseline: r.baseline,
+            gamma: r.gamma,
+            planner: r.planner,
+            search: r.search,
+            steps: r.steps,
+            trials: r.trials,
+        })
+    }
+}
+
+impl From<PlanParams> for RawPlanParams {
+    fn from(p: PlanParams) -> Self {
+        let (domain, size, cdap, mos) = p.domain.parts();
+        Self {
+            domain,
+            size,
+            cdap,
+            mos,
+            baseline: p.baseline,
+            gamma: p.gamma,
+            planner: p.planner,
+            search: p.search,
+            steps: p.steps,
+            trials: p.trials,
+        }
+    }
 }
 
 impl PlanParams {
@@ -198,27 +199,25 @@ pub fn summarize(trials: &[TrialResult]) -> Option<PlanSummary> {
     })
 }
 
-/// The model a plan run is on.
-#[derive(Debug)]
-enum Built {
-    Tiger(Tiger),
-    RockSample(Box<crate::model::object::JointModel<RockSample>>),
-    Cdap(Box<crate::model::object::JointModel<Cdap>>),
-    Mos(Box<crate::model::object::JointModel<Mos>>),
-}
-
 /// A plan run as an [`Experiment`]: one unit per trial.
 #[derive(Debug)]
 pub struct PlanRun {
     params: PlanParams,
     search: Checked<SearchParams>,
     seed: u64,
-    model: Built,
+    model: PlanModel,
 }
 
 impl PlanRun {
     /// The run, with its parameters checked and its domain built.
     pub fn new(params: &PlanParams, seed: u64) -> Result<Self> {
+        let model = params.domain.build(params.gamma, seed)?;
+        Self::with_model(params, seed, model)
+    }
+
+    /// The run on `model`, which [`PlanDomain::build`] made from `params.domain` at
+    /// `params.gamma` and `seed` (the CLI builds it first to read its default UCB constant).
+    pub fn with_model(params: &PlanParams, seed: u64, model: PlanModel) -> Result<Self> {
         let search = params.search.check()?;
         check_half_open("gamma", params.gamma, 0.0, 1.0)?;
         if params.steps == 0 {
@@ -227,60 +226,13 @@ impl PlanRun {
         if params.trials == 0 {
             return Err(Error::range("trials", 0, "at least 1"));
         }
-        let gamma = params.gamma;
-        let not_rs = || Error::invalid("size", "applies to rocksample and joint-rocksample only");
-        if params.cdap.is_some() != (params.domain == PlanDomain::Cdap) {
-            return Err(Error::invalid(
-                "pedestrians",
-                "apply to cdap only, and cdap needs them",
-            ));
-        }
-        if params.mos.is_some() != (params.domain == PlanDomain::Mos) {
-            return Err(Error::invalid(
-                "objects",
-                "and the map apply to mos only, and mos needs them",
-            ));
-        }
-        let model = match (params.domain, params.size) {
-            (PlanDomain::Tiger, None) => Built::Tiger(Tiger {
-                gamma,
-                ..Tiger::default()
-            }),
-            (PlanDomain::Cdap, None) => {
-                let c = params.cdap.expect("checked above");
-                let mut d = Cdap::new(c.pedestrians, c.noise_base, c.noise_slope)?;
-                d.set_gamma(gamma)?;
-                Built::Cdap(Box::new(d.joint_model()))
-            }
-            (PlanDomain::Mos, None) => {
-                let c = params.mos.as_ref().expect("checked above");
-                let map = Map::load(&c.map)?;
-                let mut d = Mos::new(map, c.objects, c.sensor_accuracy, c.sensor_sigma)?;
-                d.set_gamma(gamma)?;
-                Built::Mos(Box::new(d.joint_model()))
-            }
-            (PlanDomain::Tiger | PlanDomain::Cdap | PlanDomain::Mos, Some(_)) => {
-                return Err(not_rs())
-            }
-            (d, size) => {
-                let (m, n) = size.ok_or_else(|| Error::invalid("size", "Rock Sample needs M,N"))?;
-                let mut rs = RockSample::new(m, n, d == PlanDomain::JointRocksample, seed)?;
-                rs.set_gamma(gamma)?;
-                Built::RockSample(Box::new(rs.joint_model()))
-            }
-        };
         let run = Self {
             params: params.clone(),
             search,
             seed,
             model,
         };
-        match &run.model {
-            Built::Tiger(m) => run.check_cost(m)?,
-            Built::RockSample(m) => run.check_cost(&**m)?,
-            Built::Cdap(m) => run.check_cost(&**m)?,
-            Built::Mos(m) => run.check_cost(&**m)?,
-        }
+        with_plan_model!(&run.model, |m| run.check_cost(m))?;
         Ok(run)
     }
 
@@ -364,12 +316,7 @@ impl Experiment for PlanRun {
         self.params.trials
     }
     fn run_unit(&self, u: usize) -> Result<TrialResult> {
-        Ok(match &self.model {
-            Built::Tiger(m) => self.trial(m, u),
-            Built::RockSample(m) => self.trial(&**m, u),
-            Built::Cdap(m) => self.trial(&**m, u),
-            Built::Mos(m) => self.trial(&**m, u),
-        })
+        Ok(with_plan_model!(&self.model, |m| self.trial(m, u)))
     }
     fn position(&self, t: &TrialResult) -> Option<usize> {
         (t.trial < self.params.trials).then_some(t.trial)

@@ -24,9 +24,9 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
             let file = point_record_name(&point_file(&def, s, x), ctx);
             let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
             let what = format!("{name}: {}{peds} at {} simulations", s.label(), x.0);
-            (point_params(&def, s, x, trials), dir.join(file), what)
+            Ok((point_params(&def, s, x, trials)?, dir.join(file), what))
         })
-        .collect();
+        .collect::<Result<_>>()?;
     super::run_sweep(name, ctx, def.seed, points, redraw)
 }
 
@@ -44,7 +44,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     for (i, x) in order {
         let s = &def.series[i];
         let file = format!("{}.json", point_file(&def, s, x));
-        let params = point_params(&def, s, x, trials);
+        let params = point_params(&def, s, x, trials)?;
         let rec = load_point(&dir.join(&file), &params, def.seed);
         let Some((rec, sum)) = rec.and_then(|r| r.summary.clone().map(|s| (r, s))) else {
             complete = false;

@@ -28,7 +28,9 @@ pub struct BoundDef {
     pub quick_horizon: usize,
 }
 
-/// The validation figure's definition.
+/// The validation figure's definition: the run's parameters as the record states them (its
+/// instance is instance 0 of `generation` at `seed`, so `instance_file` stays out), and what
+/// the figure adds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ValidateDef {
@@ -38,20 +40,9 @@ pub struct ValidateDef {
     pub description: String,
     /// The master seed (the instance is instance 0 of it).
     pub seed: u64,
-    /// Sample sizes.
-    pub ns: Vec<usize>,
-    /// Trials.
-    pub trials: usize,
-    /// Failure probability.
-    pub delta: f64,
-    /// Horizon.
-    pub horizon: usize,
-    /// Factor counts.
-    pub factors: Vec<usize>,
-    /// Sign draws for the bounds' `R_hat`.
-    pub sigma_draws: usize,
-    /// Node cap.
-    pub max_nodes: u64,
+    /// The run's parameters, at full scale.
+    #[serde(flatten)]
+    pub params: ValidateParams,
     /// Instance generation.
     pub generation: GenParams,
     /// `ns` for `--quick`.
@@ -173,30 +164,19 @@ pub fn bound_record(ctx: &Context) -> Result<BoundRecord> {
 pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
     let def: ValidateDef = ctx.definition("validate")?;
     check_name("validate", &def.figure)?;
-    let n = def.generation.objects;
-    let params = ValidateParams {
-        ns: if ctx.quick {
-            def.quick_ns.clone()
-        } else {
-            def.ns.clone()
-        },
-        trials: if ctx.quick {
-            def.quick_trials
-        } else {
-            def.trials
-        },
-        delta: def.delta,
-        horizon: def.horizon,
-        partitions: def
-            .factors
-            .iter()
-            .map(|&m| Partition::canonical(n, m))
-            .collect::<Result<_>>()?,
-        sigma_draws: def.sigma_draws,
-        count_agent_cell: false,
-        max_nodes: def.max_nodes,
-        instance_file: None,
-    };
+    if let Some(f) = &def.params.instance_file {
+        return Err(Error::invalid(
+            "instance_file in analysis/validate.json",
+            format!(
+                "'{f}' is not used: the figure runs on instance 0 of its generation; leave it out"
+            ),
+        ));
+    }
+    let mut params = def.params.clone();
+    if ctx.quick {
+        params.ns.clone_from(&def.quick_ns);
+        params.trials = def.quick_trials;
+    }
     let inst = DomainSpec::Toy(generate_instances(&def.generation, 1, def.seed)?.remove(0));
     let path = ctx.sweep_result("validate");
     let prev = if path.exists() {

@@ -13,8 +13,45 @@ pub mod paired;
 use crate::error::{Error, Result};
 use crate::experiment::runner::Shard;
 use crate::io::read_json;
+use crate::planner::{Deprivation, Filter, SearchParams};
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
+
+/// A line's own search settings, each in place of the sweep's default when given. A Figure 4
+/// series and a MOS condition both embed it (flattened, so a definition writes the fields
+/// beside the line's others).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct LineSearch {
+    /// POMCP: perturbed particles added per planning cycle (default: the reference's sims/16).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transforms: Option<usize>,
+    /// POMCP: tries per wanted transform (default: the reference's 1000).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transform_attempts: Option<usize>,
+    /// UCB1 constant for this line (default: the definition's `ucb`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ucb: Option<f64>,
+    /// POMCP's deprivation rule (default: our rescue, which every committed point ran under).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_deprivation: Option<Deprivation>,
+    /// POMCP's belief filter (default: the reference's exact one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<Filter>,
+}
+
+impl LineSearch {
+    /// Set these on `search`, with `ucb` the definition's constant.
+    pub fn apply(&self, search: &mut SearchParams, ucb: f64) {
+        search.ucb = self.ucb.unwrap_or(ucb);
+        search.transforms = self.transforms;
+        search.transform_attempts = self.transform_attempts;
+        // Every committed sweep point ran under our rescue from deprivation; a line opts in
+        // to the reference's rule with "on_deprivation": "reference".
+        search.on_deprivation = self.on_deprivation.unwrap_or(Deprivation::Rescue);
+        search.filter = self.filter.unwrap_or_default();
+    }
+}
 
 /// Where definitions, results and figures live, and how to run.
 #[derive(Debug, Clone)]

@@ -11,14 +11,15 @@
 //! of the figure is `trials_per_map x maps` episodes. After every point the summary
 //! `results/fig4-mos.json`, the table `results/fig4-mos.md` and the figure are rewritten.
 
-use super::check_name;
 use super::fig4::BudgetUnit;
 use super::paired::{self, Paired, PointTrials};
+use super::{check_name, LineSearch};
+use crate::domains::spec::{MosSpec, PlanDomain};
 use crate::error::{Error, Result};
-use crate::experiment::plan::{MosSpec, PlanDomain, PlanParams};
+use crate::experiment::plan::PlanParams;
 use crate::io::{read_json, Header};
 use crate::planner::episode::Baseline;
-use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
+use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
 use serde::{Deserialize, Serialize};
 
 /// The sweep's name.
@@ -53,21 +54,9 @@ pub struct MosCondition {
     pub baseline: Option<Baseline>,
     /// The sensor `(accuracy, sigma)`.
     pub sensor: (f64, f64),
-    /// POMCP: perturbed particles added per planning cycle (default: the reference's sims/16).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub transforms: Option<usize>,
-    /// POMCP: tries per wanted transform (default: the reference's 1000).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub transform_attempts: Option<usize>,
-    /// UCB1 constant for this line (default: the definition's `ucb`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ucb: Option<f64>,
-    /// POMCP's deprivation rule (default: our rescue, which every committed point ran under).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub on_deprivation: Option<Deprivation>,
-    /// POMCP's belief filter (default: the reference's exact one).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub filter: Option<Filter>,
+    /// Its search settings, each in place of the definition's.
+    #[serde(flatten)]
+    pub search: LineSearch,
 }
 
 /// True when the budget is counted in simulations (serde's default test).
@@ -235,21 +224,12 @@ pub fn point_params(
         BudgetUnit::Sims => Budget::Sims(sims),
         BudgetUnit::Ms => Budget::Time(std::time::Duration::from_millis(sims)),
     });
-    search.ucb = c.ucb.unwrap_or(def.ucb);
     search.max_depth = Some(def.max_depth);
     search.tree = def.tree;
     search.rollout = def.rollout;
-    search.transforms = c.transforms;
-    search.transform_attempts = c.transform_attempts;
-    // Every committed MOS point ran under our rescue from deprivation; a condition opts in to
-    // the reference's rule with "on_deprivation": "reference".
-    search.on_deprivation = c.on_deprivation.unwrap_or(Deprivation::Rescue);
-    search.filter = c.filter.unwrap_or_default();
+    c.search.apply(&mut search, def.ucb);
     PlanParams {
-        domain: PlanDomain::Mos,
-        size: None,
-        cdap: None,
-        mos: Some(MosSpec {
+        domain: PlanDomain::Mos(MosSpec {
             map: map.to_string(),
             objects,
             sensor_accuracy: c.sensor.0,

@@ -65,11 +65,13 @@ pub struct ValidateParams {
     pub partitions: Vec<Partition>,
     /// Monte Carlo sign draws for each bound's `R_hat`.
     pub sigma_draws: usize,
-    /// Count the agent cell in `K` (multiplies each `|S_i|` by `L`).
+    /// Count the agent cell in `K` (multiplies each `|S_i|` by `L`); false when left out.
+    #[serde(default)]
     pub count_agent_cell: bool,
     /// Cap on the nodes of one induction.
     pub max_nodes: u64,
     /// The instance file, when one was given (else instance 0 of the seed).
+    #[serde(default)]
     pub instance_file: Option<String>,
 }
 

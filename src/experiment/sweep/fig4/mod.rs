@@ -15,11 +15,12 @@
 //! combined standard error `sqrt(SE1^2 + SE2^2)`.
 
 use super::paired::{self, Paired, PointTrials};
-use super::{check_name, Context};
+use super::{check_name, Context, LineSearch};
 use crate::domains::rock_ceiling::full_information_ceiling;
 use crate::domains::rock_sample::RockSample;
+use crate::domains::spec::{CdapSpec, DomainName, PlanDomain};
 use crate::error::{Error, Result};
-use crate::experiment::plan::{self, CdapSpec, PlanDomain, PlanParams, PlanRecord};
+use crate::experiment::plan::{self, PlanParams, PlanRecord};
 use crate::experiment::runner::RunOptions;
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
@@ -58,7 +59,7 @@ pub const SCHEMA_VERSION: u32 = 1;
 #[serde(deny_unknown_fields)]
 pub struct Reference {
     /// Domain.
-    pub domain: PlanDomain,
+    pub domain: DomainName,
     /// Grid side and rocks.
     pub size: (usize, usize),
     /// Rollout knowledge (`smart` is the reference's preferred actions).

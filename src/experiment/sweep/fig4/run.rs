@@ -2,43 +2,38 @@
 
 use super::*;
 
-/// The plan parameters of one point (`pedestrians` for CDAP).
+/// The plan parameters of one point (`pedestrians` for CDAP); an error names a series whose
+/// domain does not fit its settings.
 pub fn point_params(
     def: &Fig4Def,
     s: &Series,
     (sims, pedestrians): At,
     trials: usize,
-) -> PlanParams {
+) -> Result<PlanParams> {
     let mut search = SearchParams::new(match def.budget {
         BudgetUnit::Sims => Budget::Sims(sims),
         BudgetUnit::Ms => Budget::Time(std::time::Duration::from_millis(sims)),
     });
-    search.ucb = s.ucb.unwrap_or(def.ucb);
     search.accuracy = def.accuracy;
     search.tree = s.tree;
     search.rollout = s.rollout;
     search.reuse = s.reuse;
-    // Every committed Figure 4 point ran under our rescue from deprivation; a series opts in
-    // to the reference's rule with "on_deprivation": "reference".
-    search.on_deprivation = s.on_deprivation.unwrap_or(Deprivation::Rescue);
-    search.filter = s.filter.unwrap_or_default();
+    s.search.apply(&mut search, def.ucb);
     let (noise_base, noise_slope) = def.noise.unwrap_or((0.5, 0.1));
-    PlanParams {
-        domain: s.domain,
-        size: s.size,
-        cdap: pedestrians.map(|pedestrians| CdapSpec {
-            pedestrians,
-            noise_base,
-            noise_slope,
-        }),
-        mos: None,
+    let cdap = pedestrians.map(|pedestrians| CdapSpec {
+        pedestrians,
+        noise_base,
+        noise_slope,
+    });
+    Ok(PlanParams {
+        domain: PlanDomain::from_parts(s.domain, s.size, cdap, None)?,
         baseline: None,
         gamma: def.gamma,
         planner: s.planner,
         steps: search.depth_limit(def.gamma),
         search,
         trials,
-    }
+    })
 }
 
 /// Check a Figure 4 definition before any point runs (one line naming the bad field).
@@ -54,9 +49,9 @@ pub fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
     let cdap = on_pedestrians(name);
     for s in &def.series {
         let ok = match s.domain {
-            PlanDomain::Rocksample | PlanDomain::JointRocksample => !cdap && s.size.is_some(),
-            PlanDomain::Cdap => cdap && s.size.is_none(),
-            PlanDomain::Tiger | PlanDomain::Mos => false,
+            DomainName::Rocksample | DomainName::JointRocksample => !cdap && s.size.is_some(),
+            DomainName::Cdap => cdap && s.size.is_none(),
+            DomainName::Tiger | DomainName::Mos => false,
         };
         if !ok {
             return Err(Error::invalid(

@@ -7,7 +7,7 @@ use super::*;
 #[serde(deny_unknown_fields)]
 pub struct Series {
     /// `rocksample`, `joint-rocksample` or `cdap`.
-    pub domain: PlanDomain,
+    pub domain: DomainName,
     /// Rock Sample's grid side and rocks (absent for CDAP).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub size: Option<(usize, usize)>,
@@ -19,18 +19,10 @@ pub struct Series {
     pub rollout: Rollout,
     /// Keep the subtree under the real step (false: the reference's fresh tree every step).
     pub reuse: bool,
-    /// UCB1 constant for this line (default: the definition's `ucb`); named in the stem and
-    /// the label when given.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ucb: Option<f64>,
-    /// POMCP's deprivation rule for this line (default: our rescue, which every committed
-    /// point ran under); `reference` adds `-ref` to the stem.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub on_deprivation: Option<Deprivation>,
-    /// POMCP's belief filter for this line (default: the reference's exact one); the
-    /// weighted filter adds `-weighted` to the stem.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub filter: Option<Filter>,
+    /// Its search settings, each in place of the definition's; the UCB constant, the
+    /// deprivation rule and the filter are named in the stem and the label when given.
+    #[serde(flatten)]
+    pub search: LineSearch,
 }
 
 /// The stem suffix of a POMCP line's belief: `-ref` for the reference's deprivation rule,
@@ -83,10 +75,14 @@ impl Series {
             Knowledge::Pure => k("-tree-pure"),
             Knowledge::Smart => k("-tree-smart"),
         };
-        let ucb = self.ucb.map_or(String::new(), |c| format!("-c{c}"));
-        let rule = belief_stem(self.on_deprivation, self.filter);
+        let l = &self.search;
+        let ucb = l.ucb.map_or(String::new(), |c| format!("-c{c}"));
+        let transforms = l.transforms.map_or(String::new(), |t| format!("-t{t}"))
+            + &l.transform_attempts
+                .map_or(String::new(), |t| format!("-a{t}"));
+        let rule = belief_stem(self.search.on_deprivation, self.search.filter);
         format!(
-            "{}-{planner}-{}{tree}-{}{ucb}{rule}",
+            "{}-{planner}-{}{tree}-{}{ucb}{transforms}{rule}",
             self.domain_stem(),
             rollout_name(self.rollout),
             if self.reuse { "reuse" } else { "noreuse" }
@@ -96,11 +92,11 @@ impl Series {
     fn domain_stem(&self) -> String {
         let (m, n) = self.size.unwrap_or_default();
         match self.domain {
-            PlanDomain::JointRocksample => format!("jrs{m}-{n}"),
-            PlanDomain::Rocksample => format!("rs{m}-{n}"),
-            PlanDomain::Cdap => "cdap".into(),
-            PlanDomain::Mos => "mos".into(),
-            PlanDomain::Tiger => "tiger".into(),
+            DomainName::JointRocksample => format!("jrs{m}-{n}"),
+            DomainName::Rocksample => format!("rs{m}-{n}"),
+            DomainName::Cdap => "cdap".into(),
+            DomainName::Mos => "mos".into(),
+            DomainName::Tiger => "tiger".into(),
         }
     }
 
@@ -121,8 +117,10 @@ impl Series {
             "{} rollout{}{}{}",
             rollout_name(self.rollout),
             if self.reuse { "" } else { ", no reuse" },
-            self.ucb.map_or(String::new(), |c| format!(", c = {c}")),
-            belief_label(self.planner, self.on_deprivation, self.filter)
+            self.search
+                .ucb
+                .map_or(String::new(), |c| format!(", c = {c}")),
+            belief_label(self.planner, self.search.on_deprivation, self.search.filter)
         )
     }
 
@@ -130,11 +128,11 @@ impl Series {
     pub fn panel(&self) -> String {
         let (m, n) = self.size.unwrap_or_default();
         match self.domain {
-            PlanDomain::JointRocksample => format!("Joint RS({m},{n})"),
-            PlanDomain::Rocksample => format!("RS({m},{n})"),
-            PlanDomain::Cdap => "CDAP".into(),
-            PlanDomain::Mos => "MOS".into(),
-            PlanDomain::Tiger => "Tiger".into(),
+            DomainName::JointRocksample => format!("Joint RS({m},{n})"),
+            DomainName::Rocksample => format!("RS({m},{n})"),
+            DomainName::Cdap => "CDAP".into(),
+            DomainName::Mos => "MOS".into(),
+            DomainName::Tiger => "Tiger".into(),
         }
     }
 }

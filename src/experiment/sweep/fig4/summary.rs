@@ -21,14 +21,14 @@ pub fn ceilings(def: &Fig4Def) -> Result<Vec<Ceiling>> {
     let mut out: Vec<Ceiling> = Vec::new();
     let mut done: Vec<((usize, usize), usize, f64)> = Vec::new();
     for s in &def.series {
-        let (PlanDomain::Rocksample | PlanDomain::JointRocksample, Some(size)) = (s.domain, s.size)
+        let (DomainName::Rocksample | DomainName::JointRocksample, Some(size)) = (s.domain, s.size)
         else {
             continue;
         };
         if out.iter().any(|c| c.panel == s.panel()) {
             continue;
         }
-        let horizon = point_params(def, s, (1, None), 1).steps;
+        let horizon = point_params(def, s, (1, None), 1)?.steps;
         let value = match done.iter().find(|d| (d.0, d.1) == (size, horizon)) {
             Some(d) => d.2,
             None => {
@@ -74,7 +74,7 @@ impl Fig4Record {
                 .find(|p| p.series == i && p.sims == sims && p.pedestrians == Some(n))
         };
         // POMCP's belief in a word: rescue, reference, weighted (under the reference rule).
-        let short = |s: &Series| match (s.filter, s.on_deprivation) {
+        let short = |s: &Series| match (s.search.filter, s.search.on_deprivation) {
             (Some(Filter::Weighted { .. }), Some(Deprivation::Reference)) => "weighted",
             (Some(Filter::Weighted { .. }), _) => "weighted, rescue",
             (_, Some(Deprivation::Reference)) => "reference",
@@ -200,14 +200,16 @@ impl Fig4Record {
 }
 
 /// Whether `a` is a POMCP twin of the OO-POMCP series `b`: the same line in everything but
-/// the planner and POMCP's belief (the deprivation rule and the filter, which OO-POMCP's
-/// exact belief does not use).
+/// the planner and POMCP's own settings (the transforms, the deprivation rule and the filter,
+/// which OO-POMCP's exact belief does not use).
 pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
     a.planner == PlannerKind::Pomcp
         && Series {
             planner: PlannerKind::OoPomcp,
-            on_deprivation: b.on_deprivation,
-            filter: b.filter,
+            search: LineSearch {
+                ucb: a.search.ucb,
+                ..b.search.clone()
+            },
             ..a.clone()
         } == *b
 }
@@ -239,7 +241,11 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
                 s.panel(),
                 s.settings(),
                 at(b.sims, b.count),
-                belief_label(pomcp.planner, pomcp.on_deprivation, pomcp.filter)
+                belief_label(
+                    pomcp.planner,
+                    pomcp.search.on_deprivation,
+                    pomcp.search.filter
+                )
             );
             out.extend(paired::paired(what, a, b));
         }

@@ -5,12 +5,19 @@
 //! places that name concrete domains for the analysis.
 //!
 //! A toy spec serialises as the instance itself, so records of the toy keep their layout.
+//!
+//! A plan run names its domain with a [`PlanDomain`] (Tiger, Rock Sample, Joint Rock Sample,
+//! CDAP, MOS), built into a [`PlanModel`] once; [`with_plan_model!`](crate::with_plan_model)
+//! runs generic code on it.
 
 use crate::domains::line_sense::LineSense;
 use crate::domains::rock_sample::RockSample;
 use crate::error::{Error, Result};
 use crate::model::object::ObjectDomain;
 use serde::{Deserialize, Serialize};
+
+mod plan;
+pub use plan::*;
 
 /// Rock Sample's parameters.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

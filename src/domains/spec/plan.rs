@@ -1,0 +1,324 @@
+//! # Which domain a plan run is on
+//!
+//! [`PlanDomain`] names a planning domain with its settings, one variant per domain, so a
+//! Rock Sample run cannot carry CDAP's pedestrians. [`PlanDomain::build`] makes its model, a
+//! [`PlanModel`], once; [`with_plan_model!`](crate::with_plan_model) runs generic code on it.
+//!
+//! A plan record keeps the layout it has always had: the name under `domain` and the settings
+//! beside it (`size`, `cdap`, `mos`); [`PlanDomain::from_parts`] reads that layout back and
+//! refuses a combination that does not fit, in one line naming the field.
+
+use crate::domains::cdap::Cdap;
+use crate::domains::indoor_map::Map;
+use crate::domains::mos::Mos;
+use crate::domains::rock_sample::RockSample;
+use crate::domains::tiger::Tiger;
+use crate::error::{check_half_open, Error, Result};
+use crate::model::object::JointModel;
+use crate::model::Explicit;
+use serde::{Deserialize, Serialize};
+
+/// A planning domain's name, as `--domain` and the records spell it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DomainName {
+    /// Tiger.
+    Tiger,
+    /// Rock Sample RS(m, n).
+    Rocksample,
+    /// Joint Rock Sample: one check reads every rock.
+    JointRocksample,
+    /// Car Driving Among Pedestrians.
+    Cdap,
+    /// Multi-Object Search.
+    Mos,
+}
+
+impl DomainName {
+    /// The name as `--domain` spells it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Tiger => "tiger",
+            Self::Rocksample => "rocksample",
+            Self::JointRocksample => "joint-rocksample",
+            Self::Cdap => "cdap",
+            Self::Mos => "mos",
+        }
+    }
+}
+
+/// CDAP's settings in a plan run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CdapSpec {
+    /// Pedestrians, 1..=15.
+    pub pedestrians: usize,
+    /// Sensor noise at the car's column (standard deviation in cells), > 0.
+    pub noise_base: f64,
+    /// Its growth per column of distance, >= 0.
+    pub noise_slope: f64,
+}
+
+/// MOS's settings in a plan run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MosSpec {
+    /// A shipped map's name or a map file's path.
+    pub map: String,
+    /// Objects, 1..=16.
+    pub objects: usize,
+    /// The probability that an object in the sensor's fan is detected, in [0, 1].
+    pub sensor_accuracy: f64,
+    /// The spread of a detection's cell around the true one (cells), >= 0.
+    pub sensor_sigma: f64,
+}
+
+/// A plan record's layout of its domain: the name, Rock Sample's size, CDAP's and MOS's
+/// settings.
+pub type DomainParts = (
+    DomainName,
+    Option<(usize, usize)>,
+    Option<CdapSpec>,
+    Option<MosSpec>,
+);
+
+/// The domain of a plan run, with its settings.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanDomain {
+    /// Tiger.
+    Tiger,
+    /// Rock Sample RS(`size`, `rocks`); `joint`: one check reads every rock. The layout of a
+    /// size other than 7x8 and 11x11 is drawn from the run's seed.
+    RockSample {
+        /// Grid side.
+        size: usize,
+        /// Rocks.
+        rocks: usize,
+        /// Joint Rock Sample.
+        joint: bool,
+    },
+    /// Car Driving Among Pedestrians.
+    Cdap(CdapSpec),
+    /// Multi-Object Search.
+    Mos(MosSpec),
+}
+
+impl PlanDomain {
+    /// The domain from a record's layout: its name, and the settings that name takes (Rock
+    /// Sample's `size`, CDAP's `cdap`, MOS's `mos`) and no others.
+    pub fn from_parts(
+        name: DomainName,
+        size: Option<(usize, usize)>,
+        cdap: Option<CdapSpec>,
+        mos: Option<MosSpec>,
+    ) -> Result<Self> {
+        let is_rs = matches!(name, DomainName::Rocksample | DomainName::JointRocksample);
+        if size.is_some() && !is_rs {
+            return Err(Error::invalid(
+                "size",
+                format!(
+                    "applies to rocksample and joint-rocksample, not {}",
+                    name.as_str()
+                ),
+            ));
+        }
+        if cdap.is_some() != (name == DomainName::Cdap) {
+            return Err(Error::invalid(
+                "pedestrians",
+                "apply to cdap only, and cdap needs them",
+            ));
+        }
+        if mos.is_some() != (name == DomainName::Mos) {
+            return Err(Error::invalid(
+                "objects",
+                "and the map apply to mos only, and mos needs them",
+            ));
+        }
+        Ok(match (name, cdap, mos) {
+            (DomainName::Tiger, ..) => Self::Tiger,
+            (DomainName::Cdap, Some(c), _) => Self::Cdap(c),
+            (DomainName::Mos, _, Some(m)) => Self::Mos(m),
+            _ => {
+                let (size, rocks) =
+                    size.ok_or_else(|| Error::invalid("size", "Rock Sample needs M,N"))?;
+                Self::RockSample {
+                    size,
+                    rocks,
+                    joint: name == DomainName::JointRocksample,
+                }
+            }
+        })
+    }
+
+    /// The record's layout: the name and the settings beside it.
+    pub fn parts(&self) -> DomainParts {
+        (self.name(), self.size(), self.cdap(), self.mos().cloned())
+    }
+
+    /// The domain's name.
+    pub fn name(&self) -> DomainName {
+        match self {
+            Self::Tiger => DomainName::Tiger,
+            Self::RockSample { joint: false, .. } => DomainName::Rocksample,
+            Self::RockSample { joint: true, .. } => DomainName::JointRocksample,
+            Self::Cdap(_) => DomainName::Cdap,
+            Self::Mos(_) => DomainName::Mos,
+        }
+    }
+
+    /// Rock Sample's grid side and rocks.
+    pub fn size(&self) -> Option<(usize, usize)> {
+        match self {
+            Self::RockSample { size, rocks, .. } => Some((*size, *rocks)),
+            _ => None,
+        }
+    }
+
+    /// CDAP's settings.
+    pub fn cdap(&self) -> Option<CdapSpec> {
+        match self {
+            Self::Cdap(c) => Some(*c),
+            _ => None,
+        }
+    }
+
+    /// MOS's settings.
+    pub fn mos(&self) -> Option<&MosSpec> {
+        match self {
+            Self::Mos(m) => Some(m),
+            _ => None,
+        }
+    }
+
+    /// The model at discount `gamma`, with its settings checked (`seed` lays out a Rock Sample
+    /// of a size that has no standard layout).
+    pub fn build(&self, gamma: f64, seed: u64) -> Result<PlanModel> {
+        check_half_open("gamma", gamma, 0.0, 1.0)?;
+        Ok(match self {
+            Self::Tiger => PlanModel::Tiger(Tiger {
+                gamma,
+                ..Tiger::default()
+            }),
+            Self::RockSample { size, rocks, joint } => {
+                let mut d = RockSample::new(*size, *rocks, *joint, seed)?;
+                d.set_gamma(gamma)?;
+                PlanModel::RockSample(Box::new(d.joint_model()))
+            }
+            Self::Cdap(c) => {
+                let mut d = Cdap::new(c.pedestrians, c.noise_base, c.noise_slope)?;
+                d.set_gamma(gamma)?;
+                PlanModel::Cdap(Box::new(d.joint_model()))
+            }
+            Self::Mos(c) => {
+                let map = Map::load(&c.map)?;
+                let mut d = Mos::new(map, c.objects, c.sensor_accuracy, c.sensor_sigma)?;
+                d.set_gamma(gamma)?;
+                PlanModel::Mos(Box::new(d.joint_model()))
+            }
+        })
+    }
+}
+
+/// The model of a plan run, one variant per domain.
+#[derive(Debug)]
+pub enum PlanModel {
+    /// Tiger.
+    Tiger(Tiger),
+    /// Rock Sample or Joint Rock Sample.
+    RockSample(Box<JointModel<RockSample>>),
+    /// CDAP.
+    Cdap(Box<JointModel<Cdap>>),
+    /// MOS.
+    Mos(Box<JointModel<Mos>>),
+}
+
+impl PlanModel {
+    /// UCB1's default exploration constant: the one-step reward range, but for Rock Sample
+    /// the reference's `RewardRange = 20` (rocksample.cpp), a sample's -10 to +10, which
+    /// leaves out the -100 of the actions that legal knowledge never offers.
+    pub fn default_ucb(&self) -> f64 {
+        match self {
+            Self::RockSample(_) => 20.0,
+            m => crate::with_plan_model!(m, |x| {
+                let (lo, hi) = x.reward_bounds();
+                hi - lo
+            }),
+        }
+    }
+}
+
+/// Run `$body` with `$m` bound to a reference to the model a [`PlanModel`] holds (each arm is
+/// compiled for its own model type).
+#[macro_export]
+macro_rules! with_plan_model {
+    ($model:expr, |$m:ident| $body:expr) => {
+        match $model {
+            $crate::domains::spec::PlanModel::Tiger(t) => {
+                let $m = t;
+                $body
+            }
+            $crate::domains::spec::PlanModel::RockSample(b) => {
+                let $m = &**b;
+                $body
+            }
+            $crate::domains::spec::PlanModel::Cdap(b) => {
+                let $m = &**b;
+                $body
+            }
+            $crate::domains::spec::PlanModel::Mos(b) => {
+                let $m = &**b;
+                $body
+            }
+        }
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_domain_takes_its_own_settings_and_no_others() {
+        let cdap = CdapSpec {
+            pedestrians: 2,
+            noise_base: 0.5,
+            noise_slope: 0.1,
+        };
+        let rs = PlanDomain::from_parts(DomainName::JointRocksample, Some((5, 5)), None, None);
+        assert_eq!(
+            rs.unwrap(),
+            PlanDomain::RockSample {
+                size: 5,
+                rocks: 5,
+                joint: true
+            }
+        );
+        let bad = [
+            (DomainName::Tiger, Some((5, 5)), None, "size"),
+            (DomainName::Rocksample, None, None, "size"),
+            (
+                DomainName::Rocksample,
+                Some((5, 5)),
+                Some(cdap),
+                "pedestrians",
+            ),
+            (DomainName::Cdap, None, None, "pedestrians"),
+        ];
+        for (name, size, c, field) in bad {
+            let e = PlanDomain::from_parts(name, size, c, None).unwrap_err();
+            assert!(e.to_string().contains(field), "{name:?}: {e}");
+        }
+        for d in [rs_of(7, 8), PlanDomain::Tiger, PlanDomain::Cdap(cdap)] {
+            let (n, s, c, m) = d.parts();
+            assert_eq!(PlanDomain::from_parts(n, s, c, m).unwrap(), d);
+        }
+    }
+
+    fn rs_of(size: usize, rocks: usize) -> PlanDomain {
+        PlanDomain::RockSample {
+            size,
+            rocks,
+            joint: false,
+        }
+    }
+}
