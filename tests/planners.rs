@@ -659,6 +659,7 @@ mod toy {
             match r.planner {
                 PlannerKind::OoPomcp => assert!(r.belief_tv_mean < 1e-9, "{}", r.belief_tv_mean),
                 PlannerKind::Pomcp => assert!(r.belief_tv_mean > 1e-3, "{}", r.belief_tv_mean),
+                other => panic!("planner-error ran {other:?}"),
             }
             // The joint forms exist only up to max_joint_n.
             assert_eq!(r.joint.is_some(), r.n <= 100);

@@ -6,6 +6,7 @@ use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use rademacher::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
 use rademacher::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
+use rademacher::planner::despot::DespotParams;
 use rademacher::planner::episode::Baseline;
 use rademacher::planner::{
     Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams,
@@ -19,6 +20,10 @@ pub enum PlannerArg {
     Pomcp,
     /// A factored exact belief, tracked apart from the search.
     OoPomcp,
+    /// DESPOT over a weighted particle filter (AR-DESPOT with --lambda > 0).
+    Despot,
+    /// DESPOT whose scenarios come from the exact factored belief (ours).
+    OoDespot,
 }
 
 impl PlannerArg {
@@ -27,6 +32,8 @@ impl PlannerArg {
         match self {
             PlannerArg::Pomcp => PlannerKind::Pomcp,
             PlannerArg::OoPomcp => PlannerKind::OoPomcp,
+            PlannerArg::Despot => PlannerKind::Despot,
+            PlannerArg::OoDespot => PlannerKind::OoDespot,
         }
     }
 }
@@ -68,9 +75,19 @@ pub struct PlanArgs {
     /// legal actions, no search).
     #[arg(long, value_parser = super::args::named::<Baseline>(super::args::BASELINES))]
     pub baseline: Option<Baseline>,
-    /// Simulations per step.
+    /// Simulations per step (DESPOT: trials per step) [default: 1000].
     #[arg(long, value_parser = count, allow_negative_numbers = true, conflicts_with = "time_ms")]
     pub sims: Option<usize>,
+    /// DESPOT's scenarios K [default: 500, the reference's].
+    #[arg(long, value_parser = count, allow_negative_numbers = true)]
+    pub scenarios: Option<usize>,
+    /// DESPOT's target gap ratio xi, in (0, 1] [default: 0.95, the reference's].
+    #[arg(long, value_parser = number, allow_negative_numbers = true)]
+    pub xi: Option<f64>,
+    /// DESPOT's regularisation lambda >= 0 per policy node; above 0 it is AR-DESPOT
+    /// [default: 0, DESPOT].
+    #[arg(long, value_parser = number, allow_negative_numbers = true)]
+    pub lambda: Option<f64>,
     /// Planning time per step in milliseconds (instead of --sims).
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub time_ms: Option<usize>,
@@ -246,10 +263,25 @@ pub fn run(a: PlanArgs) -> Result<()> {
         },
     };
     if !search.filter.is_exact() && kind != PlannerKind::Pomcp {
-        bail!("--filter weighted applies to --planner pomcp (OO-POMCP's belief is exact)");
+        bail!(
+            "--filter weighted applies to --planner pomcp ({} keeps its own belief)",
+            kind.name()
+        );
+    }
+    if kind.is_despot() {
+        let d = DespotParams::default();
+        search.despot = Some(DespotParams {
+            scenarios: a.scenarios.unwrap_or(d.scenarios),
+            xi: a.xi.unwrap_or(d.xi),
+            lambda: a.lambda.unwrap_or(d.lambda),
+        });
+    } else if a.scenarios.is_some() || a.xi.is_some() || a.lambda.is_some() {
+        bail!("--scenarios, --xi and --lambda apply to --planner despot and oo-despot");
     }
     search.transform_attempts = a.transform_attempts;
     search.reuse = !a.no_reuse;
+    // Checked here first: the steps' default is the search's depth.
+    rademacher::params::ParamGuard::check_ref(&search)?;
     let steps = a.steps.unwrap_or_else(|| search.depth_limit(a.gamma));
     if steps == 0 {
         bail!("--steps = 0 is out of range: allowed at least 1");
@@ -303,6 +335,14 @@ fn print_summary(
         s.deprivations_total,
         s.fallbacks_total
     );
+    if let Some(d) = &s.despot {
+        out!(
+            "DESPOT: {:.1} trials/step, root gap {:.3}, {:.0} belief nodes/step",
+            d.trials_per_step,
+            d.root_gap_mean,
+            d.nodes_per_step
+        );
+    }
     if s.rollout_steps_total > 0 {
         out!(
             "out of particles (the reference's rule): {} steps played by the rollout policy",

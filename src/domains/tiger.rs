@@ -133,6 +133,16 @@ impl Generative for Tiger {
 impl SearchHints for Tiger {
     type Summary = ();
 
+    fn reward_range(&self) -> Option<(f64, f64)> {
+        Some(crate::model::Explicit::reward_bounds(self))
+    }
+
+    /// DESPOT's lower bound, the reference's default for Tiger (`TrivialParticleLowerBound`):
+    /// listen for ever, `-1 / (1 - gamma)`.
+    fn despot_lower_bound(&self, _s: &u8) -> Option<(ActionId, f64)> {
+        Some((LISTEN, -1.0 / (1.0 - self.gamma)))
+    }
+
     /// Smart knowledge (Silver's): listen.
     fn preferred_actions(&self, _k: &(), _s: &u8, _legal: &[ActionId], out: &mut Vec<ActionId>) {
         out.clear();

@@ -15,7 +15,7 @@ use crate::experiment::runner::{self, check_header, Experiment, Progress, RunOpt
 use crate::io::Header;
 use crate::model::{Generative, ObjectFactored};
 use crate::params::{Checked, ParamGuard};
-use crate::planner::episode::{run_trial_with, Baseline, TrialResult};
+use crate::planner::episode::{run_trial_with, Baseline, DespotEpisode, TrialResult};
 use crate::planner::{Budget, PlannerKind, SearchParams};
 use crate::stats::mean_se;
 use crate::with_plan_model;
@@ -147,6 +147,9 @@ pub struct PlanSummary {
     /// Mean over trials of the belief's largest memory, in bytes.
     #[serde(default)]
     pub belief_bytes_mean: f64,
+    /// DESPOT's searches, the means over trials of each trial's means (absent for POMCP).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub despot: Option<DespotEpisode>,
 }
 
 /// A plan record, as written to JSON.
@@ -196,6 +199,14 @@ pub fn summarize(trials: &[TrialResult]) -> Option<PlanSummary> {
         rollout_steps_total: trials.iter().map(|t| t.rollout_steps).sum(),
         update_seconds_per_step_mean: mean(&|t| t.update_seconds / t.steps.max(1) as f64),
         belief_bytes_mean: mean(&|t| t.belief_bytes as f64),
+        despot: trials.iter().all(|t| t.despot.is_some()).then(|| {
+            let d = |f: &dyn Fn(&DespotEpisode) -> f64| mean(&|t| t.despot.as_ref().map_or(0.0, f));
+            DespotEpisode {
+                trials_per_step: d(&|e| e.trials_per_step),
+                root_gap_mean: d(&|e| e.root_gap_mean),
+                nodes_per_step: d(&|e| e.nodes_per_step),
+            }
+        }),
     })
 }
 
@@ -219,6 +230,10 @@ impl PlanRun {
     /// `params.gamma` and `seed` (the CLI builds it first to read its default UCB constant).
     pub fn with_model(params: &PlanParams, seed: u64, model: PlanModel) -> Result<Self> {
         let search = params.search.check()?;
+        params.planner.check_params(&search)?;
+        if params.planner.is_despot() {
+            with_plan_model!(&model, |m| crate::planner::despot::check_model(m))?;
+        }
         check_half_open("gamma", params.gamma, 0.0, 1.0)?;
         if params.steps == 0 {
             return Err(Error::range("steps", 0, "at least 1"));

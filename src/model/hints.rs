@@ -99,6 +99,28 @@ pub trait SearchHints: Generative {
     fn can_perturb(&self) -> bool {
         false
     }
+
+    /// The range `(min, max)` of a one-step reward, when the model states it: DESPOT's
+    /// uninformed upper bound `R_max (1 - gamma^(D - d)) / (1 - gamma)` reads it. Default:
+    /// unknown (DESPOT then needs [`SearchHints::despot_upper_bound`]).
+    fn reward_range(&self) -> Option<(f64, f64)> {
+        None
+    }
+
+    /// DESPOT's lower bound at `s`: a fixed policy's first action and the discounted return
+    /// it gets from `s` (not discounted to the root), when the domain has it in closed form
+    /// (Rock Sample: go east to the exit, the reference's default). It must be the value of a
+    /// policy an agent could follow. Default: none, and DESPOT runs the rollout policy.
+    fn despot_lower_bound(&self, _s: &Self::State) -> Option<(ActionId, f64)> {
+        None
+    }
+
+    /// DESPOT's upper bound at `s`: at least the optimal discounted return from `s` of any
+    /// policy, even one that sees the hidden state (Rock Sample: the MDP's value, the
+    /// reference's default). Default: none, and DESPOT uses the uninformed bound.
+    fn despot_upper_bound(&self, _s: &Self::State) -> Option<f64> {
+        None
+    }
 }
 
 /// [`SearchHints`] stated once for an object-factored domain, in the domain's terms: the known
@@ -155,5 +177,18 @@ pub trait ObjectHints: ObjectDomain {
     /// Whether [`ObjectHints::perturb`] has perturbations. Default: no.
     fn can_perturb(&self) -> bool {
         false
+    }
+    /// DESPOT's closed-form lower bound ([`SearchHints::despot_lower_bound`]) at the state of
+    /// known part `known` and object values `values`. Default: none.
+    fn despot_lower_bound(
+        &self,
+        _known: &Self::Known,
+        _values: &[Value],
+    ) -> Option<(ActionId, f64)> {
+        None
+    }
+    /// DESPOT's upper bound ([`SearchHints::despot_upper_bound`]). Default: none.
+    fn despot_upper_bound(&self, _known: &Self::Known, _values: &[Value]) -> Option<f64> {
+        None
     }
 }

@@ -47,6 +47,9 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash, K> Agent<B, S, O, K> {
         R: Rng + ?Sized,
     {
         let belief = &self.belief;
+        if let Some(dp) = &params.despot {
+            return super::despot::search(m, belief, params, dp, &self.knowledge, rng);
+        }
         let keep = belief.keeps_particles();
         search(
             m,

@@ -51,6 +51,20 @@ pub struct TrialResult {
     /// [`Deprivation::Reference`](super::Deprivation::Reference) (written only when not 0).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub rollout_steps: usize,
+    /// DESPOT's searches over the episode (absent for POMCP).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub despot: Option<DespotEpisode>,
+}
+
+/// What DESPOT's searches did over an episode, per step searched.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DespotEpisode {
+    /// Mean trials per step.
+    pub trials_per_step: f64,
+    /// Mean root gap `U - L` at the end of a step's search.
+    pub root_gap_mean: f64,
+    /// Mean belief nodes per step's tree.
+    pub nodes_per_step: f64,
 }
 
 fn is_zero(n: &usize) -> bool {
@@ -192,6 +206,8 @@ impl<'a, M: SearchHints> Episode<'a, M> {
         let mut s = self.s.clone();
         // Out of particles under the reference's rule: no more search.
         let (mut stranded, mut rollout_steps, mut preferred) = (false, 0, Vec::new());
+        // DESPOT's searches: (steps searched, trials, root gaps, nodes).
+        let mut despot: Option<(f64, f64, f64, f64)> = None;
         while steps < self.max_steps && !m.is_terminal(&s) {
             let action = if random {
                 m.legal_actions(&s, &mut legal);
@@ -231,6 +247,13 @@ impl<'a, M: SearchHints> Episode<'a, M> {
                 };
                 planning += t0.elapsed().as_secs_f64();
                 sims += res.sims;
+                if let Some(d) = res.despot {
+                    let t = despot.get_or_insert((0.0, 0.0, 0.0, 0.0));
+                    t.0 += 1.0;
+                    t.1 += d.trials as f64;
+                    t.2 += d.root_gap;
+                    t.3 += d.nodes as f64;
+                }
                 res.action
             };
             let step = m.step(&s, action, &mut self.env);
@@ -281,6 +304,11 @@ impl<'a, M: SearchHints> Episode<'a, M> {
             update_seconds: agent.update_seconds,
             belief_bytes: bytes,
             rollout_steps,
+            despot: despot.map(|(n, trials, gap, nodes)| DespotEpisode {
+                trials_per_step: trials / n,
+                root_gap_mean: gap / n,
+                nodes_per_step: nodes / n,
+            }),
         }
     }
 }

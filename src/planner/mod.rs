@@ -21,6 +21,7 @@
 
 pub mod agent;
 pub mod belief;
+pub mod despot;
 pub mod episode;
 pub mod search;
 pub mod weighted;
@@ -84,6 +85,10 @@ pub enum PlannerKind {
     Pomcp,
     /// A factored exact belief, tracked apart from the search.
     OoPomcp,
+    /// DESPOT (AR-DESPOT with `lambda > 0`) over a weighted particle filter ([`despot`]).
+    Despot,
+    /// DESPOT whose scenarios are drawn from OO-POMCP's exact factored belief (ours).
+    OoDespot,
 }
 
 /// Code to run with a planner's prior belief, whichever its type: [`PlannerKind::with_prior`]
@@ -121,7 +126,71 @@ impl PlannerKind {
         match self {
             PlannerKind::Pomcp => "POMCP",
             PlannerKind::OoPomcp => "OO-POMCP",
+            PlannerKind::Despot => "DESPOT",
+            PlannerKind::OoDespot => "OO-DESPOT",
         }
+    }
+
+    /// Whether this is DESPOT or OO-DESPOT (the search that [`SearchParams::despot`] sets).
+    pub fn is_despot(self) -> bool {
+        matches!(self, PlannerKind::Despot | PlannerKind::OoDespot)
+    }
+
+    /// Whether the belief is the exact factored one (OO-POMCP, OO-DESPOT).
+    pub fn is_object_oriented(self) -> bool {
+        matches!(self, PlannerKind::OoPomcp | PlannerKind::OoDespot)
+    }
+
+    /// Check that `params` fit this planner: DESPOT's parameters for DESPOT and only for it,
+    /// POMCP's own settings (tree priors, a hidden-state rollout) not for DESPOT.
+    pub fn check_params(self, params: &SearchParams) -> Result<()> {
+        match (self.is_despot(), &params.despot) {
+            (true, None) => {
+                return Err(Error::invalid(
+                    "planner",
+                    format!(
+                        "{} needs its parameters (scenarios, xi, lambda)",
+                        self.name()
+                    ),
+                ))
+            }
+            (false, Some(_)) => {
+                return Err(Error::invalid(
+                    "scenarios",
+                    format!(
+                        "and xi and lambda apply to the DESPOT planners, not {}",
+                        self.name()
+                    ),
+                ))
+            }
+            (true, Some(d)) => {
+                d.check()?;
+                if params.tree == Knowledge::Smart {
+                    return Err(Error::invalid(
+                        "tree",
+                        "smart gives priors to POMCP's tree; DESPOT has none: use pure or legal",
+                    ));
+                }
+                if params.rollout == Rollout::HiddenState {
+                    return Err(Error::invalid(
+                        "rollout",
+                        "hidden-state reads the hidden state, so it is no policy and no lower \
+                         bound for DESPOT: use pure, legal or smart",
+                    ));
+                }
+            }
+            (false, None) => {}
+        }
+        if !params.filter.is_exact() && self != PlannerKind::Pomcp {
+            return Err(Error::invalid(
+                "filter",
+                format!(
+                    "weighted applies to POMCP; {} keeps its own belief",
+                    self.name()
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Run `f` with this planner's belief at the model's prior: `params.particle_count()` particles
@@ -139,7 +208,9 @@ impl PlannerKind {
                     f.run(|r| Weighted::initial(m, params.particle_count(), r))
                 }
             },
-            PlannerKind::OoPomcp => f.run(|r| ObjectBelief::initial(m, r)),
+            PlannerKind::OoPomcp | PlannerKind::OoDespot => f.run(|r| ObjectBelief::initial(m, r)),
+            // The reference's `ParticleBelief`: likelihood weights, resampled when thin.
+            PlannerKind::Despot => f.run(|r| Weighted::initial(m, params.particle_count(), r)),
         }
     }
 }
@@ -280,6 +351,9 @@ pub struct SearchParams {
     /// [`TRANSFORM_ATTEMPTS`] ([`Self::transform_attempts`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transform_attempts: Option<usize>,
+    /// DESPOT's parameters, for the DESPOT planners only ([`despot`]); written only for them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub despot: Option<despot::DespotParams>,
 }
 
 /// Tries per wanted transform before giving up (the reference's `TransformAttempts`).
@@ -312,12 +386,17 @@ impl SearchParams {
             filter: Filter::Exact,
             rejection_tries: 20_000,
             transform_attempts: None,
+            despot: None,
         }
     }
 
     /// POMCP's particle count: `particles`, else the simulations per step (the reference's
     /// `NumStartStates`), else [`TIMED_PARTICLES`] for a time budget.
     pub fn particle_count(&self) -> usize {
+        if let Some(d) = &self.despot {
+            // DESPOT's budget counts trials, not simulations.
+            return self.particles.unwrap_or(d.scenarios.max(TIMED_PARTICLES));
+        }
         self.particles.unwrap_or(match self.budget {
             Budget::Sims(n) => n as usize,
             Budget::Time(_) => TIMED_PARTICLES,
@@ -394,6 +473,9 @@ impl ParamGuard for SearchParams {
         }
         if self.transform_attempts == Some(0) {
             return Err(Error::range("transform_attempts", 0, "at least 1"));
+        }
+        if let Some(d) = &self.despot {
+            d.check()?;
         }
         Ok(())
     }

@@ -146,8 +146,11 @@ pub struct SearchResult {
     pub action: ActionId,
     /// Simulations run.
     pub sims: u64,
-    /// `(action, visits, mean return)` of every root edge.
+    /// `(action, visits, mean return)` of every root edge (DESPOT: `(action, 0, lower
+    /// bound)`).
     pub root: Vec<(ActionId, u64, f64)>,
+    /// What a DESPOT search did (`None` for POMCP).
+    pub despot: Option<super::despot::DespotStep>,
 }
 
 /// Run simulations from the root, each starting from `sample_root()` with the root's history
@@ -222,6 +225,7 @@ where
             .iter()
             .map(|e| (e.action, e.visits, e.value))
             .collect(),
+        despot: None,
     }
 }
 

@@ -212,3 +212,17 @@ pub fn succeeds(args: &[&str]) -> Vec<u8> {
     );
     out.stdout
 }
+
+/// Remove every wall-clock field (a key holding `second`) from a record, in place: what is
+/// left is bit-identical for a seed.
+#[allow(dead_code)]
+pub fn strip_timings(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(m) => {
+            m.retain(|k, _| !k.contains("second"));
+            m.values_mut().for_each(strip_timings);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(strip_timings),
+        _ => {}
+    }
+}

@@ -22,6 +22,15 @@ pub struct RockSummary(pub Vec<RockEvidence>);
 impl ObjectHints for RockSample {
     type Summary = RockSummary;
 
+    /// The reference's default: go east to the exit.
+    fn despot_lower_bound(&self, r: &Robot, _values: &[Value]) -> Option<(ActionId, f64)> {
+        Some((EAST, self.east_value(r)))
+    }
+    /// The reference's default: the fully observable MDP's value.
+    fn despot_upper_bound(&self, r: &Robot, values: &[Value]) -> Option<f64> {
+        Some(self.mdp_value(r, Self::good_mask(values)))
+    }
+
     fn initial_summary(&self) -> RockSummary {
         RockSummary(vec![RockEvidence::default(); self.rocks.len()])
     }

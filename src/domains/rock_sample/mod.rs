@@ -33,6 +33,7 @@ use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+mod bounds;
 mod hints;
 pub use hints::{RockEvidence, RockSummary};
 
@@ -88,6 +89,8 @@ pub struct RockSample {
     /// The same as draws: `reading[cell * rocks + i]` is `Bernoulli(accuracy[cell][i])`, the
     /// distribution `random_bool` builds on every call, built once.
     reading: Vec<Bernoulli>,
+    /// The fully observable MDP's values (DESPOT's upper bound), made on first use.
+    mdp: std::sync::OnceLock<bounds::MdpTable>,
 }
 
 impl RockSample {
@@ -121,6 +124,7 @@ impl RockSample {
             gamma: 0.95,
             rock_at,
             accuracy,
+            mdp: std::sync::OnceLock::new(),
         })
     }
 
@@ -128,6 +132,7 @@ impl RockSample {
     pub fn set_gamma(&mut self, gamma: f64) -> Result<()> {
         crate::error::check_half_open("gamma", gamma, 0.0, 1.0)?;
         self.gamma = gamma;
+        self.mdp = std::sync::OnceLock::new();
         Ok(())
     }
 

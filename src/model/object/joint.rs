@@ -157,4 +157,15 @@ impl<D: ObjectHints> SearchHints for JointModel<D> {
     fn can_perturb(&self) -> bool {
         self.domain().can_perturb()
     }
+    fn reward_range(&self) -> Option<(f64, f64)> {
+        let d = self.domain();
+        let all: Vec<usize> = (0..d.num_objects()).collect();
+        Some(d.reward_bounds(&all, 1))
+    }
+    fn despot_lower_bound(&self, s: &Self::State) -> Option<(ActionId, f64)> {
+        self.domain().despot_lower_bound(s.known(), s.values())
+    }
+    fn despot_upper_bound(&self, s: &Self::State) -> Option<f64> {
+        self.domain().despot_upper_bound(s.known(), s.values())
+    }
 }

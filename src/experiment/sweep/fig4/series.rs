@@ -68,6 +68,8 @@ impl Series {
         let planner = match self.planner {
             PlannerKind::Pomcp => "pomcp",
             PlannerKind::OoPomcp => "oo-pomcp",
+            PlannerKind::Despot => "despot",
+            PlannerKind::OoDespot => "oo-despot",
         };
         let k = |t: &str| t.to_string();
         let tree = match self.tree {

@@ -1,0 +1,208 @@
+//! # DESPOT, AR-DESPOT and OO-DESPOT
+//!
+//! DESPOT (Somani, Ye, Hsu, Lee 2013; Ye, Somani, Hsu, Lee 2017, Algorithms 1-6) searches a
+//! sparse belief tree over `K` sampled *scenarios*. A scenario is a start state drawn from the
+//! belief and a random-number stream; its path through the tree is fixed by the actions taken,
+//! since the step at depth `d` always draws from the scenario's stream at `d`. The streams
+//! here are the crate's keyed generators ([`crate::rng::stream`], keyed by the search's key,
+//! the scenario and the depth), so a tree is a pure function of the seed and the run is
+//! bit-identical whatever the thread count.
+//!
+//! Each *trial* walks down from the root: the action whose upper bound is largest, then the
+//! observation branch of largest weighted excess uncertainty
+//! `WEU(b) = (U(b) - L(b)) - xi |Phi_b| / K (U(root) - L(root))`, expanding a leaf on the way
+//! (every action, the node's scenarios stepped and split by observation), until the depth `D`
+//! or no excess uncertainty is left; then the bounds are backed up to the root. The bounds of
+//! a new node are hooks of the domain ([`crate::model::SearchHints::despot_lower_bound`],
+//! [`crate::model::SearchHints::despot_upper_bound`]): by default the rollout policy at the
+//! run's knowledge level, run on the node's scenarios, below, and the uninformed
+//! `R_max (1 - gamma^(D - d)) / (1 - gamma)` above.
+//!
+//! With `lambda > 0` each policy node costs `lambda` (the regularised utility of AR-DESPOT),
+//! and a node whose gain cannot pay for its subtree is pruned to its default policy (the
+//! reference's `ExploitBlockers`/`FindBlocker`). With `lambda = 0` this is plain DESPOT.
+//!
+//! The search follows the reference implementation (AdaCompNUS/despot, `src/solver/despot.cpp`)
+//! rule by rule: the trial loop and its stops, the gap closed at depth `D - 1`, the backups
+//! that only ever tighten, the action of the largest lower bound (or the default move), and
+//! the time rule `used (trials + 1) / trials < budget`. Where it differs, it says so:
+//! - a node offers the legal actions (the reference expands every action; `--tree pure` here
+//!   does too);
+//! - the default policy rolls out each scenario on its own (the reference's `DefaultPolicy`
+//!   takes one action for all the scenarios of a node);
+//! - the uninformed upper bound counts only the `D - d` steps left (the reference's is
+//!   `R_max / (1 - gamma)`, which is looser).
+//!
+//! The belief between real steps is the planner's: DESPOT keeps a weighted particle filter by
+//! the observation likelihood ([`super::weighted`], as the reference's `ParticleBelief`),
+//! OO-DESPOT (ours) the exact factored belief of OO-POMCP, updated by Eq. (1), from which the
+//! `K` scenarios are drawn object by object.
+
+mod tree;
+
+use super::belief::Belief;
+use super::search::SearchResult;
+use super::{Budget, SearchParams};
+use crate::error::{num, Error, Result};
+use crate::model::SearchHints;
+use crate::params::Checked;
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+use tree::Despot;
+
+/// DESPOT's own parameters (the depth is the search's, [`SearchParams::depth_limit`]).
+/// ```
+/// use rademacher::planner::despot::DespotParams;
+///
+/// let p = DespotParams::default(); // the reference's defaults
+/// assert_eq!((p.scenarios, p.xi, p.lambda), (500, 0.95, 0.0));
+/// assert!(DespotParams { scenarios: 0, ..p }.check().is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DespotParams {
+    /// Scenarios `K`, at least 1 (the reference's 500).
+    pub scenarios: usize,
+    /// The target gap ratio `xi`, in `(0, 1]` (the reference's 0.95).
+    pub xi: f64,
+    /// The regularisation `lambda >= 0` per policy node: 0 is DESPOT, above 0 AR-DESPOT (the
+    /// reference's `pruning_constant`, 0 by default).
+    pub lambda: f64,
+}
+
+impl Default for DespotParams {
+    fn default() -> Self {
+        Self {
+            scenarios: 500,
+            xi: 0.95,
+            lambda: 0.0,
+        }
+    }
+}
+
+impl DespotParams {
+    /// Check the ranges: one line naming the value and what is allowed.
+    pub fn check(&self) -> Result<()> {
+        if self.scenarios == 0 {
+            return Err(Error::range("scenarios", 0, "at least 1"));
+        }
+        if self.scenarios > u32::MAX as usize {
+            return Err(Error::range(
+                "scenarios",
+                self.scenarios,
+                format!("at most {}", u32::MAX),
+            ));
+        }
+        if !(self.xi > 0.0 && self.xi <= 1.0) {
+            return Err(Error::range("xi", num(self.xi), "in (0, 1]"));
+        }
+        if !(self.lambda.is_finite() && self.lambda >= 0.0) {
+            return Err(Error::range(
+                "lambda",
+                num(self.lambda),
+                "a finite number >= 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What one DESPOT search did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DespotStep {
+    /// Trials run.
+    pub trials: u64,
+    /// The root's gap `U - L` at the end.
+    pub root_gap: f64,
+    /// Belief nodes in the tree.
+    pub nodes: u64,
+    /// The root's lower bound at the end.
+    pub root_lower: f64,
+    /// The root's upper bound at the end.
+    pub root_upper: f64,
+}
+
+/// Check that `m` gives DESPOT an upper bound: its own hook at a start state, or a reward
+/// range for the uninformed one (one line naming the missing hook).
+pub fn check_model<M: SearchHints>(m: &M) -> Result<()> {
+    let s = m.initial_state(&mut crate::rng::stream(
+        0,
+        crate::rng::Purpose::Planner,
+        &[0],
+    ));
+    if m.despot_upper_bound(&s).is_none() && m.reward_range().is_none() {
+        return Err(Error::invalid(
+            "planner",
+            "DESPOT needs an upper bound: this model has neither SearchHints::despot_upper_bound \
+             nor SearchHints::reward_range",
+        ));
+    }
+    Ok(())
+}
+
+/// Build a DESPOT from `K` scenarios drawn from `belief`, run trials until the budget is
+/// spent (`Budget::Sims(n)`: `n` trials) or the root's gap closes, and return the action of
+/// the largest lower bound. `knowledge` is the real history's summary, which the default
+/// policy's preferred actions read.
+pub fn search<M, B, R>(
+    m: &M,
+    belief: &B,
+    params: &Checked<SearchParams>,
+    dp: &DespotParams,
+    knowledge: &M::Summary,
+    rng: &mut R,
+) -> SearchResult
+where
+    M: SearchHints,
+    B: Belief<M>,
+    R: Rng + ?Sized,
+{
+    let started = Instant::now();
+    let key: u64 = rng.random();
+    let scenarios: Vec<(u32, M::State)> = (0..dp.scenarios)
+        .map(|i| (i as u32, belief.sample(m, rng)))
+        .collect();
+    let mut tree = Despot::new(m, params, dp, key, knowledge.clone(), scenarios);
+    // Under a time budget the tree grows with the clock; it stops at the particle count that
+    // keeps every worker's tree within half the memory limit (crate::limits).
+    let ceiling = {
+        let l = crate::limits::Limits::current();
+        let per = (std::mem::size_of::<M::State>() + 8) as f64;
+        (l.memory_bytes / 2.0 / per / rayon::current_num_threads().max(1) as f64) as u64
+    };
+    let mut trials = 0u64;
+    loop {
+        let done = match params.budget {
+            Budget::Sims(n) => trials >= n,
+            // The reference's rule: stop when one more trial of the mean length would not fit.
+            Budget::Time(d) => {
+                let used = started.elapsed().as_secs_f64();
+                trials > 0 && used * (trials as f64 + 1.0) / trials as f64 >= d.as_secs_f64()
+            }
+        };
+        if done || tree.root_gap() <= 1e-6 || tree.particles() >= ceiling {
+            break;
+        }
+        let leaf = tree.trial();
+        tree.backup(leaf);
+        trials += 1;
+    }
+    let action = tree.optimal_action();
+    let (lower, upper) = tree.root_bounds();
+    SearchResult {
+        action,
+        sims: trials,
+        root: tree.root_actions(),
+        despot: Some(DespotStep {
+            trials,
+            root_gap: upper - lower,
+            nodes: tree.nodes(),
+            root_lower: lower,
+            root_upper: upper,
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests;
