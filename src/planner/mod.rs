@@ -35,6 +35,21 @@ use serde::{Deserialize, Serialize};
 use std::time::Duration;
 use weighted::Weighted;
 
+/// What one DESPOT search did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DespotStep {
+    /// Trials run.
+    pub trials: u64,
+    /// The root's gap `U - L` at the end.
+    pub root_gap: f64,
+    /// Belief nodes in the tree.
+    pub nodes: u64,
+    /// The root's lower bound at the end.
+    pub root_lower: f64,
+    /// The root's upper bound at the end.
+    pub root_upper: f64,
+}
+
 /// How much search each real step gets.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

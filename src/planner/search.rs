@@ -150,7 +150,7 @@ pub struct SearchResult {
     /// bound)`).
     pub root: Vec<(ActionId, u64, f64)>,
     /// What a DESPOT search did (`None` for POMCP).
-    pub despot: Option<super::despot::DespotStep>,
+    pub despot: Option<super::DespotStep>,
 }
 
 /// Run simulations from the root, each starting from `sample_root()` with the root's history

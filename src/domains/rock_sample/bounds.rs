@@ -12,11 +12,19 @@
 use super::*;
 
 /// `values[mask * n + i]`: the MDP's optimal value with the robot on rock `i`'s cell and the
-/// good rocks `mask` left.
+/// good rocks `mask` left; `pow[d]`: `gamma^d` for every distance on the grid.
+/// `cells[cell << n | mask]`: the same at every cell, where that table has at most
+/// [`CELL_TABLE`] entries (else each value is worked out from `values` when asked, in time
+/// linear in the rocks).
 #[derive(Debug, Clone, Default)]
 pub(super) struct MdpTable {
     values: Vec<f64>,
+    pow: Vec<f64>,
+    cells: Vec<f64>,
 }
+
+/// The most entries of the per-cell table (32 MiB of values): RS(11,11) has 247,808.
+const CELL_TABLE: usize = 1 << 22;
 
 impl RockSample {
     /// The value of going east from `r` to the exit: `10 gamma^(m-1-x)` (0 once exited).
@@ -24,7 +32,11 @@ impl RockSample {
         if r.exited {
             return 0.0;
         }
-        10.0 * self.gamma.powi((self.size - 1 - r.x as usize) as i32)
+        10.0 * self.table().pow[self.size - 1 - r.x as usize]
+    }
+
+    fn table(&self) -> &MdpTable {
+        self.mdp.get_or_init(|| self.mdp_table())
     }
 
     /// The fully observable MDP's optimal value at robot `r` with the good rocks `good` (bit
@@ -33,23 +45,26 @@ impl RockSample {
         if r.exited {
             return 0.0;
         }
-        let table = self.mdp.get_or_init(|| self.mdp_table());
-        self.value_from((r.x, r.y), good, &table.values)
+        let t = self.table();
+        if !t.cells.is_empty() {
+            return t.cells[self.cell(r) << self.rocks.len() | good as usize];
+        }
+        self.value_from((r.x, r.y), good, &t.values, &t.pow)
     }
 
     /// `V(cell, mask)` from the rock-cell values of the smaller masks.
-    fn value_from(&self, (x, y): (u8, u8), mask: u32, table: &[f64]) -> f64 {
+    fn value_from(&self, (x, y): (u8, u8), mask: u32, table: &[f64], pow: &[f64]) -> f64 {
         let n = self.rocks.len();
         let g = self.gamma;
-        let mut best = 10.0 * g.powi((self.size - 1 - x as usize) as i32);
+        let mut best = 10.0 * pow[self.size - 1 - x as usize];
         let mut left = mask;
         while left != 0 {
             let j = left.trailing_zeros() as usize;
             left &= left - 1;
             let (rx, ry) = self.rocks[j];
-            let d = (x.abs_diff(rx) as i32) + (y.abs_diff(ry) as i32);
+            let d = x.abs_diff(rx) as usize + y.abs_diff(ry) as usize;
             let rest = mask & !(1 << j);
-            let v = g.powi(d) * (10.0 + g * table[rest as usize * n + j]);
+            let v = pow[d] * (10.0 + g * table[rest as usize * n + j]);
             best = best.max(v);
         }
         best
@@ -57,13 +72,31 @@ impl RockSample {
 
     fn mdp_table(&self) -> MdpTable {
         let n = self.rocks.len();
+        let pow: Vec<f64> = (0..2 * self.size)
+            .map(|d| self.gamma.powi(d as i32))
+            .collect();
         let mut values = vec![0.0; (1usize << n) * n];
         for mask in 0..(1u32 << n) {
             for i in 0..n {
-                values[mask as usize * n + i] = self.value_from(self.rocks[i], mask, &values);
+                values[mask as usize * n + i] = self.value_from(self.rocks[i], mask, &values, &pow);
             }
         }
-        MdpTable { values }
+        let m = self.size;
+        let cells = if (m * m) << n <= CELL_TABLE {
+            let mut cells = vec![0.0; (m * m) << n];
+            for y in 0..m {
+                for x in 0..m {
+                    for mask in 0..(1u32 << n) {
+                        cells[(y * m + x) << n | mask as usize] =
+                            self.value_from((x as u8, y as u8), mask, &values, &pow);
+                    }
+                }
+            }
+            cells
+        } else {
+            Vec::new()
+        };
+        MdpTable { values, pow, cells }
     }
 
     /// The good rocks of `values` as a bit set.
@@ -130,6 +163,10 @@ mod tests {
                     };
                     let got = rs.mdp_value(&r, mask);
                     let want = v[idx(x, y, mask as usize)];
+                    // The per-cell table and the value worked out when asked agree.
+                    let t = rs.table();
+                    let direct = rs.value_from((x as u8, y as u8), mask, &t.values, &t.pow);
+                    assert_eq!(got, direct);
                     assert!(
                         (got - want).abs() < 1e-9,
                         "({x},{y}) {mask:b}: {got} vs {want}"

@@ -13,7 +13,8 @@ pub mod paired;
 use crate::error::{Error, Result};
 use crate::experiment::runner::Shard;
 use crate::io::read_json;
-use crate::planner::{Deprivation, Filter, SearchParams};
+use crate::planner::despot::DespotParams;
+use crate::planner::{Deprivation, Filter, PlannerKind, SearchParams};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -38,11 +39,15 @@ pub struct LineSearch {
     /// POMCP's belief filter (default: the reference's exact one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub filter: Option<Filter>,
+    /// A DESPOT line's parameters (default: the reference's, `K = 500`, `xi = 0.95`,
+    /// `lambda = 0`); only for the DESPOT planners.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub despot: Option<DespotParams>,
 }
 
 impl LineSearch {
-    /// Set these on `search`, with `ucb` the definition's constant.
-    pub fn apply(&self, search: &mut SearchParams, ucb: f64) {
+    /// Set these on `search` for a line of `planner`, with `ucb` the definition's constant.
+    pub fn apply(&self, search: &mut SearchParams, ucb: f64, planner: PlannerKind) {
         search.ucb = self.ucb.unwrap_or(ucb);
         search.transforms = self.transforms;
         search.transform_attempts = self.transform_attempts;
@@ -50,6 +55,40 @@ impl LineSearch {
         // to the reference's rule with "on_deprivation": "reference".
         search.on_deprivation = self.on_deprivation.unwrap_or(Deprivation::Rescue);
         search.filter = self.filter.unwrap_or_default();
+        // A line that names DESPOT's parameters for another planner is refused by the run
+        // (`PlannerKind::check_params`).
+        search.despot = match (planner.is_despot(), self.despot) {
+            (true, d) => Some(d.unwrap_or_default()),
+            (false, d) => d,
+        };
+    }
+
+    /// The stem part of a line's DESPOT settings other than the reference's: `-k` scenarios,
+    /// `-xi`, `-l` lambda (nothing for the other planners).
+    pub fn despot_stem(&self) -> String {
+        let (Some(d), base) = (self.despot, DespotParams::default()) else {
+            return String::new();
+        };
+        let mut out = String::new();
+        if d.scenarios != base.scenarios {
+            out += &format!("-k{}", d.scenarios);
+        }
+        if d.xi != base.xi {
+            out += &format!("-xi{}", d.xi);
+        }
+        if d.lambda != base.lambda {
+            out += &format!("-l{}", d.lambda);
+        }
+        out
+    }
+
+    /// A line's planner as a label names it: AR-DESPOT for DESPOT with `lambda > 0`.
+    pub fn planner_name(&self, planner: PlannerKind) -> &'static str {
+        match (planner, self.despot) {
+            (PlannerKind::Despot, Some(d)) if d.lambda > 0.0 => "AR-DESPOT",
+            (PlannerKind::OoDespot, Some(d)) if d.lambda > 0.0 => "OO-AR-DESPOT",
+            (p, _) => p.name(),
+        }
     }
 }
 

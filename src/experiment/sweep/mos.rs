@@ -227,7 +227,7 @@ pub fn point_params(
     search.max_depth = Some(def.max_depth);
     search.tree = def.tree;
     search.rollout = def.rollout;
-    c.search.apply(&mut search, def.ucb);
+    c.search.apply(&mut search, def.ucb, c.planner);
     PlanParams {
         domain: PlanDomain::Mos(MosSpec {
             map: map.to_string(),

@@ -42,6 +42,7 @@ mod tree;
 
 use super::belief::Belief;
 use super::search::SearchResult;
+pub use super::DespotStep;
 use super::{Budget, SearchParams};
 use crate::error::{num, Error, Result};
 use crate::model::SearchHints;
@@ -106,21 +107,6 @@ impl DespotParams {
         }
         Ok(())
     }
-}
-
-/// What one DESPOT search did.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct DespotStep {
-    /// Trials run.
-    pub trials: u64,
-    /// The root's gap `U - L` at the end.
-    pub root_gap: f64,
-    /// Belief nodes in the tree.
-    pub nodes: u64,
-    /// The root's lower bound at the end.
-    pub root_lower: f64,
-    /// The root's upper bound at the end.
-    pub root_upper: f64,
 }
 
 /// Check that `m` gives DESPOT an upper bound: its own hook at a start state, or a reward

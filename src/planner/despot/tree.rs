@@ -8,7 +8,6 @@ use crate::params::Checked;
 use crate::planner::search::rollout_action;
 use crate::planner::{Knowledge, SearchParams};
 use crate::rng::{stream, Purpose, Rng64};
-use std::collections::HashMap;
 
 /// A scenario's index and its state at a node.
 type Particle<S> = (u32, S);
@@ -262,17 +261,21 @@ impl<'a, M: SearchHints> Despot<'a, M> {
     fn expand(&mut self, v: usize) {
         let depth = self.v[v].depth;
         let disc = self.gamma.powi(depth as i32);
+        let mut stepped: Vec<(M::Obs, u32, M::State)> = Vec::new();
         for a in self.actions(v) {
             let mut reward = 0.0;
-            let mut by_obs: HashMap<M::Obs, Vec<Particle<M::State>>> = HashMap::new();
+            stepped.clear();
             for (i, s) in &self.v[v].parts {
                 let mut rng = self.scenario_rng(*i, depth, 0);
                 let step = self.m.step(s, a, &mut rng);
                 reward += step.reward;
                 if !self.m.is_terminal(&step.next) {
-                    by_obs.entry(step.obs).or_default().push((*i, step.next));
+                    stepped.push((step.obs, *i, step.next));
                 }
             }
+            // Split by observation: sorted, so the branches come in observation order and the
+            // scenarios in each in their order (a stable sort of the scenario-ordered list).
+            stepped.sort_by_key(|x| x.0);
             let step_reward = disc * reward * self.weight - self.dp.lambda;
             let qid = self.q.len();
             self.q.push(QNode {
@@ -285,10 +288,15 @@ impl<'a, M: SearchHints> Despot<'a, M> {
                 children: Vec::new(),
             });
             self.v[v].children.push(qid);
-            let mut branches: Vec<_> = by_obs.into_iter().collect();
-            branches.sort_unstable_by_key(|x| x.0);
             let (mut lower, mut upper) = (step_reward, step_reward);
-            for (o, parts) in branches {
+            let mut rest = &mut stepped[..];
+            while let Some(first) = rest.first() {
+                let o = first.0;
+                let n = rest.iter().take_while(|x| x.0 == o).count();
+                let (branch, tail) = rest.split_at_mut(n);
+                rest = tail;
+                let parts: Vec<Particle<M::State>> =
+                    branch.iter().map(|x| (x.1, x.2.clone())).collect();
                 let mut summary = self.v[v].summary.clone();
                 if self.smart {
                     self.m.update_summary(&mut summary, a, &o, &parts[0].1);

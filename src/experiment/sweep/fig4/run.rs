@@ -18,7 +18,7 @@ pub fn point_params(
     search.tree = s.tree;
     search.rollout = s.rollout;
     search.reuse = s.reuse;
-    s.search.apply(&mut search, def.ucb);
+    s.search.apply(&mut search, def.ucb, s.planner);
     let (noise_base, noise_slope) = def.noise.unwrap_or((0.5, 0.1));
     let cdap = pedestrians.map(|pedestrians| CdapSpec {
         pedestrians,

@@ -84,10 +84,11 @@ impl Series {
                 .map_or(String::new(), |t| format!("-a{t}"));
         let rule = belief_stem(self.search.on_deprivation, self.search.filter);
         format!(
-            "{}-{planner}-{}{tree}-{}{ucb}{transforms}{rule}",
+            "{}-{planner}-{}{tree}-{}{ucb}{transforms}{}{rule}",
             self.domain_stem(),
             rollout_name(self.rollout),
-            if self.reuse { "reuse" } else { "noreuse" }
+            if self.reuse { "reuse" } else { "noreuse" },
+            l.despot_stem()
         )
     }
 
@@ -107,7 +108,7 @@ impl Series {
         format!(
             "{} {}, {}",
             self.panel(),
-            self.planner.name(),
+            self.search.planner_name(self.planner),
             self.settings()
         )
     }

@@ -199,13 +199,19 @@ impl Fig4Record {
     }
 }
 
-/// Whether `a` is a POMCP twin of the OO-POMCP series `b`: the same line in everything but
-/// the planner and POMCP's own settings (the transforms, the deprivation rule and the filter,
-/// which OO-POMCP's exact belief does not use).
+/// Whether `a` is the particle twin of the object-oriented series `b` (POMCP of OO-POMCP,
+/// DESPOT of OO-DESPOT): the same line in everything but the planner and POMCP's own
+/// settings (the transforms, the deprivation rule and the filter, which the exact belief does
+/// not use).
 pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
-    a.planner == PlannerKind::Pomcp
+    let oo = match a.planner {
+        PlannerKind::Pomcp => PlannerKind::OoPomcp,
+        PlannerKind::Despot => PlannerKind::OoDespot,
+        _ => return false,
+    };
+    b.planner == oo
         && Series {
-            planner: PlannerKind::OoPomcp,
+            planner: oo,
             search: LineSearch {
                 ucb: a.search.ucb,
                 ..b.search.clone()
@@ -229,7 +235,7 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
     let series = &def.series;
     for b in points.iter() {
         let s = &series[b.series];
-        if s.planner != PlannerKind::OoPomcp {
+        if !s.planner.is_object_oriented() {
             continue;
         }
         let twins = (points.iter())
@@ -237,10 +243,12 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
         for a in twins {
             let pomcp = &series[a.series];
             let what = format!(
-                "{}, {}, {}: OO-POMCP - POMCP{}",
+                "{}, {}, {}: {} - {}{}",
                 s.panel(),
                 s.settings(),
                 at(b.sims, b.count),
+                s.search.planner_name(s.planner),
+                pomcp.search.planner_name(pomcp.planner),
                 belief_label(
                     pomcp.planner,
                     pomcp.search.on_deprivation,
