@@ -210,9 +210,22 @@ pub fn run(quick: bool) -> anyhow::Result<()> {
     let model = JointModel::new(bulbs);
     let mut search = SearchParams::new(Budget::Sims(if quick { 100 } else { 1000 }));
     search.ucb = 15.0;
-    let search = search.check()?;
-    for kind in [PlannerKind::Pomcp, PlannerKind::OoPomcp] {
-        let trials = run_trials(&model, kind, &search, 30, if quick { 4 } else { 50 }, seed)?;
+    // DESPOT's trials are its budget: fewer than POMCP's simulations, each a deeper search.
+    let mut despot = search;
+    despot.budget = Budget::Sims(if quick { 10 } else { 100 });
+    despot.despot = Some(DespotParams {
+        scenarios: if quick { 50 } else { 500 },
+        ..DespotParams::default()
+    });
+    let (search, despot) = (search.check()?, despot.check()?);
+    for kind in [
+        PlannerKind::Pomcp,
+        PlannerKind::OoPomcp,
+        PlannerKind::Despot,
+        PlannerKind::OoDespot,
+    ] {
+        let p = if kind.is_despot() { &despot } else { &search };
+        let trials = run_trials(&model, kind, p, 30, if quick { 4 } else { 50 }, seed)?;
         let mean = trials.iter().map(|t| t.discounted_return).sum::<f64>() / trials.len() as f64;
         println!(
             "{}: mean discounted return {mean:.2} over {} episodes of 30 steps",

@@ -29,5 +29,6 @@ pub use crate::model::{
 };
 pub use crate::params::{Checked, ParamGuard};
 pub use crate::planner::episode::{run_trials, TrialResult};
+pub use crate::planner::despot::DespotParams;
 pub use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
 pub use crate::rademacher::SigmaMode;
