@@ -28,7 +28,7 @@ pub use crate::model::{
     ActionId, Explicit, Factored, Generative, ObjectFactored, ObjectHints, Pomdp, SearchHints, Step,
 };
 pub use crate::params::{Checked, ParamGuard};
-pub use crate::planner::episode::{run_trials, TrialResult};
 pub use crate::planner::despot::DespotParams;
+pub use crate::planner::episode::{run_trials, TrialResult};
 pub use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
 pub use crate::rademacher::SigmaMode;
