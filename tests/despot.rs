@@ -106,6 +106,7 @@ fn the_scenarios_fix_the_tree_and_trials_only_tighten_it() {
 /// Bayes filter over every rock configuration.
 #[test]
 fn oo_despot_belief_equals_the_exact_bayes_filter() {
+    use rademacher::model::at_belief::bayes_update;
     use rademacher::model::ObjectFactored;
     let m = rs(4, 3);
     let p = despot_params(20, 50, 0.0);
@@ -115,7 +116,6 @@ fn oo_despot_belief_equals_the_exact_bayes_filter() {
     let mut exact = Vec::new();
     m.initial_distribution(&mut exact);
     let mut truth = m.true_initial_state(&mut env);
-    let (mut trans, mut obs) = (Vec::new(), Vec::new());
     let mut checks = 0;
     for _ in 0..15 {
         if m.is_terminal(&truth) {
@@ -126,17 +126,7 @@ fn oo_despot_belief_equals_the_exact_bayes_filter() {
         if m.is_terminal(&step.next) {
             break;
         }
-        let mut next = std::collections::BTreeMap::new();
-        for (s, pr) in &exact {
-            m.transitions(s, a, &mut trans);
-            for (s2, pt) in &trans {
-                m.observations(a, s2, &mut obs);
-                let po = obs.iter().find(|x| x.0 == step.obs).map_or(0.0, |x| x.1);
-                *next.entry(*s2).or_insert(0.0) += pr * pt * po;
-            }
-        }
-        let z: f64 = next.values().sum();
-        exact = next.into_iter().map(|(s, q)| (s, q / z)).collect();
+        exact = bayes_update(&m, &exact, a, &step.obs).unwrap();
         agent.observe(&m, a, &step.obs, &p, &mut rng);
         let marg = agent.belief.object_marginals(&m);
         for (s, pr) in &exact {

@@ -180,7 +180,7 @@ impl<'a, M: SearchHints> Despot<'a, M> {
             self.r_max * steps as f64
         };
         let parts = std::mem::take(&mut self.v[id].parts);
-        let summary = self.v[id].summary.clone();
+        let summary = std::mem::take(&mut self.v[id].summary);
         for (i, s) in &parts {
             let (a, l) = match self.m.despot_lower_bound(s) {
                 Some(b) => (Some(b.0), b.1),
@@ -193,6 +193,7 @@ impl<'a, M: SearchHints> Despot<'a, M> {
             upper += self.m.despot_upper_bound(s).unwrap_or(uninformed);
         }
         self.v[id].parts = parts;
+        self.v[id].summary = summary;
         let lower = disc * lower * self.weight;
         let util = disc * upper * self.weight;
         let mut upper = util - self.dp.lambda;
@@ -216,7 +217,8 @@ impl<'a, M: SearchHints> Despot<'a, M> {
         summary: &M::Summary,
     ) -> (Option<ActionId>, f64) {
         let (m, level) = (self.m, self.params.rollout);
-        let mut k = summary.clone();
+        // The summary is copied only where the rollout updates it.
+        let mut own = self.smart.then(|| summary.clone());
         let (mut total, mut disc, mut first) = (0.0, 1.0, None);
         for t in d..self.depth {
             if m.is_terminal(&s) {
@@ -226,7 +228,7 @@ impl<'a, M: SearchHints> Despot<'a, M> {
             let Some(a) = rollout_action(
                 m,
                 level,
-                &k,
+                own.as_ref().unwrap_or(summary),
                 &s,
                 (&mut self.legal, &mut self.preferred),
                 &mut choose,
@@ -236,8 +238,8 @@ impl<'a, M: SearchHints> Despot<'a, M> {
             first.get_or_insert(a);
             let mut rng = self.scenario_rng(i, t, 0);
             let step = m.step(&s, a, &mut rng);
-            if self.smart {
-                m.update_summary(&mut k, a, &step.obs, &step.next);
+            if let Some(k) = own.as_mut() {
+                m.update_summary(k, a, &step.obs, &step.next);
             }
             total += disc * step.reward;
             disc *= self.gamma;
