@@ -3,18 +3,23 @@
 
 Usage:
     python3 bench/reference_despot.py SRC [--size 7,8] [--ms 100] [--episodes 200]
-        [--rounds 10] [--out bench/results/reference_despot-7-8-100ms.json]
+        [--rounds 10] [--lambda 0] [--out bench/results/reference_despot-7-8-100ms.json]
 
 SRC is a source tree of AdaCompNUS/despot (a folder holding src/solver/despot.cpp and
 examples/cpp_models/rock_sample). The script ships none of its code: it copies SRC into a
 temporary folder and builds it there with its own Makefiles (g++ and make), then the crate with
 `cargo build --release`.
 
-Workload (issue 24): Rock Sample RS(m, n) on the reference's fixed layouts (7,8 and 11,11,
-which Silver's POMCP uses too), K = 500 scenarios, depth 90, gamma 0.95, xi 0.95, lambda 0
-(the reference's defaults), its default bounds (the MDP upper bound, the east lower bound;
-the crate's Rock Sample hooks are the same bounds), `--ms` of search per step, episodes of at
-most 90 steps, one thread each.
+Workload (issue 24): Rock Sample RS(m, n), K = 500 scenarios, depth 90, gamma 0.95, xi 0.95,
+lambda 0 (the reference's defaults; `--lambda L` gives AR-DESPOT, the reference's `-p L`), its
+default bounds (the MDP upper bound, the east lower bound; the crate's Rock Sample hooks are
+the same bounds), `--ms` of search per step, episodes of at most 90 steps, one thread each.
+
+Layouts: 7,8 and 11,11 have the fixed layouts both programs share (Silver's POMCP uses them
+too). Any other size is laid out at random by the reference, from its seed: each round then
+reads the layout the reference printed for its seed (its first state, at -v 3) and hands the
+same cells to the crate (`plan --rock-cells`), so both programs play the same layouts. The
+layouts go into --out with the round.
 
 Each round runs the reference for episodes/rounds episodes, then the crate for as many, so
 both see the same machine state; rounds alternate and use seeds 1, 2, .... After each round
@@ -68,9 +73,42 @@ def build_crate():
     return ROOT / "target" / "release" / "rademacher"
 
 
-def run_reference(exe, size, rocks, ms, episodes, seed):
+def read_layout(text, size, rocks):
+    """The rock cells of the first grid the reference printed (rows top down, `R` the robot,
+    `.` an empty cell, `i$` or `iX` rock i, good or bad); a rock hidden under the robot is on
+    the start cell (0, size // 2)."""
+    lines = text.splitlines()
+    top = next((k for k, l in enumerate(lines) if l.strip() == "# " * (size + 1) + "#"), None)
+    if top is None or top + size >= len(lines):
+        fail("could not find the reference's first grid in its output")
+    cells = {}
+    for row, line in enumerate(lines[top + 1 : top + 1 + size]):
+        y, x, k = size - 1 - row, 0, 2
+        while x < size:
+            if line[k] in "R.":
+                k += 2
+            else:
+                j = k
+                while line[j].isdigit():
+                    j += 1
+                if j == k or line[j] not in "$X":
+                    fail(f"could not read the reference's grid at row {y}: '{line}'")
+                cells[int(line[k:j])] = (x, y)
+                k = j + 1
+            x += 1
+    hidden = [i for i in range(rocks) if i not in cells]
+    if len(hidden) > 1:
+        fail(f"the reference's grid shows {len(cells)} of {rocks} rocks")
+    for i in hidden:
+        cells[i] = (0, size // 2)
+    return [cells[i] for i in range(rocks)]
+
+
+def run_reference(exe, size, rocks, ms, episodes, seed, lam):
     cmd = [str(exe), "--size", str(size), "--number", str(rocks), "--runs", str(episodes),
            "-t", str(ms / 1000.0), "-r", str(seed), "-v", "3"]
+    if lam > 0:
+        cmd += ["-p", str(lam)]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         fail(f"the reference failed: {r.stderr.strip()[-200:]}")
@@ -80,14 +118,24 @@ def run_reference(exe, size, rocks, ms, episodes, seed):
     search = [float(x) for x in re.findall(r"Time \(CPU s\): path / expansion / backup / total = [^/]+/[^/]+/[^/]+/ *([\d.e+-]+)", text)]
     if len(returns) != episodes or not trials or len(search) != len(trials):
         fail(f"could not read the reference's output ({len(returns)} returns, {len(trials)} trial counts, {len(search)} times)")
-    return {"returns": returns, "trials": trials, "search_seconds": sum(search)}
+    row = {"returns": returns, "trials": trials, "search_seconds": sum(search)}
+    if (size, rocks) not in FIXED:
+        row["layout"] = read_layout(text, size, rocks)
+    return row
 
 
-def run_crate(exe, size, rocks, ms, episodes, seed, work):
+FIXED = ((7, 8), (11, 11))
+
+
+def run_crate(exe, size, rocks, ms, episodes, seed, work, lam, layout):
     out = work / f"crate-{seed}.json"
     cmd = [str(exe), "plan", "--domain", "rocksample", "--size", f"{size},{rocks}",
            "--planner", "despot", "--time-ms", str(ms), "--trials", str(episodes),
            "--steps", "90", "--seed", str(seed), "--json", str(out), "--quiet"]
+    if lam > 0:
+        cmd += ["--lambda", str(lam)]
+    if layout is not None:
+        cmd += ["--rock-cells", ";".join(f"{x},{y}" for x, y in layout)]
     env = dict(os.environ, RAYON_NUM_THREADS="1")
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if r.returncode != 0:
@@ -122,21 +170,27 @@ def main():
     ap.add_argument("--ms", type=int, default=100)
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--rounds", type=int, default=10)
+    ap.add_argument("--lambda", dest="lam", type=float, default=0.0)
     ap.add_argument("--out", type=pathlib.Path)
     a = ap.parse_args()
     try:
         size, rocks = (int(x) for x in a.size.split(","))
     except ValueError:
         fail(f"--size '{a.size}' is not M,N: allowed two whole numbers, like 7,8")
-    if (size, rocks) not in ((7, 8), (11, 11)):
-        fail(f"--size {a.size} has no fixed layout in both programs: allowed 7,8 or 11,11")
+    if not (2 <= size <= 64 and 1 <= rocks <= min(16, size * size - 1)):
+        fail(f"--size {a.size} is out of range: allowed a side in 2..=64 and 1..=16 rocks that fit")
+    if not (a.lam >= 0 and math.isfinite(a.lam)):
+        fail(f"--lambda {a.lam} is out of range: allowed a finite number >= 0")
     if a.ms < 1:
         fail(f"--ms {a.ms} is out of range: allowed at least 1")
     if a.rounds < 1 or a.episodes < a.rounds or a.episodes % a.rounds:
         fail(f"--episodes {a.episodes} is not a multiple of --rounds {a.rounds} (both at least 1)")
-    out = a.out or ROOT / "bench" / "results" / f"reference_despot-{size}-{rocks}-{a.ms}ms.json"
+    lam_stem = f"-l{a.lam:g}" if a.lam > 0 else ""
+    out = a.out or ROOT / "bench" / "results" / f"reference_despot-{size}-{rocks}-{a.ms}ms{lam_stem}.json"
     per = a.episodes // a.rounds
     setup = {"size": size, "rocks": rocks, "ms": a.ms, "episodes_per_round": per}
+    if a.lam > 0:
+        setup["lambda"] = a.lam
     done = json.loads(out.read_text()) if out.exists() else {"setup": setup, "rounds": []}
     if done.get("setup") != setup:
         fail(f"{out} holds another workload ({done.get('setup')}): give another --out")
@@ -146,14 +200,18 @@ def main():
         crate = build_crate()
         for r in range(len(done["rounds"]), a.rounds):
             seed = r + 1
+            reference = run_reference(ref, size, rocks, a.ms, per, seed, a.lam)
+            layout = reference.get("layout")
             row = {"seed": seed,
-                   "reference": run_reference(ref, size, rocks, a.ms, per, seed),
-                   "crate": run_crate(crate, size, rocks, a.ms, per, seed, work)}
+                   "reference": reference,
+                   "crate": run_crate(crate, size, rocks, a.ms, per, seed, work, a.lam, layout)}
             done["rounds"].append(row)
             done["machine"] = f"{platform.machine()}, {os.cpu_count()} cores, {platform.platform()}"
             write_atomic(out, done)
             print(f"round {r + 1}/{a.rounds} done", file=sys.stderr)
-    print(f"RS({size},{rocks}), K = 500, depth 90, {a.ms} ms/step, {len(done['rounds']) * per} episodes each, one thread")
+    name = f"AR-DESPOT (lambda = {a.lam:g})" if a.lam > 0 else "DESPOT"
+    where = "" if (size, rocks) in FIXED else ", each round on the layout the reference drew from its seed"
+    print(f"{name}, RS({size},{rocks}){where}, K = 500, depth 90, {a.ms} ms/step, {len(done['rounds']) * per} episodes each, one thread")
     print(f"{'program':<10} {'episodes':>8} {'discounted return':>20} {'trials/step':>12} {'trials/s':>10}")
     stats = {}
     for prog in ("reference", "crate"):

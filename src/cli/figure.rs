@@ -10,7 +10,7 @@ use std::path::PathBuf;
 pub struct FigureArgs {
     /// fig2a, fig2a-equal, fig2b, fig2c, bound, validate, planner-error, or all (those seven,
     /// run, then every long figure below redrawn from its records, never run);
-    /// or fig4-rocksample, fig4-cdap, fig4-cdap-time, scaling, fig4-mos, fig4-mos-time, scaling-mos, mos-ucb, mos-ucb-pomcp (hours at full
+    /// or fig4-rocksample, fig4-rocksample-time, fig4-cdap, fig4-cdap-time, scaling, fig4-mos, fig4-mos-time, scaling-mos, mos-ucb, mos-ucb-pomcp (hours at full
     /// scale; `all` only redraws them).
     pub name: String,
     /// Redraw from existing result file(s) without recomputing (fig2a: sampled and/or exact).
@@ -35,7 +35,7 @@ pub struct FigureArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
-    /// fig4-rocksample, fig4-cdap, fig4-cdap-time, scaling, fig4-mos, fig4-mos-time, scaling-mos, mos-ucb, mos-ucb-pomcp: redraw the summary, table and figure from the point records
+    /// fig4-rocksample, fig4-rocksample-time, fig4-cdap, fig4-cdap-time, scaling, fig4-mos, fig4-mos-time, scaling-mos, mos-ucb, mos-ucb-pomcp: redraw the summary, table and figure from the point records
     /// present, running nothing.
     #[arg(long)]
     pub no_run: bool,

@@ -58,7 +58,7 @@ pub enum Command {
     /// Run a figure's experiment (analysis/NAME.json) and draw figures/NAME.png and .svg.
     #[command(after_help = LIMITS_HELP)]
     Figure(figure::FigureArgs),
-    /// Plan with POMCP or OO-POMCP on Tiger, Rock Sample or Joint Rock Sample.
+    /// Plan with POMCP, OO-POMCP, DESPOT or OO-DESPOT on Tiger, Rock Sample, Joint Rock Sample, CDAP or MOS.
     #[command(after_help = LIMITS_HELP)]
     Plan(plan::PlanArgs),
     /// Generate a toy instance from a seed and write it as JSON.

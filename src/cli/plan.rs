@@ -47,6 +47,10 @@ pub struct PlanArgs {
     /// Rock Sample's grid side and rock count, `m,n` [default: 11,11].
     #[arg(long, value_name = "M,N")]
     pub size: Option<String>,
+    /// Rock Sample's rock cells, `x,y;x,y;...` (column, row) in rock order, one per rock, in
+    /// place of the standard layout (7,8 and 11,11) or the one drawn from the seed.
+    #[arg(long, value_name = "X,Y;...")]
+    pub rock_cells: Option<String>,
     /// CDAP's pedestrians, 1..=15.
     #[arg(long, default_value_t = 4, value_parser = count, allow_negative_numbers = true)]
     pub pedestrians: usize,
@@ -169,6 +173,25 @@ pub struct PlanArgs {
     pub run: super::run_args::RunArgs,
 }
 
+/// `--rock-cells`: `x,y` pairs separated by `;`.
+fn parse_cells(text: &str) -> Result<Vec<(u8, u8)>> {
+    let cell = |c: &str| {
+        let xy: Vec<&str> = c.split(',').map(str::trim).collect();
+        match xy.as_slice() {
+            [x, y] => x.parse::<u8>().ok().zip(y.parse::<u8>().ok()),
+            _ => None,
+        }
+    };
+    (text.split(';').map(str::trim))
+        .map(|c| cell(c).ok_or(c))
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|c| {
+            anyhow::anyhow!(
+                "--rock-cells '{text}': cell '{c}' is not X,Y: allowed column,row pairs of whole numbers separated by ';', like 2,0;0,1"
+            )
+        })
+}
+
 fn parse_size(text: &str) -> Result<(usize, usize)> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     match parts.as_slice() {
@@ -229,7 +252,8 @@ pub fn run(a: PlanArgs) -> Result<()> {
             sensor_accuracy: a.sensor_accuracy,
             sensor_sigma: a.sensor_sigma,
         }),
-    )?;
+    )?
+    .with_rock_cells(a.rock_cells.as_deref().map(parse_cells).transpose()?)?;
     // Built once, here: its reward range is the UCB constant's default, and the run takes it.
     let model = domain.build(a.gamma, a.seed)?;
     let mut search = SearchParams::new(budget);

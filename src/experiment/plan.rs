@@ -55,6 +55,8 @@ struct RawPlanParams {
     domain: DomainName,
     size: Option<(usize, usize)>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    rock_cells: Option<Vec<(u8, u8)>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     cdap: Option<CdapSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     mos: Option<MosSpec>,
@@ -71,7 +73,8 @@ impl TryFrom<RawPlanParams> for PlanParams {
     type Error = Error;
     fn try_from(r: RawPlanParams) -> Result<Self> {
         Ok(Self {
-            domain: PlanDomain::from_parts(r.domain, r.size, r.cdap, r.mos)?,
+            domain: PlanDomain::from_parts(r.domain, r.size, r.cdap, r.mos)?
+                .with_rock_cells(r.rock_cells)?,
             baseline: r.baseline,
             gamma: r.gamma,
             planner: r.planner,
@@ -88,6 +91,7 @@ impl From<PlanParams> for RawPlanParams {
         Self {
             domain,
             size,
+            rock_cells: p.domain.rock_cells().map(<[_]>::to_vec),
             cdap,
             mos,
             baseline: p.baseline,

@@ -112,7 +112,7 @@ pub trait Figure: Sync {
 
 /// Every figure: first those `figure all` makes, in its order, then the long ones it only
 /// redraws.
-pub static ALL: [&dyn Figure; 16] = [
+pub static ALL: [&dyn Figure; 17] = [
     &Fig2aFigure("fig2a"),
     &Fig2aFigure("fig2a-equal"),
     &HeatmapFigure("fig2b"),
@@ -123,6 +123,7 @@ pub static ALL: [&dyn Figure; 16] = [
     &Sweep::new(fig4::NAME, fig4::make, fig4::redraw),
     &Sweep::new(fig4::CDAP, fig4::make, fig4::redraw),
     &Sweep::new(fig4::CDAP_TIME, fig4::make, fig4::redraw),
+    &Sweep::new(fig4::RS_TIME, fig4::make, fig4::redraw),
     &Sweep::new(fig4_mos::TIME, fig4_mos::make, fig4_mos::redraw),
     &Sweep::new(fig4::SCALING, fig4::make, fig4::redraw),
     &Sweep::new(fig4_mos::NAME, fig4_mos::make, fig4_mos::redraw),

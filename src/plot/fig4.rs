@@ -1,4 +1,5 @@
-//! Figure 4's planner sweeps: Rock Sample's discounted return against simulations (log2 axis),
+//! Figure 4's planner sweeps: Rock Sample's discounted return against simulations or
+//! milliseconds per step (log2 axis),
 //! a panel per domain and size, with the reference runs as black triangles and their ± 1 SE
 //! bars and each panel's full-information ceiling dotted; CDAP's against pedestrians, a panel
 //! per budget. A line per series, ± 1 SE bars.
@@ -85,6 +86,11 @@ impl Figure for Fig4Figure<'_> {
         let trials = r.points.first().map_or(def.trials, |p| p.trials);
         let (what, x_desc) = if self.cdap() {
             ("CDAP: discounted return against pedestrians", "pedestrians")
+        } else if def.budget == crate::experiment::sweep::fig4::BudgetUnit::Ms {
+            (
+                "Rock Sample: discounted return against decision time",
+                "ms per step",
+            )
         } else {
             (
                 "Rock Sample: discounted return against simulations",

@@ -93,23 +93,59 @@ pub struct RockSample {
     mdp: std::sync::OnceLock<bounds::MdpTable>,
 }
 
+/// A grid side in 2..=64 and `rocks` that fit, each on its own cell other than the start.
+fn check_size(size: usize, rocks: usize) -> Result<()> {
+    if !(2..=64).contains(&size) {
+        return Err(Error::range("size", size, "2..=64"));
+    }
+    if rocks == 0 || rocks > MAX_ROCKS || rocks > size * size - 1 {
+        return Err(Error::range(
+            "rocks",
+            rocks,
+            format!(
+                "1..={} for a {size}x{size} grid (every rock on its own cell, not the start)",
+                MAX_ROCKS.min(size * size - 1)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl RockSample {
     /// RS(m, n): the standard layout for (7, 8) and (11, 11), a seeded random one otherwise.
     pub fn new(size: usize, rocks: usize, joint: bool, layout_seed: u64) -> Result<Self> {
-        if !(2..=64).contains(&size) {
-            return Err(Error::range("size", size, "2..=64"));
-        }
-        if rocks == 0 || rocks > MAX_ROCKS || rocks > size * size - 1 {
-            return Err(Error::range(
-                "rocks",
-                rocks,
+        check_size(size, rocks)?;
+        let (start, layout) = super::rock_layout::layout(size, rocks, layout_seed);
+        Self::laid_out(size, start, layout, joint)
+    }
+
+    /// RS(m, n) with its rocks on `cells` (column, row), in rock order: any layout, such as the
+    /// one another program drew. The start is `(0, m / 2)`, as for every size, and a rock may
+    /// lie on it, as the reference's random layouts allow. Refused in one line when a cell is
+    /// off the grid or repeated.
+    pub fn with_cells(size: usize, cells: &[(u8, u8)], joint: bool) -> Result<Self> {
+        check_size(size, cells.len())?;
+        let start = (0u8, (size / 2) as u8);
+        for (i, &c) in cells.iter().enumerate() {
+            let why = if c.0 as usize >= size || c.1 as usize >= size {
+                format!("is off the {size}x{size} grid")
+            } else if cells[..i].contains(&c) {
+                "holds another rock".into()
+            } else {
+                continue;
+            };
+            return Err(Error::invalid(
+                "rock cells",
                 format!(
-                    "1..={} for a {size}x{size} grid (every rock on its own cell, not the start)",
-                    MAX_ROCKS.min(size * size - 1)
+                    "rock {i} at ({}, {}) {why}: allowed distinct cells of the grid",
+                    c.0, c.1
                 ),
             ));
         }
-        let (start, layout) = super::rock_layout::layout(size, rocks, layout_seed);
+        Self::laid_out(size, start, cells.to_vec(), joint)
+    }
+
+    fn laid_out(size: usize, start: (u8, u8), layout: Vec<(u8, u8)>, joint: bool) -> Result<Self> {
         let rock_at = super::rock_layout::rock_index(size, &layout);
         let accuracy = super::rock_layout::check_accuracy(size, &layout);
         let reading = (accuracy.iter().flatten())

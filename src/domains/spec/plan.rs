@@ -87,8 +87,9 @@ pub type DomainParts = (
 pub enum PlanDomain {
     /// Tiger.
     Tiger,
-    /// Rock Sample RS(`size`, `rocks`); `joint`: one check reads every rock. The layout of a
-    /// size other than 7x8 and 11x11 is drawn from the run's seed.
+    /// Rock Sample RS(`size`, `rocks`); `joint`: one check reads every rock. The layout is
+    /// `cells` when given; otherwise the standard one for 7x8 and 11x11, and for other sizes
+    /// one drawn from the run's seed.
     RockSample {
         /// Grid side.
         size: usize,
@@ -96,6 +97,8 @@ pub enum PlanDomain {
         rocks: usize,
         /// Joint Rock Sample.
         joint: bool,
+        /// The rocks' cells (column, row) in rock order, in place of the default layout.
+        cells: Option<Vec<(u8, u8)>>,
     },
     /// Car Driving Among Pedestrians.
     Cdap(CdapSpec),
@@ -145,9 +148,50 @@ impl PlanDomain {
                     size,
                     rocks,
                     joint: name == DomainName::JointRocksample,
+                    cells: None,
                 }
             }
         })
+    }
+
+    /// This domain with its rocks on `cells` (Rock Sample only, one cell per rock; `None`
+    /// keeps the default layout). The cells themselves are checked by [`Self::build`].
+    pub fn with_rock_cells(self, given: Option<Vec<(u8, u8)>>) -> Result<Self> {
+        let Some(given) = given else {
+            return Ok(self);
+        };
+        match self {
+            Self::RockSample {
+                size, rocks, joint, ..
+            } if given.len() == rocks => Ok(Self::RockSample {
+                size,
+                rocks,
+                joint,
+                cells: Some(given),
+            }),
+            Self::RockSample { rocks, .. } => Err(Error::invalid(
+                "rock cells",
+                format!(
+                    "lists {} cells for {rocks} rocks: allowed one cell per rock",
+                    given.len()
+                ),
+            )),
+            _ => Err(Error::invalid(
+                "rock cells",
+                format!(
+                    "apply to rocksample and joint-rocksample, not {}",
+                    self.name().as_str()
+                ),
+            )),
+        }
+    }
+
+    /// Rock Sample's cells, when the run names them.
+    pub fn rock_cells(&self) -> Option<&[(u8, u8)]> {
+        match self {
+            Self::RockSample { cells, .. } => cells.as_deref(),
+            _ => None,
+        }
     }
 
     /// The record's layout: the name and the settings beside it.
@@ -199,8 +243,16 @@ impl PlanDomain {
                 gamma,
                 ..Tiger::default()
             }),
-            Self::RockSample { size, rocks, joint } => {
-                let mut d = RockSample::new(*size, *rocks, *joint, seed)?;
+            Self::RockSample {
+                size,
+                rocks,
+                joint,
+                cells,
+            } => {
+                let mut d = match cells {
+                    Some(c) => RockSample::with_cells(*size, c, *joint)?,
+                    None => RockSample::new(*size, *rocks, *joint, seed)?,
+                };
                 d.set_gamma(gamma)?;
                 PlanModel::RockSample(Box::new(d.joint_model()))
             }
@@ -290,7 +342,8 @@ mod tests {
             PlanDomain::RockSample {
                 size: 5,
                 rocks: 5,
-                joint: true
+                joint: true,
+                cells: None
             }
         );
         let bad = [
@@ -319,6 +372,32 @@ mod tests {
             size,
             rocks,
             joint: false,
+            cells: None,
+        }
+    }
+
+    /// Named cells lay the rocks out, one per rock (the start, (0, 2), may hold one); a wrong
+    /// count, a domain without rocks or a bad cell is refused in one line naming the rock.
+    #[test]
+    fn rock_cells_lay_out_the_rocks() {
+        let cells = vec![(1, 0), (0, 2), (0, 4)];
+        let d = rs_of(5, 3).with_rock_cells(Some(cells.clone())).unwrap();
+        assert_eq!(d.rock_cells(), Some(&cells[..]));
+        let PlanModel::RockSample(m) = d.build(0.95, 1).unwrap() else {
+            panic!("not Rock Sample")
+        };
+        assert_eq!(m.domain().rocks(), &cells[..]);
+        let err = |d: Result<PlanDomain>| d.and_then(|d| d.build(0.95, 1).map(|_| ())).unwrap_err();
+        let e = err(rs_of(5, 2).with_rock_cells(Some(cells.clone())));
+        assert!(e.to_string().contains("3 cells for 2 rocks"), "{e}");
+        let e = err(PlanDomain::Tiger.with_rock_cells(Some(cells)));
+        assert!(e.to_string().contains("not tiger"), "{e}");
+        for (bad, why) in [
+            ((5, 0), "rock 1 at (5, 0) is off the 5x5 grid"),
+            ((1, 0), "rock 1 at (1, 0) holds another rock"),
+        ] {
+            let e = err(rs_of(5, 2).with_rock_cells(Some(vec![(1, 0), bad])));
+            assert!(e.to_string().contains(why), "{e}");
         }
     }
 }

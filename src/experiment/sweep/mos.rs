@@ -284,19 +284,37 @@ pub fn point_file(c: &MosCondition, objects: usize, map: &str) -> String {
 pub const PAIR_KEY: usize = 1 << 32;
 
 /// Every condition minus the first, at each object count, over the (map, trial) pairs both
-/// points have. The undiscounted return is the sweep's score.
+/// points have; then OO-DESPOT minus its DESPOT twin (the same sensor, baseline and DESPOT
+/// settings), which the first (OO-POMCP) does not answer. The undiscounted return is the
+/// sweep's score.
 pub fn against_first(def: &MosDef, points: &[PointTrials]) -> Vec<Paired> {
-    let first = &def.conditions[0].label;
+    let c = &def.conditions;
+    let twin = |a: &MosCondition, b: &MosCondition| {
+        (a.planner, b.planner) == (PlannerKind::Despot, PlannerKind::OoDespot)
+            && (a.sensor, a.baseline, a.search.despot) == (b.sensor, b.baseline, b.search.despot)
+    };
     let mut out = Vec::new();
-    for b in points.iter().filter(|p| p.series > 0) {
-        let a = points.iter().find(|a| a.series == 0 && a.count == b.count);
+    let mut pair = |a: Option<&PointTrials>, b: &PointTrials| {
         let n = b.count.unwrap_or(0);
+        let a = a?;
         let what = format!(
-            "{n} object{}: {} - {first}",
+            "{n} object{}: {} - {}",
             if n == 1 { "" } else { "s" },
-            def.conditions[b.series].label
+            c[b.series].label,
+            c[a.series].label
         );
-        out.extend(a.and_then(|a| paired::paired(what, a, b)));
+        out.extend(paired::paired(what, a, b));
+        Some(())
+    };
+    for b in points.iter().filter(|p| p.series > 0) {
+        pair(
+            points.iter().find(|a| a.series == 0 && a.count == b.count),
+            b,
+        );
+    }
+    for b in points.iter() {
+        let a = (points.iter()).find(|a| a.count == b.count && twin(&c[a.series], &c[b.series]));
+        pair(a, b);
     }
     out
 }
@@ -365,5 +383,43 @@ mod tests {
             ("2 objects: B - A", 2)
         );
         assert!((rows[1].diff - 2.0).abs() < 1e-12);
+    }
+
+    /// OO-DESPOT is paired with its DESPOT twin as well as with the first condition, and not
+    /// with a DESPOT line of other settings.
+    #[test]
+    fn oo_despot_is_paired_with_its_despot_twin() {
+        let mut d = def(&["A", "DESPOT", "OO-DESPOT", "DESPOT K = 50"]);
+        for (c, p) in d.conditions.iter_mut().zip([
+            PlannerKind::OoPomcp,
+            PlannerKind::Despot,
+            PlannerKind::OoDespot,
+            PlannerKind::Despot,
+        ]) {
+            c.planner = p;
+            c.baseline = None;
+            c.sensor = (1.0, 0.0);
+            c.search = LineSearch::default();
+        }
+        d.conditions[3].label = "DESPOT K = 50".into();
+        d.conditions[3].search.despot = Some(crate::planner::despot::DespotParams {
+            scenarios: 50,
+            ..Default::default()
+        });
+        let returns = |x: f64| [(0, x), (1, x + 1.0), (2, x + 3.0)];
+        let points: Vec<PointTrials> = (0..4).map(|i| point(i, 2, &returns(i as f64))).collect();
+        let rows: Vec<String> = against_first(&d, &points)
+            .into_iter()
+            .map(|r| r.what)
+            .collect();
+        assert_eq!(
+            rows,
+            [
+                "2 objects: DESPOT - A",
+                "2 objects: OO-DESPOT - A",
+                "2 objects: DESPOT K = 50 - A",
+                "2 objects: OO-DESPOT - DESPOT"
+            ]
+        );
     }
 }

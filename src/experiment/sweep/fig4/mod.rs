@@ -43,8 +43,11 @@ pub const CDAP: &str = "fig4-cdap";
 pub const SCALING: &str = "scaling";
 /// CDAP at equal decision time per step (`"budget": "ms"`).
 pub const CDAP_TIME: &str = "fig4-cdap-time";
+/// Rock Sample at equal decision time per step (`"budget": "ms"`): the DESPOT planners beside
+/// POMCP's, whose simulation counts do not compare with DESPOT's trials.
+pub const RS_TIME: &str = "fig4-rocksample-time";
 /// The sweeps.
-pub const SWEEPS: [&str; 4] = [NAME, CDAP, SCALING, CDAP_TIME];
+pub const SWEEPS: [&str; 5] = [NAME, CDAP, SCALING, CDAP_TIME, RS_TIME];
 
 /// Whether a sweep's x axis is the number of pedestrians.
 pub fn on_pedestrians(name: &str) -> bool {

@@ -220,12 +220,14 @@ pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
         } == *b
 }
 
-/// A point's place in a comparison label: the budget, and the pedestrians when there are.
-pub fn at(sims: u64, peds: Option<usize>) -> String {
+/// A point's place in a comparison label: the budget in its unit (`100 sims`, `10 ms`), and
+/// the pedestrians when there are.
+pub fn at(unit: BudgetUnit, sims: u64, peds: Option<usize>) -> String {
+    let budget = unit.show(sims);
     match peds {
-        Some(1) => format!("{sims} sims, 1 pedestrian"),
-        Some(n) => format!("{sims} sims, {n} pedestrians"),
-        None => format!("{sims} sims"),
+        Some(1) => format!("{budget}, 1 pedestrian"),
+        Some(n) => format!("{budget}, {n} pedestrians"),
+        None => budget,
     }
 }
 
@@ -246,7 +248,7 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
                 "{}, {}, {}: {} - {}{}",
                 s.panel(),
                 s.settings(),
-                at(b.sims, b.count),
+                at(def.budget, b.sims, b.count),
                 s.search.planner_name(s.planner),
                 pomcp.search.planner_name(pomcp.planner),
                 belief_label(
@@ -270,7 +272,12 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
             pairs.push((mine[0], mine[mine.len() - 1]));
         }
         for (a, b) in pairs {
-            let what = format!("{}: {} - {} sims", s.label(), b.sims, a.sims);
+            let what = format!(
+                "{}: {} - {}",
+                s.label(),
+                def.budget.show(b.sims),
+                def.budget.show(a.sims)
+            );
             out.extend(paired::paired(what, a, b));
         }
     }
