@@ -228,4 +228,25 @@ fn bad_despot_input_is_refused_in_one_line() {
         let args: Vec<&str> = base.iter().chain(extra.iter()).copied().collect();
         common::rejects(&args, &[name], Some(&out));
     }
+    // Rock cells: a bad cell, a wrong count, a domain without rocks.
+    let rs = [
+        "plan",
+        "--domain",
+        "rocksample",
+        "--size",
+        "5,2",
+        "--planner",
+        "despot",
+    ];
+    for (cells, needles) in [
+        ("1,0;5,1", &["rock 1 at (5, 1)", "off the 5x5 grid"][..]),
+        ("1,0;1,0", &["rock 1 at (1, 0)", "holds another rock"]),
+        ("1,0", &["1 cells for 2 rocks"]),
+        ("1,0;x", &["cell 'x' is not X,Y"]),
+    ] {
+        let args: Vec<&str> = rs.iter().copied().chain(["--rock-cells", cells]).collect();
+        common::rejects(&args, needles, Some(&out));
+    }
+    let args = [&base[..], &["--planner", "despot", "--rock-cells", "1,0"]].concat();
+    common::rejects(&args, &["not tiger"], Some(&out));
 }

@@ -338,7 +338,7 @@ fn print_summary(
     };
     out!(
         "{}{} on {}{}{}: discounted return {:.3} ± {:.3}, undiscounted {:.1}, over {} trials",
-        kind.name(),
+        kind.name_with(record.params.search.despot),
         a.baseline
             .map_or(String::new(), |b| format!(" ({} baseline)", flag_value(&b))),
         flag_value(&a.domain),

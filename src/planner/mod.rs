@@ -136,13 +136,23 @@ pub trait WithBelief<M: SearchHints> {
 }
 
 impl PlannerKind {
-    /// `POMCP` or `OO-POMCP`, for tables, legends and messages.
+    /// `POMCP`, `OO-POMCP`, `DESPOT` or `OO-DESPOT`, for tables, legends and messages.
     pub fn name(self) -> &'static str {
         match self {
             PlannerKind::Pomcp => "POMCP",
             PlannerKind::OoPomcp => "OO-POMCP",
             PlannerKind::Despot => "DESPOT",
             PlannerKind::OoDespot => "OO-DESPOT",
+        }
+    }
+
+    /// The name with the parameters of a run: AR-DESPOT (and OO-AR-DESPOT) for DESPOT with
+    /// `lambda > 0`, otherwise [`Self::name`].
+    pub fn name_with(self, despot: Option<despot::DespotParams>) -> &'static str {
+        match (self, despot) {
+            (PlannerKind::Despot, Some(d)) if d.lambda > 0.0 => "AR-DESPOT",
+            (PlannerKind::OoDespot, Some(d)) if d.lambda > 0.0 => "OO-AR-DESPOT",
+            (p, _) => p.name(),
         }
     }
 

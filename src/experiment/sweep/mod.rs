@@ -84,11 +84,7 @@ impl LineSearch {
 
     /// A line's planner as a label names it: AR-DESPOT for DESPOT with `lambda > 0`.
     pub fn planner_name(&self, planner: PlannerKind) -> &'static str {
-        match (planner, self.despot) {
-            (PlannerKind::Despot, Some(d)) if d.lambda > 0.0 => "AR-DESPOT",
-            (PlannerKind::OoDespot, Some(d)) if d.lambda > 0.0 => "OO-AR-DESPOT",
-            (p, _) => p.name(),
-        }
+        planner.name_with(self.despot)
     }
 }
 

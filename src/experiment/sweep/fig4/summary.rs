@@ -200,9 +200,9 @@ impl Fig4Record {
 }
 
 /// Whether `a` is the particle twin of the object-oriented series `b` (POMCP of OO-POMCP,
-/// DESPOT of OO-DESPOT): the same line in everything but the planner and POMCP's own
-/// settings (the transforms, the deprivation rule and the filter, which the exact belief does
-/// not use).
+/// DESPOT of OO-DESPOT, with the same DESPOT settings): the same line in everything but the
+/// planner and POMCP's own settings (the transforms, the deprivation rule and the filter,
+/// which the exact belief does not use).
 pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
     let oo = match a.planner {
         PlannerKind::Pomcp => PlannerKind::OoPomcp,
@@ -214,6 +214,7 @@ pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
             planner: oo,
             search: LineSearch {
                 ucb: a.search.ucb,
+                despot: a.search.despot,
                 ..b.search.clone()
             },
             ..a.clone()
@@ -282,4 +283,47 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn series(json: &str) -> Series {
+        serde_json::from_str(json).unwrap()
+    }
+
+    /// The twin of an object-oriented line: POMCP of OO-POMCP whatever POMCP's own belief
+    /// settings, at the same UCB constant, DESPOT of OO-DESPOT only at the same DESPOT settings (AR-DESPOT is no twin of
+    /// OO-DESPOT), and never across sizes or rollouts.
+    #[test]
+    fn twins_share_everything_but_the_belief() {
+        let line = |planner: &str, extra: &str| {
+            series(&format!(
+                r#"{{"domain": "rocksample", "size": [7, 8], "planner": "{planner}", "tree": "legal", "rollout": "smart", "reuse": true{extra}}}"#
+            ))
+        };
+        let oo = line("oo-pomcp", "");
+        assert!(pomcp_twin(&line("pomcp", ""), &oo));
+        assert!(pomcp_twin(
+            &line("pomcp", r#", "on_deprivation": "reference""#),
+            &oo
+        ));
+        // The same UCB constant, not another.
+        let c2 = line("oo-pomcp", r#", "ucb": 2.0"#);
+        assert!(pomcp_twin(&line("pomcp", r#", "ucb": 2.0"#), &c2));
+        assert!(!pomcp_twin(&line("pomcp", r#", "ucb": 5.0"#), &c2));
+        assert!(!pomcp_twin(&line("oo-pomcp", ""), &oo));
+        let oo_despot = line("oo-despot", "");
+        assert!(pomcp_twin(&line("despot", ""), &oo_despot));
+        let ar = r#", "despot": {"scenarios": 500, "xi": 0.95, "lambda": 0.1}"#;
+        assert!(!pomcp_twin(&line("despot", ar), &oo_despot));
+        assert!(pomcp_twin(&line("despot", ar), &line("oo-despot", ar)));
+        let mut other = line("despot", "");
+        other.size = Some((11, 11));
+        assert!(!pomcp_twin(&other, &oo_despot));
+        other = line("despot", "");
+        other.rollout = Rollout::Legal;
+        assert!(!pomcp_twin(&other, &oo_despot));
+    }
 }
