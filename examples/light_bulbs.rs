@@ -126,6 +126,14 @@ impl ObjectDomain for Bulbs {
 /// No hints for the planners: no history summary, no preferred actions, no perturbation.
 impl ObjectHints for Bulbs {
     type Summary = ();
+
+    /// An inspection reads one bulb: its group gets the reading, the others none.
+    fn group_reading(&self, a: ActionId, group: &[usize], o: &u8) -> Option<u8> {
+        Some(match self.inspected(a) {
+            Some(j) if group.contains(&j) => *o,
+            _ => NONE,
+        })
+    }
 }
 
 /// Run the analysis and the planners; `quick` shrinks every size (for CI).

@@ -6,8 +6,10 @@ use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use rademacher::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
 use rademacher::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
+use rademacher::model::partition::Partition;
 use rademacher::planner::despot::DespotParams;
 use rademacher::planner::episode::Baseline;
+use rademacher::planner::fv::{FvBackup, FvParams};
 use rademacher::planner::{
     Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams,
 };
@@ -24,6 +26,8 @@ pub enum PlannerArg {
     Despot,
     /// DESPOT whose scenarios come from the exact factored belief (ours).
     OoDespot,
+    /// FV-POMCP: one tree per object factor (--partition), over the exact factored belief.
+    FvPomcp,
 }
 
 impl PlannerArg {
@@ -34,6 +38,7 @@ impl PlannerArg {
             PlannerArg::OoPomcp => PlannerKind::OoPomcp,
             PlannerArg::Despot => PlannerKind::Despot,
             PlannerArg::OoDespot => PlannerKind::OoDespot,
+            PlannerArg::FvPomcp => PlannerKind::FvPomcp,
         }
     }
 }
@@ -92,6 +97,17 @@ pub struct PlanArgs {
     /// [default: 0, DESPOT].
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub lambda: Option<f64>,
+    /// FV-POMCP's factors, a partition of the objects like `0,1/2/3` [default: every object
+    /// apart].
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// FV-POMCP's factor weights w_i, one per factor, `1,1,0.5` [default: 1 each].
+    #[arg(long, value_name = "W,...")]
+    pub fv_weights: Option<String>,
+    /// FV-POMCP's backup: factor (each tree its factor's reward under M_C's split) or global
+    /// (every tree the global return).
+    #[arg(long, value_enum, default_value_t = FvBackupArg::Factor)]
+    pub fv_backup: FvBackupArg,
     /// Planning time per step in milliseconds (instead of --sims).
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub time_ms: Option<usize>,
@@ -203,6 +219,15 @@ fn parse_size(text: &str) -> Result<(usize, usize)> {
     }
 }
 
+/// FV-POMCP's backup, as the flag spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FvBackupArg {
+    /// Each factor tree backs up its own factor's reward under M_C's split.
+    Factor,
+    /// Every factor tree backs up the global return.
+    Global,
+}
+
 /// POMCP's belief filter, as the flag spells it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum FilterArg {
@@ -301,6 +326,31 @@ pub fn run(a: PlanArgs) -> Result<()> {
         });
     } else if a.scenarios.is_some() || a.xi.is_some() || a.lambda.is_some() {
         bail!("--scenarios, --xi and --lambda apply to --planner despot and oo-despot");
+    }
+    if kind == PlannerKind::FvPomcp {
+        let n = rademacher::with_plan_model!(&model, |m| {
+            rademacher::model::ObjectFactored::num_objects(m)
+        });
+        let partition = match &a.partition {
+            Some(p) => Partition::parse(p, n)?,
+            None => Partition::canonical(n, n)?,
+        };
+        let weights = (a.fv_weights.as_deref())
+            .map(|w| {
+                (w.split(',').map(str::trim))
+                    .map(|x| x.parse::<f64>().map_err(|_| x))
+                    .collect::<std::result::Result<Vec<f64>, _>>()
+                    .map_err(|x| anyhow::anyhow!("--fv-weights '{w}': '{x}' is not a number: allowed numbers >= 0 separated by ',', one per factor"))
+            })
+            .transpose()?;
+        let backup = match a.fv_backup {
+            FvBackupArg::Factor => FvBackup::Factor,
+            FvBackupArg::Global => FvBackup::Global,
+        };
+        search.fv = Some(FvParams::new(&partition, weights, backup)?);
+    } else if a.partition.is_some() || a.fv_weights.is_some() || a.fv_backup != FvBackupArg::Factor
+    {
+        bail!("--partition, --fv-weights and --fv-backup apply to --planner fv-pomcp");
     }
     search.transform_attempts = a.transform_attempts;
     search.reuse = !a.no_reuse;

@@ -429,6 +429,16 @@ impl ObjectDomain for Cdap {
 impl ObjectHints for Cdap {
     type Summary = ();
 
+    /// Each pedestrian's reading is its own four bits.
+    fn group_reading(&self, _a: ActionId, group: &[usize], o: &u64) -> Option<u64> {
+        Some(
+            group
+                .iter()
+                .map(|&j| o & 15 << (4 * j))
+                .fold(0, |a, b| a | b),
+        )
+    }
+
     fn can_perturb(&self) -> bool {
         true
     }

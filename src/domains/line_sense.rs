@@ -519,4 +519,9 @@ impl ObjectDomain for LineSense {
 /// The toy gives a planner no hints.
 impl ObjectHints for LineSense {
     type Summary = ();
+
+    /// Each object's reading is its own bit.
+    fn group_reading(&self, _a: ActionId, group: &[usize], o: &u16) -> Option<u16> {
+        Some(group.iter().map(|&j| o & 1 << j).fold(0, |a, b| a | b))
+    }
 }

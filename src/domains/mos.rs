@@ -446,6 +446,15 @@ pub struct MosSummary(pub Vec<Sighting>);
 impl ObjectHints for Mos {
     type Summary = MosSummary;
 
+    /// Each object's reading is its own entry.
+    fn group_reading(&self, _a: ActionId, group: &[usize], o: &MosObs) -> Option<MosObs> {
+        let mut part = [0; MAX_OBJECTS];
+        for &j in group {
+            part[j] = o[j];
+        }
+        Some(part)
+    }
+
     fn initial_summary(&self) -> MosSummary {
         MosSummary(vec![Sighting::default(); self.n])
     }

@@ -238,6 +238,12 @@ impl PlanRun {
         if params.planner.is_despot() {
             with_plan_model!(&model, |m| crate::planner::despot::check_model(m))?;
         }
+        if let Some(fv) = &search.fv {
+            with_plan_model!(&model, |m| {
+                let objects = crate::model::ObjectFactored::num_objects(m);
+                crate::planner::fv::check_model(m, objects, fv)
+            })?;
+        }
         check_half_open("gamma", params.gamma, 0.0, 1.0)?;
         if params.steps == 0 {
             return Err(Error::range("steps", 0, "at least 1"));

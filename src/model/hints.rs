@@ -121,6 +121,26 @@ pub trait SearchHints: Generative {
     fn despot_upper_bound(&self, _s: &Self::State) -> Option<f64> {
         None
     }
+
+    /// FV-POMCP: the part of the reading `o` after `a` that concerns the objects of `group`,
+    /// on which that factor's tree branches (`o_i`); `None` when the reading does not split by
+    /// objects. Default: none, and FV-POMCP refuses the model.
+    fn factor_reading(&self, _a: ActionId, _group: &[usize], _o: &Self::Obs) -> Option<Self::Obs> {
+        None
+    }
+
+    /// FV-POMCP: the reward of `(s, a)` that the factor of `group`, one of `factors`, gets
+    /// under M_C's split (its share `1/factors` of the shared reward, plus its group's own);
+    /// `None` when the model has no objects. Default: none.
+    fn factor_reward(
+        &self,
+        _s: &Self::State,
+        _a: ActionId,
+        _group: &[usize],
+        _factors: usize,
+    ) -> Option<f64> {
+        None
+    }
 }
 
 /// [`SearchHints`] stated once for an object-factored domain, in the domain's terms: the known
@@ -189,6 +209,13 @@ pub trait ObjectHints: ObjectDomain {
     }
     /// DESPOT's upper bound ([`SearchHints::despot_upper_bound`]). Default: none.
     fn despot_upper_bound(&self, _known: &Self::Known, _values: &[Value]) -> Option<f64> {
+        None
+    }
+    /// The part of the joint reading `o` after `a` that concerns `group`'s objects
+    /// ([`SearchHints::factor_reading`]): what [`ObjectDomain::place`] would have written for
+    /// the group, so that merging the parts of a partition's groups gives `o` back. Default:
+    /// none (the reading does not split).
+    fn group_reading(&self, _a: ActionId, _group: &[usize], _o: &Self::Obs) -> Option<Self::Obs> {
         None
     }
 }

@@ -50,6 +50,10 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash, K> Agent<B, S, O, K> {
         if let Some(dp) = &params.despot {
             return super::despot::search(m, belief, params, dp, &self.knowledge, rng);
         }
+        if let Some(fv) = &params.fv {
+            let root = |r: &mut R| belief.sample(m, r);
+            return super::fv::search(m, params, fv, root, &self.knowledge, rng);
+        }
         let keep = belief.keeps_particles();
         search(
             m,

@@ -23,6 +23,7 @@ pub mod agent;
 pub mod belief;
 pub mod despot;
 pub mod episode;
+pub mod fv;
 pub mod search;
 pub mod weighted;
 
@@ -104,6 +105,8 @@ pub enum PlannerKind {
     Despot,
     /// DESPOT whose scenarios are drawn from OO-POMCP's exact factored belief (ours).
     OoDespot,
+    /// FV-POMCP: one tree per object factor over OO-POMCP's exact factored belief ([`fv`]).
+    FvPomcp,
 }
 
 /// Code to run with a planner's prior belief, whichever its type: [`PlannerKind::with_prior`]
@@ -143,6 +146,7 @@ impl PlannerKind {
             PlannerKind::OoPomcp => "OO-POMCP",
             PlannerKind::Despot => "DESPOT",
             PlannerKind::OoDespot => "OO-DESPOT",
+            PlannerKind::FvPomcp => "FV-POMCP",
         }
     }
 
@@ -206,6 +210,31 @@ impl PlannerKind {
             }
             (false, None) => {}
         }
+        match (self == PlannerKind::FvPomcp, &params.fv) {
+            (true, None) => {
+                return Err(Error::invalid(
+                    "planner",
+                    "FV-POMCP needs its factors (a partition of the objects)",
+                ))
+            }
+            (false, Some(_)) => {
+                return Err(Error::invalid(
+                    "partition",
+                    format!(
+                        "and the FV weights and backup apply to FV-POMCP, not {}",
+                        self.name()
+                    ),
+                ))
+            }
+            (true, Some(_)) if params.tree == Knowledge::Smart => {
+                return Err(Error::invalid(
+                    "tree",
+                    "smart gives priors to POMCP's tree; FV-POMCP's factor trees take none: use \
+                     pure or legal",
+                ))
+            }
+            _ => {}
+        }
         if !params.filter.is_exact() && self != PlannerKind::Pomcp {
             return Err(Error::invalid(
                 "filter",
@@ -233,7 +262,9 @@ impl PlannerKind {
                     f.run(|r| Weighted::initial(m, params.particle_count(), r))
                 }
             },
-            PlannerKind::OoPomcp | PlannerKind::OoDespot => f.run(|r| ObjectBelief::initial(m, r)),
+            PlannerKind::OoPomcp | PlannerKind::OoDespot | PlannerKind::FvPomcp => {
+                f.run(|r| ObjectBelief::initial(m, r))
+            }
             // The reference's `ParticleBelief`: likelihood weights, resampled when thin.
             PlannerKind::Despot => f.run(|r| Weighted::initial(m, params.particle_count(), r)),
         }
@@ -379,6 +410,9 @@ pub struct SearchParams {
     /// DESPOT's parameters, for the DESPOT planners only ([`despot`]); written only for them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub despot: Option<despot::DespotParams>,
+    /// FV-POMCP's factors, weights and backup, for FV-POMCP only ([`fv`]); written only for it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fv: Option<fv::FvParams>,
 }
 
 /// Tries per wanted transform before giving up (the reference's `TransformAttempts`).
@@ -412,6 +446,7 @@ impl SearchParams {
             rejection_tries: 20_000,
             transform_attempts: None,
             despot: None,
+            fv: None,
         }
     }
 

@@ -22,6 +22,25 @@ pub struct RockSummary(pub Vec<RockEvidence>);
 impl ObjectHints for RockSample {
     type Summary = RockSummary;
 
+    /// A check of one rock concerns the group holding it; a joint check's bits split by rock.
+    fn group_reading(&self, a: ActionId, group: &[usize], o: &u64) -> Option<u64> {
+        let Some(range) = self.checked(a) else {
+            return Some(0);
+        };
+        Some(if self.joint {
+            let mask: u64 = group.iter().map(|&j| 1u64 << j).sum();
+            if *o & JOINT_READING == 0 {
+                0
+            } else {
+                JOINT_READING | (*o & mask)
+            }
+        } else if group.contains(&range.start) {
+            *o
+        } else {
+            0
+        })
+    }
+
     /// The reference's default: go east to the exit.
     fn despot_lower_bound(&self, r: &Robot, _values: &[Value]) -> Option<(ActionId, f64)> {
         Some((EAST, self.east_value(r)))

@@ -168,4 +168,22 @@ impl<D: ObjectHints> SearchHints for JointModel<D> {
     fn despot_upper_bound(&self, s: &Self::State) -> Option<f64> {
         self.domain().despot_upper_bound(s.known(), s.values())
     }
+    fn factor_reading(&self, a: ActionId, group: &[usize], o: &D::Obs) -> Option<D::Obs> {
+        self.domain().group_reading(a, group, o)
+    }
+    fn factor_reward(
+        &self,
+        s: &Self::State,
+        a: ActionId,
+        group: &[usize],
+        factors: usize,
+    ) -> Option<f64> {
+        let d = self.domain();
+        let mut vals = [0 as Value; MAX_OBJECTS];
+        for (v, &j) in vals.iter_mut().zip(group) {
+            *v = s.values()[j];
+        }
+        let shared = d.shared_reward(s.known(), a) / factors as f64;
+        Some(shared + d.group_reward(s.known(), a, group, &vals[..group.len()]))
+    }
 }

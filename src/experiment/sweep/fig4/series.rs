@@ -70,6 +70,7 @@ impl Series {
             PlannerKind::OoPomcp => "oo-pomcp",
             PlannerKind::Despot => "despot",
             PlannerKind::OoDespot => "oo-despot",
+            PlannerKind::FvPomcp => "fv-pomcp",
         };
         let k = |t: &str| t.to_string();
         let tree = match self.tree {
