@@ -225,14 +225,26 @@ pub fn run(quick: bool) -> anyhow::Result<()> {
         scenarios: if quick { 50 } else { 500 },
         ..DespotParams::default()
     });
-    let (search, despot) = (search.check()?, despot.check()?);
+    // FV-POMCP: one tree per bulb, each backing up its own bulb's reward.
+    let mut fv = search;
+    fv.fv = Some(FvParams::new(
+        &Partition::canonical(4, 4)?,
+        None,
+        FvBackup::Factor,
+    )?);
+    let (search, despot, fv) = (search.check()?, despot.check()?, fv.check()?);
     for kind in [
         PlannerKind::Pomcp,
         PlannerKind::OoPomcp,
         PlannerKind::Despot,
         PlannerKind::OoDespot,
+        PlannerKind::FvPomcp,
     ] {
-        let p = if kind.is_despot() { &despot } else { &search };
+        let p = match kind {
+            PlannerKind::FvPomcp => &fv,
+            k if k.is_despot() => &despot,
+            _ => &search,
+        };
         let trials = run_trials(&model, kind, p, 30, if quick { 4 } else { 50 }, seed)?;
         let mean = trials.iter().map(|t| t.discounted_return).sum::<f64>() / trials.len() as f64;
         println!(

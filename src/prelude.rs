@@ -30,5 +30,6 @@ pub use crate::model::{
 pub use crate::params::{Checked, ParamGuard};
 pub use crate::planner::despot::DespotParams;
 pub use crate::planner::episode::{run_trials, TrialResult};
+pub use crate::planner::fv::{FvBackup, FvParams};
 pub use crate::planner::{Budget, Knowledge, PlannerKind, Rollout, SearchParams};
 pub use crate::rademacher::SigmaMode;

@@ -520,8 +520,14 @@ impl ObjectDomain for LineSense {
 impl ObjectHints for LineSense {
     type Summary = ();
 
-    /// Each object's reading is its own bit.
-    fn group_reading(&self, _a: ActionId, group: &[usize], o: &u16) -> Option<u16> {
-        Some(group.iter().map(|&j| o & 1 << j).fold(0, |a, b| a | b))
+    /// Each object's reading is its own bit, read beside the targeted object's bit (which the
+    /// others copy with probability rho, so an object's likelihood reads both): a group's
+    /// part is its objects' bits and the target's.
+    fn group_reading(&self, a: ActionId, group: &[usize], o: &u16) -> Option<u16> {
+        if a < 2 {
+            return Some(0);
+        }
+        let mask = group.iter().fold(1u16 << (a - 2), |m, &j| m | 1 << j);
+        Some(o & mask)
     }
 }
