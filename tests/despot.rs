@@ -165,39 +165,25 @@ fn tiger_despot_reaches_the_optimum() {
 #[test]
 fn a_despot_record_is_the_same_on_one_and_two_threads() {
     let run = |threads: &str| {
-        let out = assert_cmd::Command::cargo_bin("rademacher")
-            .unwrap()
-            .args([
-                "plan",
-                "--domain",
-                "rocksample",
-                "--size",
-                "5,3",
-                "--planner",
-            ])
-            .args([
-                "oo-despot",
-                "--sims",
-                "20",
-                "--scenarios",
-                "50",
-                "--trials",
-                "4",
-            ])
-            .args([
-                "--steps", "15", "--lambda", "0.01", "--json", "-", "--quiet",
-            ])
-            .env("RAYON_NUM_THREADS", threads)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        common::strip_timings(&mut v);
-        v
+        let args = [
+            "--domain",
+            "rocksample",
+            "--size",
+            "5,3",
+            "--planner",
+            "oo-despot",
+            "--sims",
+            "20",
+            "--scenarios",
+            "50",
+            "--trials",
+            "4",
+            "--steps",
+            "15",
+            "--lambda",
+            "0.01",
+        ];
+        common::plan_record(&args, threads)
     };
     let (a, b) = (run("1"), run("2"));
     assert_eq!(a, b);

@@ -401,7 +401,7 @@ fn fig4_runs_points_reuses_them_and_compares_with_the_reference() {
     let row = &rec.paired[0];
     assert_eq!(row.pairs, 3);
     assert!((row.diff - diff).abs() < 1e-12 && (row.se - se).abs() < 1e-12);
-    assert!(row.what.ends_with("32 - 8 sims"), "{}", row.what);
+    assert!(row.what.ends_with("32 sims - 8 sims"), "{}", row.what);
     assert!(table.contains(&format!("{diff:+.2} ± {se:.2}")), "{table}");
     // A second run reuses both points: their records are untouched.
     let point = results.join("fig4-rocksample/rs7-8-pomcp-legal-noreuse-8.json");
@@ -552,6 +552,22 @@ fn committed_fig4_definitions_run_at_quick_scale() {
             &["2 ms per step", "5 ms per step", "pedestrians"]
         } else if name == fig4::SCALING {
             &["belief update per real step", "slope"]
+        } else if name == fig4::RS_TIME {
+            // Equal decision time on Rock Sample: DESPOT's lines beside POMCP's, each point
+            // under a time budget.
+            for p in &rec.points {
+                assert!(p.record.ends_with("ms.json"), "{}", p.record);
+            }
+            let planners: Vec<_> = rec.definition.series.iter().map(|s| s.planner).collect();
+            assert!(planners.contains(&rademacher::planner::PlannerKind::OoDespot));
+            &[
+                "RS(7,8)",
+                "RS(11,11)",
+                "ms per step",
+                "AR-DESPOT",
+                "OO-DESPOT",
+                "full-information ceiling",
+            ]
         } else {
             &["RS(11,11)", "Joint RS(11,11)", "full-information ceiling"]
         };

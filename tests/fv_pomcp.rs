@@ -13,21 +13,7 @@ use rademacher::model::ObjectHints;
 use rademacher::rng::{stream, Purpose};
 
 fn plan(args: &[&str], threads: &str) -> serde_json::Value {
-    let out = assert_cmd::Command::cargo_bin("rademacher")
-        .unwrap()
-        .args(["plan", "--quiet", "--json", "-"])
-        .args(args)
-        .env("RAYON_NUM_THREADS", threads)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    common::strip_timings(&mut v);
-    v
+    common::plan_record(args, threads)
 }
 
 /// With one factor holding every object, FV-POMCP's search is OO-POMCP's without tree reuse:

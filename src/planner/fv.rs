@@ -19,8 +19,8 @@
 //! factor of every object the search is OO-POMCP's, draw for draw (`tests/fv_pomcp.rs`). The
 //! trees are rebuilt every step (no reuse), as DESPOT's.
 
-use super::search::{rollout_action, SearchResult};
-use super::{Budget, Checked, Knowledge, SearchParams};
+use super::search::{rollout_action, SearchResult, SimBudget};
+use super::{Checked, Knowledge, SearchParams};
 use crate::error::{Error, Result};
 use crate::model::object::MAX_OBJECTS;
 use crate::model::partition::Partition;
@@ -28,7 +28,6 @@ use crate::model::{ActionId, SearchHints};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-use std::time::Instant;
 
 /// What each factor tree backs up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -261,7 +260,6 @@ where
     R: Rng + ?Sized,
     F: FnMut(&mut R) -> M::State,
 {
-    let started = Instant::now();
     let groups = fv.groups();
     let mut trees: Vec<Tree<M::Obs>> = groups.iter().map(|_| Tree::new()).collect();
     let mut sim = Sim {
@@ -275,23 +273,11 @@ where
         preferred: Vec::new(),
         knowledge: knowledge.clone(),
     };
-    let ceiling = match params.budget {
-        Budget::Sims(_) => u64::MAX,
-        Budget::Time(_) => {
-            let l = crate::limits::Limits::current();
-            let per_sim = crate::limits::tree_bytes_per_sim(m.num_actions()) * groups.len() as f64;
-            l.max_tree_sims(per_sim) / rayon::current_num_threads().max(1) as u64
-        }
-    };
+    let per_sim = crate::limits::tree_bytes_per_sim(m.num_actions()) * groups.len() as f64;
+    let budget = SimBudget::new(params, per_sim);
     let mut sims = 0u64;
     loop {
-        let done = match params.budget {
-            Budget::Sims(n) => sims >= n,
-            Budget::Time(d) => {
-                sims >= ceiling || (sims > 0 && sims % 16 == 0 && started.elapsed() >= d)
-            }
-        };
-        if done {
+        if budget.spent(sims) {
             break;
         }
         let s = sample_root(rng);

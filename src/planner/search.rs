@@ -170,7 +170,6 @@ where
     R: Rng + ?Sized,
     F: FnMut(&mut R) -> M::State,
 {
-    let started = Instant::now();
     let mut sims = 0u64;
     let mut sim = Sim {
         m,
@@ -182,25 +181,9 @@ where
         preferred: Vec::new(),
         knowledge: knowledge.clone(),
     };
-    // Under a time budget the tree grows with the clock; it stops at the node ceiling that
-    // keeps every worker's tree within half the memory limit (crate::limits).
-    let ceiling = match params.budget {
-        Budget::Sims(_) => u64::MAX,
-        Budget::Time(_) => {
-            let l = crate::limits::Limits::current();
-            l.max_tree_sims(crate::limits::tree_bytes_per_sim(m.num_actions()))
-                / rayon::current_num_threads().max(1) as u64
-        }
-    };
+    let budget = SimBudget::new(params, crate::limits::tree_bytes_per_sim(m.num_actions()));
     loop {
-        let done = match params.budget {
-            Budget::Sims(n) => sims >= n,
-            // Check the clock every 16 simulations; a clock read costs about as much as a step.
-            Budget::Time(d) => {
-                sims >= ceiling || (sims > 0 && sims % 16 == 0 && started.elapsed() >= d)
-            }
-        };
-        if done {
+        if budget.spent(sims) {
             break;
         }
         let s = sample_root(rng);
@@ -226,6 +209,44 @@ where
             .map(|e| (e.action, e.visits, e.value))
             .collect(),
         despot: None,
+    }
+}
+
+/// When a simulation search stops: after `n` simulations, or under a time budget when the
+/// clock passes it (read every 16 simulations; a read costs about as much as a step) or the
+/// tree reaches the node ceiling that keeps every worker's trees within half the memory limit
+/// (`crate::limits`).
+pub(crate) struct SimBudget {
+    budget: Budget,
+    ceiling: u64,
+    started: Instant,
+}
+
+impl SimBudget {
+    /// The budget of `params`, for trees of `bytes_per_sim` bytes a simulation, from now.
+    pub(crate) fn new(params: &SearchParams, bytes_per_sim: f64) -> Self {
+        let ceiling = match params.budget {
+            Budget::Sims(_) => u64::MAX,
+            Budget::Time(_) => {
+                crate::limits::Limits::current().max_tree_sims(bytes_per_sim)
+                    / rayon::current_num_threads().max(1) as u64
+            }
+        };
+        Self {
+            budget: params.budget,
+            ceiling,
+            started: Instant::now(),
+        }
+    }
+
+    /// Whether a search that has run `sims` simulations stops.
+    pub(crate) fn spent(&self, sims: u64) -> bool {
+        match self.budget {
+            Budget::Sims(n) => sims >= n,
+            Budget::Time(d) => {
+                sims >= self.ceiling || (sims > 0 && sims % 16 == 0 && self.started.elapsed() >= d)
+            }
+        }
     }
 }
 

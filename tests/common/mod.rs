@@ -200,17 +200,37 @@ pub fn factored_update_equals_joint_bayes<D: rademacher::model::ObjectHints>(
 
 /// Runs the CLI with `args`, expects success, and gives its stdout.
 pub fn succeeds(args: &[&str]) -> Vec<u8> {
-    let out = assert_cmd::Command::cargo_bin("rademacher")
-        .unwrap()
-        .args(args)
-        .output()
-        .unwrap();
+    succeeds_with_threads(args, None)
+}
+
+/// [`succeeds`] with `RAYON_NUM_THREADS` set to `threads` when given.
+pub fn succeeds_with_threads(args: &[&str], threads: Option<&str>) -> Vec<u8> {
+    let mut cmd = assert_cmd::Command::cargo_bin("rademacher").unwrap();
+    cmd.args(args);
+    if let Some(t) = threads {
+        cmd.env("RAYON_NUM_THREADS", t);
+    }
+    let out = cmd.output().unwrap();
     assert!(
         out.status.success(),
         "{args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
     out.stdout
+}
+
+/// `rademacher plan ARGS --json - --quiet` on `threads` threads: its record, timings stripped.
+#[allow(dead_code)]
+pub fn plan_record(args: &[&str], threads: &str) -> serde_json::Value {
+    let all: Vec<&str> = ["plan"]
+        .into_iter()
+        .chain(args.iter().copied())
+        .chain(["--json", "-", "--quiet"])
+        .collect();
+    let mut v: serde_json::Value =
+        serde_json::from_slice(&succeeds_with_threads(&all, Some(threads))).unwrap();
+    strip_timings(&mut v);
+    v
 }
 
 /// Remove every wall-clock field (a key holding `second`) from a record, in place: what is
