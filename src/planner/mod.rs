@@ -139,7 +139,8 @@ pub trait WithBelief<M: SearchHints> {
 }
 
 impl PlannerKind {
-    /// `POMCP`, `OO-POMCP`, `DESPOT` or `OO-DESPOT`, for tables, legends and messages.
+    /// `POMCP`, `OO-POMCP`, `DESPOT`, `OO-DESPOT` or `FV-POMCP`, for tables, legends and
+    /// messages.
     pub fn name(self) -> &'static str {
         match self {
             PlannerKind::Pomcp => "POMCP",
