@@ -274,19 +274,13 @@ where
         knowledge: knowledge.clone(),
     };
     let per_sim = crate::limits::tree_bytes_per_sim(m.num_actions()) * groups.len() as f64;
-    let budget = SimBudget::new(params, per_sim);
-    let mut sims = 0u64;
-    loop {
-        if budget.spent(sims) {
-            break;
-        }
+    let sims = SimBudget::new(params, per_sim).run(|| {
         let s = sample_root(rng);
         if sim.smart {
             sim.knowledge.clone_from(knowledge);
         }
         sim.simulate(&mut trees, &[0; MAX_OBJECTS], s, 0, rng);
-        sims += 1;
-    }
+    });
     let root: Vec<(ActionId, u64, f64)> = (trees[0].nodes[0].edges.iter())
         .map(|e| {
             let v = (trees.iter().zip(fv.weights()))

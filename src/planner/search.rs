@@ -170,7 +170,6 @@ where
     R: Rng + ?Sized,
     F: FnMut(&mut R) -> M::State,
 {
-    let mut sims = 0u64;
     let mut sim = Sim {
         m,
         params,
@@ -182,17 +181,13 @@ where
         knowledge: knowledge.clone(),
     };
     let budget = SimBudget::new(params, crate::limits::tree_bytes_per_sim(m.num_actions()));
-    loop {
-        if budget.spent(sims) {
-            break;
-        }
+    let sims = budget.run(|| {
         let s = sample_root(rng);
         if sim.smart {
             sim.knowledge.clone_from(knowledge);
         }
         sim.simulate(tree, 0, s, 0, rng);
-        sims += 1;
-    }
+    });
     let root = &tree.nodes[0];
     let best = root
         .edges
@@ -237,6 +232,16 @@ impl SimBudget {
             ceiling,
             started: Instant::now(),
         }
+    }
+
+    /// Run `one` simulation at a time until the budget is spent; the number run.
+    pub(crate) fn run(&self, mut one: impl FnMut()) -> u64 {
+        let mut sims = 0;
+        while !self.spent(sims) {
+            one();
+            sims += 1;
+        }
+        sims
     }
 
     /// Whether a search that has run `sims` simulations stops.
