@@ -271,6 +271,8 @@ where
         smart: params.uses_knowledge(),
         legal: Vec::new(),
         preferred: Vec::new(),
+        actions: Vec::new(),
+        stats: Vec::new(),
         knowledge: knowledge.clone(),
     };
     let per_sim = crate::limits::tree_bytes_per_sim(m.num_actions()) * groups.len() as f64;
@@ -314,6 +316,10 @@ struct Sim<'a, M: SearchHints> {
     smart: bool,
     legal: Vec<ActionId>,
     preferred: Vec<ActionId>,
+    /// `select`'s scratch: the candidate actions, and per action whether some factor has not
+    /// tried it and its summed UCB1.
+    actions: Vec<ActionId>,
+    stats: Vec<(bool, f64)>,
     knowledge: M::Summary,
 }
 
@@ -401,18 +407,23 @@ impl<M: SearchHints> Sim<'_, M> {
     /// random), else the largest `sum_i w_i [Q_i + c sqrt(ln N_i / n_i)]`, ties at random
     /// (reservoir sampling, as POMCP's `select`).
     fn select<R: Rng + ?Sized>(
-        &self,
+        &mut self,
         trees: &mut [Tree<M::Obs>],
         at: &[u32; MAX_OBJECTS],
         rng: &mut R,
     ) -> ActionId {
         let c = self.params.ucb;
         let w = self.fv.weights();
-        let actions: Vec<ActionId> = (trees[0].nodes[at[0] as usize].edges.iter())
-            .map(|e| e.action)
-            .collect();
-        let mut stats: Vec<(bool, f64)> = Vec::with_capacity(actions.len());
-        for &a in &actions {
+        let (actions, stats) = (&mut self.actions, &mut self.stats);
+        actions.clear();
+        actions.extend(
+            trees[0].nodes[at[0] as usize]
+                .edges
+                .iter()
+                .map(|e| e.action),
+        );
+        stats.clear();
+        for &a in actions.iter() {
             let mut untried = false;
             let mut v = 0.0;
             for (i, t) in trees.iter_mut().enumerate() {
