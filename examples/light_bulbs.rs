@@ -225,8 +225,10 @@ pub fn run(quick: bool) -> anyhow::Result<()> {
         scenarios: if quick { 50 } else { 500 },
         ..DespotParams::default()
     });
-    // FV-POMCP: one tree per bulb, each backing up its own bulb's reward.
+    // FV-POMCP: one tree per bulb, each backing up its own bulb's reward, built afresh
+    // every step.
     let mut fv = search;
+    fv.reuse = false;
     fv.fv = Some(FvParams::new(
         &Partition::canonical(4, 4)?,
         None,

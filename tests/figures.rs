@@ -335,6 +335,8 @@ fn fig4_def(dir: &Path, sims: &[u64], trials: usize, ucb: Option<f64>) {
             tree: Knowledge::Legal,
             rollout: Rollout::Legal,
             reuse: false,
+            trials: None,
+            max_budget: None,
             search: LineSearch {
                 ucb,
                 ..LineSearch::default()

@@ -204,7 +204,7 @@ fn bad_fv_input_is_refused_in_one_line() {
         ),
         (
             &["--planner", "fv-pomcp", "--fv-weights", "0,0,0"],
-            &["are all 0"],
+            &["fv weight = 0", "> 0"],
         ),
         (
             &["--planner", "fv-pomcp", "--tree", "smart"],

@@ -340,7 +340,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
                 (w.split(',').map(str::trim))
                     .map(|x| x.parse::<f64>().map_err(|_| x))
                     .collect::<std::result::Result<Vec<f64>, _>>()
-                    .map_err(|x| anyhow::anyhow!("--fv-weights '{w}': '{x}' is not a number: allowed numbers >= 0 separated by ',', one per factor"))
+                    .map_err(|x| anyhow::anyhow!("--fv-weights '{w}': '{x}' is not a number: allowed numbers > 0 separated by ',', one per factor"))
             })
             .transpose()?;
         let backup = match a.fv_backup {
@@ -353,7 +353,8 @@ pub fn run(a: PlanArgs) -> Result<()> {
         bail!("--partition, --fv-weights and --fv-backup apply to --planner fv-pomcp");
     }
     search.transform_attempts = a.transform_attempts;
-    search.reuse = !a.no_reuse;
+    // FV-POMCP builds its trees afresh every step: its runs say reuse off, flag or not.
+    search.reuse = !a.no_reuse && kind != PlannerKind::FvPomcp;
     // Checked here first: the steps' default is the search's depth.
     rademacher::params::ParamGuard::check_ref(&search)?;
     let steps = a.steps.unwrap_or_else(|| search.depth_limit(a.gamma));

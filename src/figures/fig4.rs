@@ -17,13 +17,14 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
     let def: Fig4Def = ctx.definition(name)?;
     check_def(name, &def)?;
     let dir = ctx.results().join(name);
-    let (trials, order) = points(name, &def, ctx.quick);
+    let order = points(name, &def, ctx.quick);
     let points = (order.iter())
         .map(|&(i, x)| {
             let s = &def.series[i];
             let file = point_record_name(&point_file(&def, s, x), ctx);
             let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
             let what = format!("{name}: {}{peds} at {} simulations", s.label(), x.0);
+            let trials = trials_of(&def, s, ctx.quick);
             Ok((point_params(&def, s, x, trials)?, dir.join(file), what))
         })
         .collect::<Result<_>>()?;
@@ -36,14 +37,15 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     let def: Fig4Def = ctx.definition(name)?;
     check_def(name, &def)?;
     let dir = ctx.results().join(name);
-    let (trials, mut order) = points(name, &def, ctx.quick);
+    let mut order = points(name, &def, ctx.quick);
     order.sort_by_key(|&(i, (sims, n))| (i, n, sims));
     let mut points = Vec::new();
-    let mut trials_of = Vec::new();
+    let mut paired_trials = Vec::new();
     let mut complete = true;
     for (i, x) in order {
         let s = &def.series[i];
         let file = format!("{}.json", point_file(&def, s, x));
+        let trials = trials_of(&def, s, ctx.quick);
         let params = point_params(&def, s, x, trials)?;
         let rec = load_point(&dir.join(&file), &params, def.seed);
         let Some((rec, sum)) = rec.and_then(|r| r.summary.clone().map(|s| (r, s))) else {
@@ -51,7 +53,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             continue;
         };
         complete &= rec.complete;
-        trials_of.push(PointTrials {
+        paired_trials.push(PointTrials {
             series: i,
             sims: x.0,
             count: x.1,
@@ -81,7 +83,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
     let ceilings = ceilings(&def)?;
     let paired = match name {
         SCALING => Vec::new(),
-        _ => comparisons(&def, &trials_of, !on_pedestrians(name)),
+        _ => comparisons(&def, &paired_trials, !on_pedestrians(name)),
     };
     let mut record = Fig4Record {
         header: Header::new(name, SCHEMA_VERSION, def.seed),

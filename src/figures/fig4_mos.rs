@@ -26,7 +26,7 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
                 let file = point_record_name(&point_file(c, n, map), ctx);
                 let what = format!("{name}: {} with {n} objects on {map}", c.label);
                 points.push((
-                    point_params(&def, c, n, map, ctx.quick),
+                    point_params(&def, c, n, map, ctx.quick)?,
                     dir.join(file),
                     what,
                 ));
@@ -50,7 +50,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             let (mut rows, mut keyed) = (Vec::new(), Vec::new());
             let (mut steps, mut secs, mut update, mut bytes) = (0.0, 0.0, 0.0, 0.0);
             for (mi, map) in maps.iter().enumerate() {
-                let params = point_params(&def, c, n, map, ctx.quick);
+                let params = point_params(&def, c, n, map, ctx.quick)?;
                 let file = dir.join(format!("{}.json", point_file(c, n, map)));
                 let Some(rec) = load_point(&file, &params, def.seed) else {
                     complete = false;

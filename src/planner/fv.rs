@@ -81,8 +81,8 @@ impl From<FvParams> for RawFv {
 }
 
 impl FvParams {
-    /// The factors of `partition`, weighted by `weights` (default 1 each; finite, at least 0,
-    /// one per factor and not all 0).
+    /// The factors of `partition`, weighted by `weights` (default 1 each; finite and above 0,
+    /// one per factor).
     pub fn new(partition: &Partition, weights: Option<Vec<f64>>, backup: FvBackup) -> Result<Self> {
         let groups = partition.groups();
         if partition.objects() > MAX_OBJECTS {
@@ -103,14 +103,8 @@ impl FvParams {
                 ),
             ));
         }
-        if let Some(w) = weights.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
-            return Err(Error::range("fv weight", w, "a finite number >= 0"));
-        }
-        if weights.iter().all(|w| *w == 0.0) {
-            return Err(Error::invalid(
-                "fv weights",
-                "are all 0: allowed weights >= 0, at least one above 0",
-            ));
+        if let Some(w) = weights.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
+            return Err(Error::range("fv weight", w, "a finite number > 0"));
         }
         let mut p = Self {
             group_of: [0; MAX_OBJECTS],

@@ -234,6 +234,13 @@ impl PlannerKind {
                      pure or legal",
                 ))
             }
+            (true, Some(_)) if params.reuse => {
+                return Err(Error::invalid(
+                    "reuse",
+                    "FV-POMCP builds its factor trees afresh every step: set reuse off \
+                     (--no-reuse)",
+                ))
+            }
             _ => {}
         }
         if !params.filter.is_exact() && self != PlannerKind::Pomcp {

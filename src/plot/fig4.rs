@@ -83,7 +83,14 @@ impl Figure for Fig4Figure<'_> {
                 "the definition has no series",
             ));
         }
-        let trials = r.points.first().map_or(def.trials, |p| p.trials);
+        let (lo, hi) = (r.points.iter()).fold((usize::MAX, 0), |(lo, hi), p| {
+            (lo.min(p.trials), hi.max(p.trials))
+        });
+        let trials = match (lo, hi) {
+            (usize::MAX, _) => def.trials.to_string(),
+            (lo, hi) if lo == hi => lo.to_string(),
+            (lo, hi) => format!("{lo} to {hi}"),
+        };
         let (what, x_desc) = if self.cdap() {
             ("CDAP: discounted return against pedestrians", "pedestrians")
         } else if def.budget == crate::experiment::sweep::fig4::BudgetUnit::Ms {

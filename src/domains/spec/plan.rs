@@ -226,6 +226,17 @@ impl PlanDomain {
         }
     }
 
+    /// The number of objects (rocks, pedestrians, searched objects); `None` for Tiger, which
+    /// is not object-factored.
+    pub fn objects(&self) -> Option<usize> {
+        match self {
+            Self::Tiger => None,
+            Self::RockSample { rocks, .. } => Some(*rocks),
+            Self::Cdap(c) => Some(c.pedestrians),
+            Self::Mos(m) => Some(m.objects),
+        }
+    }
+
     /// MOS's settings.
     pub fn mos(&self) -> Option<&MosSpec> {
         match self {

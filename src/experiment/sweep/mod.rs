@@ -13,7 +13,9 @@ pub mod paired;
 use crate::error::{Error, Result};
 use crate::experiment::runner::Shard;
 use crate::io::read_json;
+use crate::model::partition::Partition;
 use crate::planner::despot::DespotParams;
+use crate::planner::fv::{FvBackup, FvParams};
 use crate::planner::{Deprivation, Filter, PlannerKind, SearchParams};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -43,11 +45,61 @@ pub struct LineSearch {
     /// `lambda = 0`); only for the DESPOT planners.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub despot: Option<DespotParams>,
+    /// An FV-POMCP line's factors and backup (default: every object apart, each factor its
+    /// own reward); only for FV-POMCP.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fv: Option<FvLine>,
+}
+
+/// A sweep line's FV-POMCP factors: the objects in consecutive groups of about `group` (the
+/// `ceil(n / group)` groups of the canonical partition, as equal as can be, so one setting
+/// serves every object count), each of weight 1, backed up by `backup`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FvLine {
+    /// Objects per factor, at least 1 (1: every object apart).
+    #[serde(default = "one")]
+    pub group: usize,
+    /// What each factor tree backs up.
+    #[serde(default)]
+    pub backup: FvBackup,
+}
+
+fn one() -> usize {
+    1
+}
+
+impl Default for FvLine {
+    fn default() -> Self {
+        Self {
+            group: 1,
+            backup: FvBackup::Factor,
+        }
+    }
+}
+
+impl FvLine {
+    /// FV-POMCP's parameters over `objects` objects.
+    pub fn params(&self, objects: usize) -> Result<FvParams> {
+        if self.group == 0 {
+            return Err(Error::range("fv group", 0, "at least 1 object per factor"));
+        }
+        let factors = objects.div_ceil(self.group);
+        FvParams::new(&Partition::canonical(objects, factors)?, None, self.backup)
+    }
 }
 
 impl LineSearch {
-    /// Set these on `search` for a line of `planner`, with `ucb` the definition's constant.
-    pub fn apply(&self, search: &mut SearchParams, ucb: f64, planner: PlannerKind) {
+    /// Set these on `search` for a line of `planner`, with `ucb` the definition's constant, on
+    /// a domain of `objects` objects (`None`: not object-factored). An FV-POMCP line on a
+    /// domain without objects, or FV settings on another planner's line, is refused.
+    pub fn apply(
+        &self,
+        search: &mut SearchParams,
+        ucb: f64,
+        planner: PlannerKind,
+        objects: Option<usize>,
+    ) -> Result<()> {
         search.ucb = self.ucb.unwrap_or(ucb);
         search.transforms = self.transforms;
         search.transform_attempts = self.transform_attempts;
@@ -61,6 +113,58 @@ impl LineSearch {
             (true, d) => Some(d.unwrap_or_default()),
             (false, d) => d,
         };
+        search.fv = match (planner, self.fv, objects) {
+            (PlannerKind::FvPomcp, line, Some(n)) => Some(line.unwrap_or_default().params(n)?),
+            (PlannerKind::FvPomcp, _, None) => {
+                return Err(Error::invalid(
+                    "planner",
+                    "FV-POMCP needs an object-factored domain",
+                ))
+            }
+            (p, Some(_), _) => {
+                return Err(Error::invalid(
+                    "fv",
+                    format!("applies to fv-pomcp lines, not {}", p.name()),
+                ))
+            }
+            (_, None, _) => None,
+        };
+        Ok(())
+    }
+
+    /// The stem part of an FV-POMCP line's settings other than the defaults: `-g` objects per
+    /// factor, `-global` for the global backup (nothing for the other planners).
+    pub fn fv_stem(&self) -> String {
+        let Some(f) = self.fv else {
+            return String::new();
+        };
+        let group = if f.group == 1 {
+            String::new()
+        } else {
+            format!("-g{}", f.group)
+        };
+        match f.backup {
+            FvBackup::Factor => group,
+            FvBackup::Global => group + "-global",
+        }
+    }
+
+    /// The label part of an FV-POMCP line's factors and backup: `, every object apart` or
+    /// `, factors of 2`, then `, global backup` where it backs up the global return (nothing
+    /// for the other planners).
+    pub fn fv_label(&self, planner: PlannerKind) -> String {
+        if planner != PlannerKind::FvPomcp {
+            return String::new();
+        }
+        let f = self.fv.unwrap_or_default();
+        let mut out = match f.group {
+            1 => ", every object apart".to_string(),
+            g => format!(", factors of {g}"),
+        };
+        if f.backup == FvBackup::Global {
+            out += ", global backup";
+        }
+        out
     }
 
     /// The stem part of a line's DESPOT settings other than the reference's: `-k` scenarios,

@@ -54,9 +54,20 @@ pub struct MosCondition {
     pub baseline: Option<Baseline>,
     /// The sensor `(accuracy, sigma)`.
     pub sensor: (f64, f64),
+    /// Keep the subtree under the real step (default: yes; FV-POMCP needs no).
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub reuse: bool,
     /// Its search settings, each in place of the definition's.
     #[serde(flatten)]
     pub search: LineSearch,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_yes(b: &bool) -> bool {
+    *b
 }
 
 /// True when the budget is counted in simulations (serde's default test).
@@ -211,14 +222,15 @@ pub fn scale(def: &MosDef, quick: bool) -> (usize, &[usize], &[String], u64, usi
     }
 }
 
-/// The plan parameters of one point.
+/// The plan parameters of one point (an error names a condition whose settings do not fit
+/// its planner).
 pub fn point_params(
     def: &MosDef,
     c: &MosCondition,
     objects: usize,
     map: &str,
     quick: bool,
-) -> PlanParams {
+) -> Result<PlanParams> {
     let (trials, _, _, sims, steps) = scale(def, quick);
     let mut search = SearchParams::new(match def.budget {
         BudgetUnit::Sims => Budget::Sims(sims),
@@ -227,8 +239,10 @@ pub fn point_params(
     search.max_depth = Some(def.max_depth);
     search.tree = def.tree;
     search.rollout = def.rollout;
-    c.search.apply(&mut search, def.ucb, c.planner);
-    PlanParams {
+    search.reuse = c.reuse;
+    c.search
+        .apply(&mut search, def.ucb, c.planner, Some(objects))?;
+    Ok(PlanParams {
         domain: PlanDomain::Mos(MosSpec {
             map: map.to_string(),
             objects,
@@ -241,7 +255,7 @@ pub fn point_params(
         search,
         steps,
         trials,
-    }
+    })
 }
 
 /// Check a MOS definition before any point runs (one line naming the bad field).
@@ -285,13 +299,24 @@ pub const PAIR_KEY: usize = 1 << 32;
 
 /// Every condition minus the first, at each object count, over the (map, trial) pairs both
 /// points have; then OO-DESPOT minus its DESPOT twin (the same sensor, baseline and DESPOT
-/// settings), which the first (OO-POMCP) does not answer. The undiscounted return is the
+/// settings), and FV-POMCP minus its OO-POMCP twin (the same sensor, baseline, reuse and UCB
+/// constant), which the first (OO-POMCP) does not answer. The undiscounted return is the
 /// sweep's score.
 pub fn against_first(def: &MosDef, points: &[PointTrials]) -> Vec<Paired> {
     let c = &def.conditions;
     let twin = |a: &MosCondition, b: &MosCondition| {
-        (a.planner, b.planner) == (PlannerKind::Despot, PlannerKind::OoDespot)
-            && (a.sensor, a.baseline, a.search.despot) == (b.sensor, b.baseline, b.search.despot)
+        let same = (a.sensor, a.baseline, a.reuse) == (b.sensor, b.baseline, b.reuse);
+        match (a.planner, b.planner) {
+            (PlannerKind::Despot, PlannerKind::OoDespot) => {
+                same && a.search.despot == b.search.despot
+            }
+            // FV-POMCP against the OO-POMCP that builds its tree afresh as it does, at the same
+            // UCB constant, unless that is the first condition, already paired.
+            (PlannerKind::OoPomcp, PlannerKind::FvPomcp) => {
+                same && a.search.ucb == b.search.ucb && !std::ptr::eq(a, &c[0])
+            }
+            _ => false,
+        }
     };
     let mut out = Vec::new();
     let mut pair = |a: Option<&PointTrials>, b: &PointTrials| {

@@ -18,15 +18,17 @@ pub fn point_params(
     search.tree = s.tree;
     search.rollout = s.rollout;
     search.reuse = s.reuse;
-    s.search.apply(&mut search, def.ucb, s.planner);
     let (noise_base, noise_slope) = def.noise.unwrap_or((0.5, 0.1));
     let cdap = pedestrians.map(|pedestrians| CdapSpec {
         pedestrians,
         noise_base,
         noise_slope,
     });
+    let domain = PlanDomain::from_parts(s.domain, s.size, cdap, None)?;
+    s.search
+        .apply(&mut search, def.ucb, s.planner, domain.objects())?;
     Ok(PlanParams {
-        domain: PlanDomain::from_parts(s.domain, s.size, cdap, None)?,
+        domain,
         baseline: None,
         gamma: def.gamma,
         planner: s.planner,
@@ -80,12 +82,13 @@ pub fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
 /// Where a point is: simulations, and pedestrians for CDAP.
 pub type At = (u64, Option<usize>);
 
-/// A sweep's points in run order (cheapest first): `(series, (sims, pedestrians))`.
-pub fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, At)>) {
-    let (trials, budgets, peds) = if quick {
-        (def.quick.trials, &def.quick.sims, &def.quick.pedestrians)
+/// A sweep's points in run order (cheapest first): `(series, (sims, pedestrians))`, each
+/// series at the budgets up to its `max_budget`.
+pub fn points(name: &str, def: &Fig4Def, quick: bool) -> Vec<(usize, At)> {
+    let (budgets, peds) = if quick {
+        (&def.quick.sims, &def.quick.pedestrians)
     } else {
-        (def.trials, &def.sims, &def.pedestrians)
+        (&def.sims, &def.pedestrians)
     };
     let peds: Vec<Option<usize>> = if on_pedestrians(name) {
         peds.iter().map(|&n| Some(n)).collect()
@@ -95,10 +98,23 @@ pub fn points(name: &str, def: &Fig4Def, quick: bool) -> (usize, Vec<(usize, At)
     let mut out = Vec::new();
     for &sims in budgets {
         for &n in &peds {
-            out.extend((0..def.series.len()).map(|i| (i, (sims, n))));
+            out.extend(
+                (def.series.iter().enumerate())
+                    .filter(|(_, s)| s.max_budget.is_none_or(|m| sims <= m))
+                    .map(|(i, _)| (i, (sims, n))),
+            );
         }
     }
-    (trials, out)
+    out
+}
+
+/// Trials per point of series `s` at the scale in use: its own `trials` or the
+/// definition's, and under `--quick` at most the quick scale's.
+pub fn trials_of(def: &Fig4Def, s: &Series, quick: bool) -> usize {
+    match (quick, s.trials) {
+        (false, t) => t.unwrap_or(def.trials),
+        (true, t) => t.map_or(def.quick.trials, |t| t.min(def.quick.trials)),
+    }
 }
 
 /// The result file of one point: series stem, budget and, for CDAP, pedestrians.

@@ -19,6 +19,14 @@ pub struct Series {
     pub rollout: Rollout,
     /// Keep the subtree under the real step (false: the reference's fresh tree every step).
     pub reuse: bool,
+    /// Trials per point for this line, in place of the definition's (under `--quick`, the
+    /// smaller of this and the quick scale's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trials: Option<usize>,
+    /// The largest budget this line runs at: it has no points at the definition's larger
+    /// ones (a costly planner drawn over the cheaper budgets).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_budget: Option<u64>,
     /// Its search settings, each in place of the definition's; the UCB constant, the
     /// deprivation rule and the filter are named in the stem and the label when given.
     #[serde(flatten)]
@@ -85,11 +93,12 @@ impl Series {
                 .map_or(String::new(), |t| format!("-a{t}"));
         let rule = belief_stem(self.search.on_deprivation, self.search.filter);
         format!(
-            "{}-{planner}-{}{tree}-{}{ucb}{transforms}{}{rule}",
+            "{}-{planner}-{}{tree}-{}{ucb}{transforms}{}{}{rule}",
             self.domain_stem(),
             rollout_name(self.rollout),
             if self.reuse { "reuse" } else { "noreuse" },
-            l.despot_stem()
+            l.despot_stem(),
+            l.fv_stem()
         )
     }
 
@@ -115,16 +124,18 @@ impl Series {
     }
 
     /// The knowledge, reuse and UCB part of the label, e.g. `legal rollout, no reuse` or
-    /// `smart rollout, c = 5` (the constant only where the line sets its own).
+    /// `smart rollout, c = 5` (the constant only where the line sets its own), then POMCP's
+    /// belief rule or FV-POMCP's factors.
     pub fn settings(&self) -> String {
         format!(
-            "{} rollout{}{}{}",
+            "{} rollout{}{}{}{}",
             rollout_name(self.rollout),
             if self.reuse { "" } else { ", no reuse" },
             self.search
                 .ucb
                 .map_or(String::new(), |c| format!(", c = {c}")),
-            belief_label(self.planner, self.search.on_deprivation, self.search.filter)
+            belief_label(self.planner, self.search.on_deprivation, self.search.filter),
+            self.search.fv_label(self.planner)
         )
     }
 

@@ -202,7 +202,8 @@ impl Fig4Record {
 /// Whether `a` is the particle twin of the object-oriented series `b` (POMCP of OO-POMCP,
 /// DESPOT of OO-DESPOT, with the same DESPOT settings): the same line in everything but the
 /// planner and POMCP's own settings (the transforms, the deprivation rule and the filter,
-/// which the exact belief does not use).
+/// which the exact belief does not use). The lines' scales (`trials`, `max_budget`) may differ:
+/// the pair is taken over the trials both have.
 pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
     let oo = match a.planner {
         PlannerKind::Pomcp => PlannerKind::OoPomcp,
@@ -217,6 +218,26 @@ pub fn pomcp_twin(a: &Series, b: &Series) -> bool {
                 despot: a.search.despot,
                 ..b.search.clone()
             },
+            trials: b.trials,
+            max_budget: b.max_budget,
+            ..a.clone()
+        } == *b
+}
+
+/// Whether `a` is the OO-POMCP line of the FV-POMCP series `b`: the same line in everything
+/// but the planner and FV-POMCP's factors, so the pair differs in the search alone (both over
+/// the exact factored belief), whatever their scales.
+pub fn fv_twin(a: &Series, b: &Series) -> bool {
+    a.planner == PlannerKind::OoPomcp
+        && b.planner == PlannerKind::FvPomcp
+        && Series {
+            planner: PlannerKind::FvPomcp,
+            search: LineSearch {
+                fv: b.search.fv,
+                ..a.search.clone()
+            },
+            trials: b.trials,
+            max_budget: b.max_budget,
             ..a.clone()
         } == *b
 }
@@ -238,11 +259,13 @@ pub fn comparisons(def: &Fig4Def, points: &[PointTrials], by_budget: bool) -> Ve
     let series = &def.series;
     for b in points.iter() {
         let s = &series[b.series];
-        if !s.planner.is_object_oriented() {
+        if !s.planner.is_object_oriented() && s.planner != PlannerKind::FvPomcp {
             continue;
         }
-        let twins = (points.iter())
-            .filter(|a| pomcp_twin(&series[a.series], s) && (a.sims, a.count) == (b.sims, b.count));
+        let twins = (points.iter()).filter(|a| {
+            let t = &series[a.series];
+            (pomcp_twin(t, s) || fv_twin(t, s)) && (a.sims, a.count) == (b.sims, b.count)
+        });
         for a in twins {
             let pomcp = &series[a.series];
             let what = format!(
@@ -325,5 +348,38 @@ mod tests {
         other = line("despot", "");
         other.rollout = Rollout::Legal;
         assert!(!pomcp_twin(&other, &oo_despot));
+        // A line at its own scale is still a twin.
+        let mut small = line("pomcp", "");
+        (small.trials, small.max_budget) = (Some(100), Some(4096));
+        assert!(pomcp_twin(&small, &oo));
+    }
+
+    /// FV-POMCP's twin is the OO-POMCP line equal in all but the planner and the factors: the
+    /// same reuse, rollout and UCB constant.
+    #[test]
+    fn fv_twins_differ_in_the_search_alone() {
+        let line = |planner: &str, extra: &str| {
+            series(&format!(
+                r#"{{"domain": "rocksample", "size": [7, 8], "planner": "{planner}", "tree": "legal", "rollout": "smart", "reuse": false{extra}}}"#
+            ))
+        };
+        let oo = line("oo-pomcp", "");
+        assert!(fv_twin(&oo, &line("fv-pomcp", "")));
+        assert!(fv_twin(&oo, &line("fv-pomcp", r#", "fv": {"group": 2}"#)));
+        assert!(fv_twin(&oo, &line("fv-pomcp", r#", "trials": 100"#)));
+        assert!(!fv_twin(&line("pomcp", ""), &line("fv-pomcp", "")));
+        assert!(!fv_twin(&oo, &line("fv-pomcp", r#", "ucb": 5.0"#)));
+        let mut reused = oo.clone();
+        reused.reuse = true;
+        assert!(!fv_twin(&reused, &line("fv-pomcp", "")));
+        assert!(!pomcp_twin(&oo, &line("fv-pomcp", "")));
+        assert_eq!(
+            line("fv-pomcp", r#", "fv": {"group": 2}"#).stem(),
+            "rs7-8-fv-pomcp-smart-noreuse-g2"
+        );
+        assert_eq!(
+            line("fv-pomcp", r#", "fv": {"group": 2, "backup": "global"}"#).settings(),
+            "smart rollout, no reuse, factors of 2, global backup"
+        );
     }
 }
