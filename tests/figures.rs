@@ -286,6 +286,7 @@ fn planner_error_renders_a_panel_per_step_count() {
         sigma_draws: 10,
         steps: vec![0, 2],
         max_joint_n: 10,
+        fv_factors: vec![],
     };
     let rec = run(
         &p,

@@ -374,6 +374,7 @@ mod toy {
             sigma_draws: 50,
             steps: vec![steps],
             max_joint_n: 100,
+            fv_factors: vec![],
         }
     }
 
@@ -516,6 +517,59 @@ mod toy {
             .collect();
         let (mean, se) = rademacher::stats::mean_se(d.into_iter());
         assert!(mean > 3.0 * se, "n = 10 minus n = 100: {mean} ± {se}");
+    }
+
+    /// FV-POMCP's lines in the planner-error check: one per factor count, beside the planners,
+    /// at the same beliefs and bounds; with one factor it is OO-POMCP's search (a fresh tree
+    /// from the same exact belief), so at the prior their mean errors agree within 4 combined
+    /// SE, and the optimal action's bias and spread are the trials' own.
+    #[test]
+    fn fv_pomcp_lines_in_the_planner_error_check() {
+        let mut p = check_params(vec![10, 300], 40, 0);
+        p.planners = vec![PlannerKind::OoPomcp];
+        p.fv_factors = vec![1, 4];
+        let rec = run(
+            &p,
+            &rademacher::domains::spec::DomainSpec::Toy(inst(4, 10)),
+            5,
+        )
+        .unwrap();
+        check_bound_values(&rec);
+        let row = |factors: Option<usize>, n: usize| {
+            (rec.rows.iter())
+                .find(|r| r.factors == factors && r.n == n)
+                .unwrap()
+        };
+        for n in [10, 300] {
+            let (oo, one, four) = (row(None, n), row(Some(1), n), row(Some(4), n));
+            assert_eq!(oo.planner, PlannerKind::OoPomcp);
+            assert_eq!(
+                (one.planner, four.line()),
+                (PlannerKind::FvPomcp, "FV-POMCP, |C| = 4".into())
+            );
+            assert_eq!(oo.bounds, four.bounds);
+            for r in [oo, one, four] {
+                let (mean, sd, k) = r.optimal_error.unwrap();
+                assert!(k <= 40 && sd >= 0.0 && mean.is_finite());
+            }
+        }
+        let stat = |r: &rademacher::experiment::planner_error::PlannerErrorRow| {
+            rademacher::stats::mean_se(r.errors.iter().copied())
+        };
+        let ((a, sa), (b, sb)) = (stat(row(None, 300)), stat(row(Some(1), 300)));
+        assert!(
+            (a - b).abs() < 4.0 * (sa * sa + sb * sb).sqrt(),
+            "OO-POMCP {a} ± {sa} vs FV-POMCP |C| = 1 {b} ± {sb}"
+        );
+        // A factor count the toy does not have, or FV-POMCP among the planners, is refused.
+        p.fv_factors = vec![5];
+        let spec = rademacher::domains::spec::DomainSpec::Toy(inst(4, 10));
+        let e = run(&p, &spec, 5).unwrap_err().to_string();
+        assert!(e.contains("factors = 5") && e.contains("1..=4"), "{e}");
+        p.fv_factors = vec![2];
+        p.planners = vec![PlannerKind::FvPomcp];
+        let e = run(&p, &spec, 5).unwrap_err().to_string();
+        assert!(e.contains("fv_factors"), "{e}");
     }
 
     /// The optimal value of the belief MDP by plain expectimax over exact Bayes updates: an

@@ -47,6 +47,11 @@ pub struct ValidateArgs {
     /// n simulations (repeat or list for several planners).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub planner: Vec<super::plan::PlannerArg>,
+    /// Check FV-POMCP's real error too (or alone): a line per factor count |C|
+    /// (comma-separated), over the canonical partition into |C| factors (each its own reward,
+    /// unit weights). FV-POMCP is listed here, not in --planner.
+    #[arg(long, value_parser = count, value_delimiter = ',', allow_negative_numbers = true)]
+    pub fv_factors: Vec<usize>,
     /// Real steps before the planner check, comma-separated (0 is the prior); for t > 0, one
     /// trajectory of uniformly random actions per trial.
     #[arg(long, value_parser = count, value_delimiter = ',', default_value = "0", allow_negative_numbers = true)]
@@ -70,7 +75,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     let (instances, _, instance_file) = a.domain.resolve(&a.model, Some(1), 1, a.seed)?;
     let objects = instances[0].num_objects()?;
     let parts = a.factorisations.partitions(objects)?;
-    if !a.planner.is_empty() {
+    if !a.planner.is_empty() || !a.fv_factors.is_empty() {
         if let Some(p) = &a.run.json {
             rademacher::io::check_output(p)?;
         }
@@ -157,6 +162,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &rademacher::domains::spec::DomainS
         sigma_draws: a.sigma_draws,
         steps: a.steps.clone(),
         max_joint_n: DEFAULT_MAX_JOINT_N,
+        fv_factors: a.fv_factors.clone(),
     };
     let rec = run(&params, inst, a.seed)?;
     match a.run.json.as_deref() {
@@ -172,7 +178,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &rademacher::domains::spec::DomainS
                 out!("Q* at the prior: {q:?}");
             }
             out!(
-                "{:>2} {:<9} {:>6}  {:>8} {:>8} {:>8} {:>7} {:>7}  {:>9} {:>9} {:>9}  {:>11}",
+                "{:>2} {:<20} {:>6}  {:>8} {:>8} {:>8} {:>7} {:>7}  {:>9} {:>9} {:>9}  {:>11}",
                 "t",
                 "planner",
                 "n",
@@ -192,9 +198,9 @@ fn run_planner_check(a: &ValidateArgs, inst: &rademacher::domains::spec::DomainS
                         .find(|c| c.form == rademacher::bound::joint::JointForm::Bernstein)
                 });
                 out!(
-                    "{:>2} {:<9} {:>6}  {:>8.4} {:>8.4} {:>8.4} {:>7.4} {:>7.4}  {:>9.3} {:>9.3} {:>9}  {:>11}",
+                    "{:>2} {:<20} {:>6}  {:>8.4} {:>8.4} {:>8.4} {:>7.4} {:>7.4}  {:>9.3} {:>9.3} {:>9}  {:>11}",
                     r.steps,
-                    r.planner.name(),
+                    r.line(),
                     r.n,
                     r.error_mean,
                     r.error_p95,

@@ -32,7 +32,8 @@ use crate::experiment::validate::{self, ValidateParams, ValidateRecord};
 use crate::io::{read_json, write_json_atomic, Header};
 use crate::model::partition::Partition;
 use crate::plot::{
-    render, BoundFigure, Fig2a, Heatmap, HeatmapData, PlannerErrorFigure, ValidateFigure,
+    render, BoundFigure, Fig2a, Heatmap, HeatmapData, PlannerBiasFigure, PlannerErrorFigure,
+    ValidateFigure,
 };
 use crate::policy_tree::TreeDistribution;
 use crate::rademacher::SigmaMode;
@@ -112,14 +113,15 @@ pub trait Figure: Sync {
 
 /// Every figure: first those `figure all` makes, in its order, then the long ones it only
 /// redraws.
-pub static ALL: [&dyn Figure; 17] = [
+pub static ALL: [&dyn Figure; 18] = [
     &Fig2aFigure("fig2a"),
     &Fig2aFigure("fig2a-equal"),
     &HeatmapFigure("fig2b"),
     &HeatmapFigure("fig2c"),
     &BoundRecordFigure,
     &ValidateRecordFigure,
-    &PlannerErrorRecordFigure,
+    &PlannerErrorRecordFigure("planner-error"),
+    &PlannerErrorRecordFigure("planner-error-fv"),
     &Sweep::new(fig4::NAME, fig4::make, fig4::redraw),
     &Sweep::new(fig4::CDAP, fig4::make, fig4::redraw),
     &Sweep::new(fig4::CDAP_TIME, fig4::make, fig4::redraw),
@@ -359,27 +361,30 @@ impl Figure for ValidateRecordFigure {
     }
 }
 
-/// A planner's real error against the bounds.
-struct PlannerErrorRecordFigure;
+/// A planner's real error against the bounds (`planner-error`), or FV-POMCP's bias and
+/// spread at each factor count beside POMCP's and OO-POMCP's (`planner-error-fv`).
+struct PlannerErrorRecordFigure(&'static str);
+
+impl PlannerErrorRecordFigure {
+    fn draw(&self, record: &PlannerErrorRecord, ctx: &Context) -> Result<Drawn> {
+        let stem = ctx.figure_stem(self.0);
+        match self.0 {
+            "planner-error" => render(&PlannerErrorFigure { record }, &stem),
+            _ => render(&PlannerBiasFigure { record }, &stem),
+        }
+    }
+}
 
 impl Figure for PlannerErrorRecordFigure {
     fn name(&self) -> &'static str {
-        "planner-error"
+        self.0
     }
     fn make(&self, ctx: &Context) -> Result<Drawn> {
-        let record = planner_error_record(ctx)?;
-        render(
-            &PlannerErrorFigure { record: &record },
-            &ctx.figure_stem("planner-error"),
-        )
+        self.draw(&planner_error_record(ctx, self.0)?, ctx)
     }
     fn redraw_from(&self, from: &[PathBuf], ctx: &Context) -> Result<Drawn> {
-        let p = one("planner-error", from)?;
+        let p = one(self.0, from)?;
         crate::io::read_header(p)?.expect(p, "planner-error", planner_error::SCHEMA_VERSION)?;
-        let record = read_json(p, "a planner-error record")?;
-        render(
-            &PlannerErrorFigure { record: &record },
-            &ctx.figure_stem("planner-error"),
-        )
+        self.draw(&read_json(p, "a planner-error record")?, ctx)
     }
 }

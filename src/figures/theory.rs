@@ -56,7 +56,7 @@ pub struct ValidateDef {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlannerErrorDef {
-    /// Always `planner-error`.
+    /// The figure's name: `planner-error` or `planner-error-fv`.
     pub figure: String,
     /// What the figure shows.
     pub description: String,
@@ -73,17 +73,18 @@ pub struct PlannerErrorDef {
     pub quick_trials: usize,
 }
 
-/// Compute (or reuse) the planner-error record.
-pub fn planner_error_record(ctx: &Context) -> Result<PlannerErrorRecord> {
-    let def: PlannerErrorDef = ctx.definition("planner-error")?;
-    check_name("planner-error", &def.figure)?;
+/// Compute (or reuse) the record of planner-error figure `name` (`planner-error`, or
+/// `planner-error-fv` with FV-POMCP's lines), `results/NAME.json`.
+pub fn planner_error_record(ctx: &Context, name: &str) -> Result<PlannerErrorRecord> {
+    let def: PlannerErrorDef = ctx.definition(name)?;
+    check_name(name, &def.figure)?;
     let mut params = def.params.clone();
     if ctx.quick {
         params.ns.clone_from(&def.quick_ns);
         params.trials = def.quick_trials;
     }
     let inst = DomainSpec::Toy(generate_instances(&def.generation, 1, def.seed)?.remove(0));
-    let path = ctx.results().join("planner-error.json");
+    let path = ctx.results().join(format!("{name}.json"));
     if !ctx.force && path.exists() {
         if let Ok(r) = read_json::<PlannerErrorRecord>(&path, "a planner-error record") {
             if r.params == params && r.header.seed == def.seed && r.instance == inst {

@@ -15,7 +15,9 @@
 //!   ([`SearchHints::factor_reward`], the rollout's rewards split the same way), or every
 //!   factor the global return (the original's factored statistics).
 //!
-//! The final action maximises `sum_i w_i Q_i(root, a)` over the tried actions. With one
+//! The final action maximises `sum_i w_i Q_i(root, a)` over the tried actions; that sum is
+//! the root value reported (divided by `sum_i w_i` under the global backup, where every tree's
+//! root holds the global mean). With one
 //! factor of every object the search is OO-POMCP's, draw for draw (`tests/fv_pomcp.rs`). The
 //! trees are rebuilt every step (no reuse), as DESPOT's.
 
@@ -277,15 +279,22 @@ where
         }
         sim.simulate(&mut trees, &[0; MAX_OBJECTS], s, 0, rng);
     });
+    // The root value: the weighted factored value `sum_i w_i Q_i` (under the factor backup
+    // with unit weights, the global return's mean); under the global backup every root edge
+    // holds the same global mean, so the weighted sum is divided by the weights' sum.
+    let scale = match fv.backup {
+        FvBackup::Factor => 1.0,
+        FvBackup::Global => fv.weights().iter().sum::<f64>(),
+    };
     let root: Vec<(ActionId, u64, f64)> = (trees[0].nodes[0].edges.iter())
         .map(|e| {
-            let v = (trees.iter().zip(fv.weights()))
+            let v: f64 = (trees.iter().zip(fv.weights()))
                 .map(|(t, w)| {
                     let q = t.nodes[0].edges.iter().find(|x| x.action == e.action);
                     w * q.map_or(0.0, |q| q.value)
                 })
                 .sum();
-            (e.action, e.visits, v)
+            (e.action, e.visits, v / scale)
         })
         .collect();
     let best = (root.iter())

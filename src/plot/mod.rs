@@ -13,6 +13,8 @@
 //! - [`Fig4Figure`]: Figure 4 on Rock Sample, return against simulations with the reference runs.
 //! - [`ScalingFigure`]: planning time, belief-update time and belief memory against objects.
 //! - [`PlannerErrorFigure`]: POMCP's and OO-POMCP's root error against simulations, with the bounds.
+//! - [`PlannerBiasFigure`]: the bias and spread of the root value at the optimal action, FV-POMCP's
+//!   factor counts beside POMCP and OO-POMCP.
 //!
 //! ## References
 //! - plotters 0.3 (`ChartBuilder`, `BitMapBackend`, `SVGBackend`).
@@ -33,7 +35,7 @@ pub use fig2a::{Fig2a, Fig2aColumn, Line as Fig2aLine};
 pub use fig4::Fig4Figure;
 pub use fig4_mos::MosFigure;
 pub use heatmap::{Heatmap, HeatmapData};
-pub use planner_error::PlannerErrorFigure;
+pub use planner_error::{PlannerBiasFigure, PlannerErrorFigure};
 pub use scaling::{ScalingFigure, ScalingPoint};
 pub use validate::ValidateFigure;
 

@@ -42,6 +42,7 @@ use crate::model::{ActionId, Explicit, Generative, ObjectFactored, ObjectHints, 
 use crate::params::{Checked, ParamGuard};
 use crate::planner::agent::Agent;
 use crate::planner::belief::Belief;
+use crate::planner::fv::{FvBackup, FvParams};
 use crate::planner::search::Tree;
 use crate::planner::{Budget, PlannerKind, SearchParams, WithBelief};
 use crate::policy_tree::{Induction, RootEntry};
@@ -118,12 +119,20 @@ pub struct PlannerErrorParams {
     pub steps: Vec<usize>,
     /// Largest `n` at which the joint-class forms are computed.
     pub max_joint_n: usize,
+    /// FV-POMCP's factor counts `|C|`: one FV-POMCP line per count, over the canonical
+    /// partition into `|C|` factors (each its own reward, unit weights, a fresh tree every
+    /// step). Empty: no FV-POMCP.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub fv_factors: Vec<usize>,
 }
 
 impl ParamGuard for PlannerErrorParams {
     fn check_ref(&self) -> Result<()> {
-        if self.planners.is_empty() {
-            return Err(Error::invalid("planners", "give at least one planner"));
+        if self.planners.is_empty() && self.fv_factors.is_empty() {
+            return Err(Error::invalid(
+                "planners",
+                "give at least one planner or FV-POMCP factor count",
+            ));
         }
         if self.ns.is_empty() || self.ns.contains(&0) {
             return Err(Error::range("n", 0, "whole numbers >= 1 (simulations)"));
@@ -146,6 +155,15 @@ impl ParamGuard for PlannerErrorParams {
         }
         if self.max_joint_n == 0 {
             return Err(Error::range("max_joint_n", 0, "at least 1"));
+        }
+        if self.planners.contains(&PlannerKind::FvPomcp) {
+            return Err(Error::invalid(
+                "planners",
+                "list FV-POMCP by its factor counts (fv_factors), not among the planners",
+            ));
+        }
+        if self.fv_factors.contains(&0) {
+            return Err(Error::range("fv_factors", 0, "1..=the number of objects"));
         }
         Ok(())
     }
@@ -194,6 +212,9 @@ pub struct PlannerErrorRow {
     pub steps: usize,
     /// The planner.
     pub planner: PlannerKind,
+    /// FV-POMCP's number of factors `|C|` (absent for the other planners).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub factors: Option<usize>,
     /// Simulations.
     pub n: usize,
     /// `max_a |Q_hat - Q*|` per trial.
@@ -227,6 +248,23 @@ pub struct PlannerErrorRow {
     /// 0 when the planner's averages fall short of the optimum; `None` when never visited).
     #[serde(default)]
     pub signed_error_mean: Vec<Option<f64>>,
+    /// At each trial's optimal action `a* = argmax_a Q*(b, a)`: the bias and the spread of
+    /// the root value, `(mean, standard deviation, trials)` of `Q_hat(b, a*) - Q*(b, a*)` over
+    /// the trials that visited `a*` (absent when fewer than 2 did). The mean is the error of
+    /// the value the search converges to (for FV-POMCP, of factoring the value), apart
+    /// from the estimation spread; its standard error is `sd / sqrt(trials)`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimal_error: Option<(f64, f64, usize)>,
+}
+
+impl PlannerErrorRow {
+    /// The row's line name: the planner, and for FV-POMCP its factors (`FV-POMCP, |C| = 2`).
+    pub fn line(&self) -> String {
+        match self.factors {
+            Some(c) => format!("{}, |C| = {c}", self.planner.name()),
+            None => self.planner.name().to_string(),
+        }
+    }
 }
 
 /// The empirical optimum at one `(t, n)`: `max_pi Q_hat_pi(b, a)` on the same `n` samples the

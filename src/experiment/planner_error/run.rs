@@ -153,8 +153,13 @@ pub fn run_on<D: ObjectHints>(
             .enumerate()
             .map(|(j, tb)| belief_point(&domain, &toy, params, (t, j), tb, seed))
             .collect::<Result<Vec<_>>>()?;
+        // The planners, then FV-POMCP at each factor count.
+        let lines: Vec<(PlannerKind, Option<usize>)> = (params.planners.iter())
+            .map(|&k| (k, None))
+            .chain((params.fv_factors.iter()).map(|&c| (PlannerKind::FvPomcp, Some(c))))
+            .collect();
         for (ni, &n) in params.ns.iter().enumerate() {
-            for &kind in &params.planners {
+            for &(kind, factors) in &lines {
                 let mut sp = SearchParams::new(Budget::Sims(n as u64));
                 // The committed record ran under our rescue from deprivation.
                 sp.on_deprivation = crate::planner::Deprivation::Rescue;
@@ -164,15 +169,25 @@ pub fn run_on<D: ObjectHints>(
                 // n measures the search alone (not the reference's particles = sims).
                 sp.particles = Some(PARTICLES);
                 sp.fill_to = Some(PARTICLES / 2);
+                if let Some(c) = factors {
+                    let partition = Partition::canonical(toy.num_objects(), c)?;
+                    sp.fv = Some(FvParams::new(&partition, None, FvBackup::Factor)?);
+                    sp.reuse = false;
+                    sp.particles = None;
+                    sp.fill_to = None;
+                }
+                kind.check_params(&sp)?;
                 let sp = sp.check()?;
                 let per_trial: Vec<TrialOutcome> = (0..params.trials)
                     .into_par_iter()
                     .map(|i| {
                         let j = i % points.len();
-                        let key: Vec<u64> = if t == 0 {
-                            vec![n as u64, i as u64, kind as u64]
-                        } else {
-                            vec![n as u64, i as u64, kind as u64, t as u64]
+                        let key: Vec<u64> = match (t, factors) {
+                            (0, None) => vec![n as u64, i as u64, kind as u64],
+                            (t, None) => vec![n as u64, i as u64, kind as u64, t as u64],
+                            (t, Some(c)) => {
+                                vec![n as u64, i as u64, kind as u64, t as u64, c as u64]
+                            }
                         };
                         let trial = CheckedTrial {
                             toy: &toy,
@@ -221,9 +236,16 @@ pub fn run_on<D: ObjectHints>(
                         })
                         .collect()
                 });
+                let gaps: Vec<f64> = per_trial.iter().filter_map(|x| x.optimal_gap).collect();
+                let optimal_error = (gaps.len() >= 2).then(|| {
+                    let (mean, se) = crate::stats::mean_se(gaps.iter().copied());
+                    (mean, se * (gaps.len() as f64).sqrt(), gaps.len())
+                });
                 rows.push(PlannerErrorRow {
                     steps: t,
                     planner: kind,
+                    factors,
+                    optimal_error,
                     n,
                     error_mean: errors.iter().sum::<f64>() / errors.len() as f64,
                     error_p95: quantile(&errors, 0.95),

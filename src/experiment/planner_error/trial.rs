@@ -16,6 +16,8 @@ pub(crate) struct TrialOutcome {
     pub(super) regret: f64,
     pub(super) tv: f64,
     pub(super) deprived: usize,
+    /// `Q_hat(b, a*) - Q*(b, a*)` at the optimal action, if the search visited it.
+    pub(super) optimal_gap: Option<f64>,
 }
 
 /// Per-object marginals of a belief over the toy's states.
@@ -81,6 +83,10 @@ impl<D: ObjectHints> WithBelief<JointModel<D>> for CheckedTrial<'_, D> {
             .map(|&(a, _, q)| (q - qs[a]).abs())
             .fold(0.0, f64::max);
         let best = qs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let optimal = (0..qs.len()).find(|&a| qs[a] == best);
+        let optimal_gap = (res.root.iter())
+            .find(|r| Some(r.0) == optimal && r.1 > 0)
+            .map(|r| r.2 - best);
         let chosen_q = res
             .root
             .iter()
@@ -93,6 +99,7 @@ impl<D: ObjectHints> WithBelief<JointModel<D>> for CheckedTrial<'_, D> {
             regret: best - qs[res.action],
             tv: marginal_tv(&agent.belief.object_marginals(toy), self.exact),
             deprived,
+            optimal_gap,
         }
     }
 }
