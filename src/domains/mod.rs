@@ -17,6 +17,7 @@ pub mod cdap;
 pub mod indoor_map;
 pub mod line_sense;
 pub mod mos;
+pub mod pomdp_file;
 pub mod rock_ceiling;
 pub mod rock_layout;
 pub mod rock_sample;

@@ -1,0 +1,99 @@
+//! # Cassandra's `.pomdp` format: read, check, write
+//!
+//! A `.pomdp` file is a flat POMDP: `discount`, `values` (reward or cost), `states`, `actions`
+//! and `observations` (counts or names), `start`, then `T:`, `O:` and `R:` entries with `*`
+//! wildcards, each in its single-entry, row and matrix forms (`uniform` and `identity` where
+//! the format allows them). Later entries overwrite earlier ones. [`parse`] reads one into
+//! dense [`PomdpTables`]; an error names the file's line and column and what was expected,
+//! and after parsing a probability row that does not sum to 1 within 1e-6 is an error naming
+//! the row. [`write`] writes any explicit model with a finite reachable state space.
+//!
+//! The crate runs a file as an object-factored domain of one object, the whole state
+//! ([`FileModel`]): every planner and the one-factor analysis apply. Rewards that depend on
+//! the next state or the observation (`R: a : s : s' : o`) enter as their expectation given
+//! `(s, a)`, `sum_{s', o} T O R`: every policy's value is unchanged, but a simulated step
+//! earns that expectation rather than the entry the draw lands on.
+
+mod model;
+mod parse;
+mod write;
+
+pub use model::FileModel;
+pub use parse::{parse, MAX_COUNT, MAX_ENTRIES, ROW_TOLERANCE};
+pub use write::write;
+
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// A parsed `.pomdp` file, as dense tables (rewards, costs negated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PomdpTables {
+    /// Discount, in `[0, 1)`.
+    pub discount: f64,
+    /// State names (`"0"`, `"1"`, ... when the file gives a count).
+    pub states: Vec<String>,
+    /// Action names.
+    pub actions: Vec<String>,
+    /// Observation names.
+    pub observations: Vec<String>,
+    /// The start distribution over states.
+    pub start: Vec<f64>,
+    /// `T(s' | s, a)` at `(a * S + s) * S + s'`.
+    pub t: Vec<f64>,
+    /// `O(o | s', a)` at `(a * S + s') * O + o`.
+    pub o: Vec<f64>,
+    /// `R(a, s, s', o)` at `((a * S + s) * S + s') * O + o`.
+    pub r: Vec<f64>,
+}
+
+impl PomdpTables {
+    /// Read and check the file at `path`.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
+            path: path.display().to_string(),
+            cause,
+        })?;
+        parse(&text, &path.display().to_string())
+    }
+
+    /// `(states, actions, observations)`.
+    pub fn sizes(&self) -> (usize, usize, usize) {
+        (
+            self.states.len(),
+            self.actions.len(),
+            self.observations.len(),
+        )
+    }
+
+    /// `T(s' | s, a)`.
+    pub fn transition(&self, a: usize, s: usize, s2: usize) -> f64 {
+        let (ns, ..) = self.sizes();
+        self.t[(a * ns + s) * ns + s2]
+    }
+
+    /// `O(o | s', a)`.
+    pub fn observation(&self, a: usize, s2: usize, o: usize) -> f64 {
+        let (ns, _, no) = self.sizes();
+        self.o[(a * ns + s2) * no + o]
+    }
+
+    /// `E[R | s, a] = sum_{s', o} T(s' | s, a) O(o | s', a) R(a, s, s', o)`.
+    pub fn expected_reward(&self, a: usize, s: usize) -> f64 {
+        let (ns, _, no) = self.sizes();
+        (0..ns)
+            .map(|s2| {
+                let t = self.transition(a, s, s2);
+                if t == 0.0 {
+                    return 0.0;
+                }
+                let base = ((a * ns + s) * ns + s2) * no;
+                t * (0..no)
+                    .map(|o| self.observation(a, s2, o) * self.r[base + o])
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,164 @@
+//! A `.pomdp` file as an object-factored domain of one object: the whole state.
+
+use super::PomdpTables;
+use crate::model::object::{ObjectDomain, Value};
+use crate::model::{ActionId, ObjectHints};
+
+/// The reading of no group (the one object reads everything).
+const NONE: u32 = u32::MAX;
+
+/// A parsed file as a domain: one object whose value is the state, no known part, the
+/// observation the object's reading, the expected reward `E[R | s, a]` its group reward
+/// (module docs). Sparse rows are kept for the samplers.
+#[derive(Debug, Clone)]
+pub struct FileModel {
+    tables: PomdpTables,
+    /// `(s', p)` with `p > 0`, per `(a, s)`.
+    next: Vec<Vec<(Value, f64)>>,
+    /// `(o, p)` with `p > 0`, per `(a, s')`.
+    reads: Vec<Vec<(u32, f64)>>,
+    /// `E[R | s, a]` per `(a, s)`.
+    reward: Vec<f64>,
+    bounds: (f64, f64),
+}
+
+impl FileModel {
+    /// The domain of checked tables (as [`super::parse`] returns them).
+    pub fn new(tables: PomdpTables) -> Self {
+        let (ns, na, no) = tables.sizes();
+        let mut next = Vec::with_capacity(na * ns);
+        let mut reads = Vec::with_capacity(na * ns);
+        let mut reward = Vec::with_capacity(na * ns);
+        for a in 0..na {
+            for s in 0..ns {
+                next.push(
+                    (0..ns)
+                        .filter(|&s2| tables.transition(a, s, s2) > 0.0)
+                        .map(|s2| (s2 as Value, tables.transition(a, s, s2)))
+                        .collect(),
+                );
+                reads.push(
+                    (0..no)
+                        .filter(|&o| tables.observation(a, s, o) > 0.0)
+                        .map(|o| (o as u32, tables.observation(a, s, o)))
+                        .collect(),
+                );
+                reward.push(tables.expected_reward(a, s));
+            }
+        }
+        let bounds = reward
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &r| {
+                (lo.min(r), hi.max(r))
+            });
+        Self {
+            tables,
+            next,
+            reads,
+            reward,
+            bounds,
+        }
+    }
+
+    /// The tables it was made from.
+    pub fn tables(&self) -> &PomdpTables {
+        &self.tables
+    }
+
+    fn at(&self, a: ActionId, s: Value) -> usize {
+        a * self.tables.states.len() + s as usize
+    }
+}
+
+impl ObjectDomain for FileModel {
+    type Known = ();
+    type Obs = u32;
+
+    fn num_objects(&self) -> usize {
+        1
+    }
+    fn object_domain(&self, _j: usize) -> usize {
+        self.tables.states.len()
+    }
+    fn num_actions(&self) -> usize {
+        self.tables.actions.len()
+    }
+    fn discount(&self) -> f64 {
+        self.tables.discount
+    }
+    fn action_name(&self, a: ActionId) -> String {
+        self.tables.actions[a].clone()
+    }
+    fn initial_known(&self) {}
+    fn object_prior(&self, _j: usize) -> Vec<f64> {
+        self.tables.start.clone()
+    }
+    fn known_step(&self, _k: &(), _a: ActionId) {}
+    fn object_transition(
+        &self,
+        _k: &(),
+        a: ActionId,
+        _j: usize,
+        v: Value,
+        out: &mut Vec<(Value, f64)>,
+    ) {
+        out.clone_from(&self.next[self.at(a, v)]);
+    }
+    fn shared_reward(&self, _k: &(), _a: ActionId) -> f64 {
+        0.0
+    }
+    fn group_reward(&self, _k: &(), a: ActionId, group: &[usize], values: &[Value]) -> f64 {
+        match group {
+            [] => 0.0,
+            _ => self.reward[self.at(a, values[0])],
+        }
+    }
+    fn reward_bounds(&self, group: &[usize], _factors: usize) -> (f64, f64) {
+        match group {
+            [] => (0.0, 0.0),
+            _ => self.bounds,
+        }
+    }
+    fn observations(
+        &self,
+        _next: &(),
+        a: ActionId,
+        group: &[usize],
+        values: &[Value],
+        out: &mut Vec<(u32, f64)>,
+    ) {
+        match group {
+            [] => {
+                out.clear();
+                out.push((NONE, 1.0));
+            }
+            _ => out.clone_from(&self.reads[self.at(a, values[0])]),
+        }
+    }
+    fn observation_space(&self, _a: ActionId, group: &[usize]) -> Vec<u32> {
+        match group {
+            [] => vec![NONE],
+            _ => (0..self.tables.observations.len() as u32).collect(),
+        }
+    }
+    fn merge(&self, a: u32, b: u32) -> u32 {
+        if a == NONE {
+            b
+        } else {
+            a
+        }
+    }
+    fn no_reading(&self) -> u32 {
+        NONE
+    }
+    fn object_likelihood(&self, _next: &(), a: ActionId, o: &u32, _j: usize, v: Value) -> f64 {
+        if *o == NONE {
+            return 1.0;
+        }
+        self.tables.observation(a, v as usize, *o as usize)
+    }
+}
+
+impl ObjectHints for FileModel {
+    type Summary = ();
+}
