@@ -20,6 +20,15 @@ pub struct InstanceArgs {
     /// Output file (`-` for stdout).
     #[arg(long, value_name = "FILE", default_value = "-")]
     pub out: PathBuf,
+    /// Write the instance in Cassandra's .pomdp format to FILE (`-` for stdout) instead of
+    /// JSON: its joint model's reachable states, every action, the expected rewards. For
+    /// SARSOP, pomdp-solve and the like.
+    #[arg(long, value_name = "FILE", conflicts_with = "out")]
+    pub pomdp_out: Option<PathBuf>,
+    /// With --pomdp-out: write Rock Sample RS(M,N) instead of the toy (the standard layout for
+    /// 7,8 and 11,11, else the one drawn from --seed).
+    #[arg(long, value_name = "M,N", requires = "pomdp_out")]
+    pub rocksample: Option<String>,
     /// Model parameters.
     #[command(flatten)]
     pub model: ModelArgs,
@@ -29,6 +38,9 @@ pub struct InstanceArgs {
 pub fn run(a: InstanceArgs) -> Result<()> {
     if a.model.instance.is_some() {
         anyhow::bail!("--instance cannot be used with `instance`: it writes a new instance; use --seed and --index");
+    }
+    if let Some(path) = &a.pomdp_out {
+        return write_pomdp(&a, path);
     }
     rademacher::io::check_output(&a.out)?;
     let gen = a.model.gen_params()?;
@@ -48,6 +60,34 @@ pub fn run(a: InstanceArgs) -> Result<()> {
             inst.start,
             inst.reward_range()
         );
+    }
+    Ok(())
+}
+
+/// `instance --pomdp-out`: the toy instance, or RS(M,N), as a .pomdp file.
+fn write_pomdp(a: &InstanceArgs, path: &std::path::Path) -> Result<()> {
+    use rademacher::domains::pomdp_file::write;
+    use rademacher::model::object::JointModel;
+    use std::sync::Arc;
+    rademacher::io::check_output(path)?;
+    let text = match &a.rocksample {
+        Some(size) => {
+            let (m, n) = super::plan::parse_size(size)?;
+            let rs = rademacher::domains::rock_sample::RockSample::new(m, n, false, a.seed)?;
+            write(&JointModel::new(Arc::new(rs)))?
+        }
+        None => {
+            let gen = a.model.gen_params()?;
+            let inst = LineSense::generate(
+                &gen,
+                &mut stream(a.seed, Purpose::Instance, &[a.index as u64]),
+            )?;
+            write(&JointModel::new(Arc::new(inst)))?
+        }
+    };
+    rademacher::io::write::write_bytes(path, text.as_bytes(), true)?;
+    if path.as_os_str() != "-" {
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -4,6 +4,7 @@
 use super::args::{count, number, seed};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
+use rademacher::domains::pomdp_file::PomdpSpec;
 use rademacher::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
 use rademacher::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
 use rademacher::model::partition::Partition;
@@ -46,9 +47,14 @@ impl PlannerArg {
 /// Arguments of `rademacher plan`.
 #[derive(Debug, Args)]
 pub struct PlanArgs {
-    /// The domain.
-    #[arg(long, value_parser = super::args::named::<DomainName>(super::args::PLAN_DOMAINS))]
-    pub domain: DomainName,
+    /// The domain (or --pomdp FILE).
+    #[arg(long, value_parser = super::args::named::<DomainName>(super::args::PLAN_DOMAINS), required_unless_present = "pomdp", conflicts_with = "pomdp")]
+    pub domain: Option<DomainName>,
+    /// A model in Cassandra's .pomdp format, in place of --domain: the whole state is one
+    /// object. Rewards that depend on the next state or the reading enter as their
+    /// expectation given (s, a).
+    #[arg(long, value_name = "FILE")]
+    pub pomdp: Option<std::path::PathBuf>,
     /// Rock Sample's grid side and rock count, `m,n` [default: 11,11].
     #[arg(long, value_name = "M,N")]
     pub size: Option<String>,
@@ -136,9 +142,9 @@ pub struct PlanArgs {
     /// hidden-state (a heuristic that reads the simulated hidden state; not a policy).
     #[arg(long, value_parser = super::args::named::<Rollout>(super::args::ROLLOUTS), default_value = "legal")]
     pub rollout: Rollout,
-    /// Discount gamma in [0, 1).
-    #[arg(long, default_value_t = 0.95, value_parser = number, allow_negative_numbers = true)]
-    pub gamma: f64,
+    /// Discount gamma in [0, 1) [default: 0.95, or a .pomdp file's own discount].
+    #[arg(long, value_parser = number, allow_negative_numbers = true)]
+    pub gamma: Option<f64>,
     /// Start every step from a fresh tree, as the reference POMCP does (default: keep the
     /// subtree under the real action and observation).
     #[arg(long)]
@@ -208,7 +214,7 @@ fn parse_cells(text: &str) -> Result<Vec<(u8, u8)>> {
         })
 }
 
-fn parse_size(text: &str) -> Result<(usize, usize)> {
+pub(crate) fn parse_size(text: &str) -> Result<(usize, usize)> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     match parts.as_slice() {
         [m, n] => match (m.parse::<usize>(), n.parse::<usize>()) {
@@ -246,6 +252,37 @@ pub enum DeprivationArg {
     Rescue,
 }
 
+/// The built-in domain of `--domain` and its flags.
+fn domain_of(a: &PlanArgs) -> Result<PlanDomain> {
+    let name = a.domain.expect("clap asks for --domain or --pomdp");
+    let size = match name {
+        DomainName::Rocksample | DomainName::JointRocksample => {
+            Some(parse_size(a.size.as_deref().unwrap_or("11,11"))?)
+        }
+        _ if a.size.is_some() => bail!(
+            "--size applies to rocksample and joint-rocksample, not {}",
+            name.as_str()
+        ),
+        _ => None,
+    };
+    Ok(PlanDomain::from_parts(
+        name,
+        size,
+        (name == DomainName::Cdap).then_some(CdapSpec {
+            pedestrians: a.pedestrians,
+            noise_base: a.noise_base,
+            noise_slope: a.noise_slope,
+        }),
+        (name == DomainName::Mos).then(|| MosSpec {
+            map: a.map.clone(),
+            objects: a.objects,
+            sensor_accuracy: a.sensor_accuracy,
+            sensor_sigma: a.sensor_sigma,
+        }),
+    )?
+    .with_rock_cells(a.rock_cells.as_deref().map(parse_cells).transpose()?)?)
+}
+
 /// Run `rademacher plan`.
 pub fn run(a: PlanArgs) -> Result<()> {
     let budget = match (a.sims, a.time_ms) {
@@ -253,34 +290,22 @@ pub fn run(a: PlanArgs) -> Result<()> {
         (s, None) => Budget::Sims(s.unwrap_or(1000) as u64),
     };
     let kind = a.planner.kind();
-    let size = match a.domain {
-        DomainName::Rocksample | DomainName::JointRocksample => {
-            Some(parse_size(a.size.as_deref().unwrap_or("11,11"))?)
+    let domain = match &a.pomdp {
+        Some(file) => {
+            if a.size.is_some() || a.rock_cells.is_some() {
+                bail!("--size and --rock-cells apply to rocksample and joint-rocksample, not a --pomdp file");
+            }
+            PlanDomain::Pomdp(PomdpSpec::of(file)?)
         }
-        _ if a.size.is_some() => bail!(
-            "--size applies to rocksample and joint-rocksample, not {}",
-            a.domain.as_str()
-        ),
-        _ => None,
+        None => domain_of(&a)?,
     };
-    let domain = PlanDomain::from_parts(
-        a.domain,
-        size,
-        (a.domain == DomainName::Cdap).then_some(CdapSpec {
-            pedestrians: a.pedestrians,
-            noise_base: a.noise_base,
-            noise_slope: a.noise_slope,
-        }),
-        (a.domain == DomainName::Mos).then(|| MosSpec {
-            map: a.map.clone(),
-            objects: a.objects,
-            sensor_accuracy: a.sensor_accuracy,
-            sensor_sigma: a.sensor_sigma,
-        }),
-    )?
-    .with_rock_cells(a.rock_cells.as_deref().map(parse_cells).transpose()?)?;
+    let size = domain.size();
+    let gamma = match (&domain, a.gamma) {
+        (PlanDomain::Pomdp(spec), None) => spec.load()?.discount,
+        (_, g) => g.unwrap_or(0.95),
+    };
     // Built once, here: its reward range is the UCB constant's default, and the run takes it.
-    let model = domain.build(a.gamma, a.seed)?;
+    let model = domain.build(gamma, a.seed)?;
     let mut search = SearchParams::new(budget);
     search.ucb = a.ucb.unwrap_or_else(|| model.default_ucb());
     search.accuracy = a.accuracy;
@@ -357,14 +382,14 @@ pub fn run(a: PlanArgs) -> Result<()> {
     search.reuse = !a.no_reuse && kind != PlannerKind::FvPomcp;
     // Checked here first: the steps' default is the search's depth.
     rademacher::params::ParamGuard::check_ref(&search)?;
-    let steps = a.steps.unwrap_or_else(|| search.depth_limit(a.gamma));
+    let steps = a.steps.unwrap_or_else(|| search.depth_limit(gamma));
     if steps == 0 {
         bail!("--steps = 0 is out of range: allowed at least 1");
     }
     let params = PlanParams {
         domain,
         baseline: a.baseline,
-        gamma: a.gamma,
+        gamma,
         planner: kind,
         search,
         steps,
@@ -392,7 +417,12 @@ fn print_summary(
         kind.name_with(record.params.search.despot),
         a.baseline
             .map_or(String::new(), |b| format!(" ({} baseline)", flag_value(&b))),
-        flag_value(&a.domain),
+        a.domain.map_or_else(
+            || a.pomdp
+                .as_ref()
+                .map_or(String::new(), |p| p.display().to_string()),
+            |d| flag_value(&d),
+        ),
         size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),
         a.run
             .shard

@@ -61,6 +61,8 @@ struct RawPlanParams {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     mos: Option<MosSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    pomdp: Option<crate::domains::pomdp_file::PomdpSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     baseline: Option<Baseline>,
     gamma: f64,
     planner: PlannerKind,
@@ -72,9 +74,19 @@ struct RawPlanParams {
 impl TryFrom<RawPlanParams> for PlanParams {
     type Error = Error;
     fn try_from(r: RawPlanParams) -> Result<Self> {
-        Ok(Self {
-            domain: PlanDomain::from_parts(r.domain, r.size, r.cdap, r.mos)?
+        let domain = match (r.domain, r.pomdp) {
+            (DomainName::Pomdp, Some(p)) => PlanDomain::Pomdp(p),
+            (DomainName::Pomdp, None) => {
+                return Err(Error::invalid("pomdp", "a pomdp record names its file"))
+            }
+            (_, Some(_)) => {
+                return Err(Error::invalid("pomdp", "applies to the pomdp domain only"))
+            }
+            (name, None) => PlanDomain::from_parts(name, r.size, r.cdap, r.mos)?
                 .with_rock_cells(r.rock_cells)?,
+        };
+        Ok(Self {
+            domain,
             baseline: r.baseline,
             gamma: r.gamma,
             planner: r.planner,
@@ -94,6 +106,7 @@ impl From<PlanParams> for RawPlanParams {
             rock_cells: p.domain.rock_cells().map(<[_]>::to_vec),
             cdap,
             mos,
+            pomdp: p.domain.pomdp().cloned(),
             baseline: p.baseline,
             gamma: p.gamma,
             planner: p.planner,

@@ -23,7 +23,64 @@ pub use parse::{parse, MAX_COUNT, MAX_ENTRIES, ROW_TOLERANCE};
 pub use write::write;
 
 use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::hash::Hasher;
 use std::path::Path;
+
+/// A plan run's `.pomdp` file: its path as given, and the FNV-1a 64 digest of its bytes, so
+/// that a record is reused or resumed only on the file it was made from.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PomdpSpec {
+    /// The file.
+    pub file: String,
+    /// `fnv1a64:` and 16 hex digits.
+    pub digest: String,
+}
+
+/// The digest [`PomdpSpec`] records, of `bytes`.
+pub fn digest(bytes: &[u8]) -> String {
+    let mut h = fnv::FnvHasher::default();
+    h.write(bytes);
+    format!("fnv1a64:{:016x}", h.finish())
+}
+
+impl PomdpSpec {
+    /// The spec of the file at `path`, digest computed now.
+    pub fn of(path: &Path) -> Result<Self> {
+        let bytes = read(path)?;
+        Ok(Self {
+            file: path.display().to_string(),
+            digest: digest(&bytes),
+        })
+    }
+
+    /// Read and check the file, refusing it when its bytes are not the ones digested.
+    pub fn load(&self) -> Result<PomdpTables> {
+        let bytes = read(Path::new(&self.file))?;
+        let now = digest(&bytes);
+        if now != self.digest {
+            return Err(Error::invalid(
+                format!("pomdp file {}", self.file),
+                format!(
+                    "has digest {now}, not the record's {}: the file changed since the record was made",
+                    self.digest
+                ),
+            ));
+        }
+        let text = String::from_utf8(bytes).map_err(|_| {
+            Error::invalid(format!("pomdp file {}", self.file), "is not UTF-8 text")
+        })?;
+        parse(&text, &self.file)
+    }
+}
+
+fn read(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|cause| Error::Io {
+        path: path.display().to_string(),
+        cause,
+    })
+}
 
 /// A parsed `.pomdp` file, as dense tables (rewards, costs negated).
 #[derive(Debug, Clone, PartialEq)]

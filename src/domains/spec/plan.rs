@@ -11,6 +11,7 @@
 use crate::domains::cdap::Cdap;
 use crate::domains::indoor_map::Map;
 use crate::domains::mos::Mos;
+use crate::domains::pomdp_file::{FileModel, PomdpSpec};
 use crate::domains::rock_sample::RockSample;
 use crate::domains::tiger::Tiger;
 use crate::error::{check_half_open, Error, Result};
@@ -32,6 +33,8 @@ pub enum DomainName {
     Cdap,
     /// Multi-Object Search.
     Mos,
+    /// A `.pomdp` file (`plan --pomdp FILE`), the whole state one object.
+    Pomdp,
 }
 
 impl DomainName {
@@ -43,6 +46,7 @@ impl DomainName {
             Self::JointRocksample => "joint-rocksample",
             Self::Cdap => "cdap",
             Self::Mos => "mos",
+            Self::Pomdp => "pomdp",
         }
     }
 }
@@ -104,6 +108,8 @@ pub enum PlanDomain {
     Cdap(CdapSpec),
     /// Multi-Object Search.
     Mos(MosSpec),
+    /// A `.pomdp` file.
+    Pomdp(PomdpSpec),
 }
 
 impl PlanDomain {
@@ -135,6 +141,12 @@ impl PlanDomain {
             return Err(Error::invalid(
                 "objects",
                 "and the map apply to mos only, and mos needs them",
+            ));
+        }
+        if name == DomainName::Pomdp {
+            return Err(Error::invalid(
+                "domain",
+                "pomdp is read from a file: give --pomdp FILE (a record names it under pomdp)",
             ));
         }
         Ok(match (name, cdap, mos) {
@@ -207,6 +219,7 @@ impl PlanDomain {
             Self::RockSample { joint: true, .. } => DomainName::JointRocksample,
             Self::Cdap(_) => DomainName::Cdap,
             Self::Mos(_) => DomainName::Mos,
+            Self::Pomdp(_) => DomainName::Pomdp,
         }
     }
 
@@ -234,6 +247,15 @@ impl PlanDomain {
             Self::RockSample { rocks, .. } => Some(*rocks),
             Self::Cdap(c) => Some(c.pedestrians),
             Self::Mos(m) => Some(m.objects),
+            Self::Pomdp(_) => Some(1),
+        }
+    }
+
+    /// The `.pomdp` file's spec.
+    pub fn pomdp(&self) -> Option<&PomdpSpec> {
+        match self {
+            Self::Pomdp(p) => Some(p),
+            _ => None,
         }
     }
 
@@ -278,6 +300,21 @@ impl PlanDomain {
                 d.set_gamma(gamma)?;
                 PlanModel::Mos(Box::new(d.joint_model()))
             }
+            Self::Pomdp(spec) => {
+                let t = spec.load()?;
+                if t.discount != gamma {
+                    return Err(Error::invalid(
+                        "gamma",
+                        format!(
+                            "{gamma} differs from the file's discount {}: give --gamma {} (or leave it out)",
+                            t.discount, t.discount
+                        ),
+                    ));
+                }
+                PlanModel::Pomdp(Box::new(JointModel::new(std::sync::Arc::new(
+                    FileModel::new(t),
+                ))))
+            }
         })
     }
 }
@@ -293,6 +330,8 @@ pub enum PlanModel {
     Cdap(Box<JointModel<Cdap>>),
     /// MOS.
     Mos(Box<JointModel<Mos>>),
+    /// A `.pomdp` file.
+    Pomdp(Box<JointModel<FileModel>>),
 }
 
 impl PlanModel {
@@ -329,6 +368,10 @@ macro_rules! with_plan_model {
                 $body
             }
             $crate::domains::spec::PlanModel::Mos(b) => {
+                let $m = &**b;
+                $body
+            }
+            $crate::domains::spec::PlanModel::Pomdp(b) => {
                 let $m = &**b;
                 $body
             }

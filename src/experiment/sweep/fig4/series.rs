@@ -110,6 +110,7 @@ impl Series {
             DomainName::Cdap => "cdap".into(),
             DomainName::Mos => "mos".into(),
             DomainName::Tiger => "tiger".into(),
+            DomainName::Pomdp => "pomdp".into(),
         }
     }
 
@@ -148,6 +149,7 @@ impl Series {
             DomainName::Cdap => "CDAP".into(),
             DomainName::Mos => "MOS".into(),
             DomainName::Tiger => "Tiger".into(),
+            DomainName::Pomdp => "POMDP file".into(),
         }
     }
 }
