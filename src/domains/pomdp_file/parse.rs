@@ -338,68 +338,26 @@ pub fn parse(text: &str, file: &str) -> Result<PomdpTables> {
         p.at += 1;
         p.colon()?;
         match k.text.as_str() {
-            "T" => {
-                let a = p.pick(&actions, "an action", true)?;
-                if !p.at_colon() {
-                    let m = p.block(ns * ns, ns, "a transition probability", true)?;
-                    for a in a.range(na) {
-                        t[a * ns * ns..(a + 1) * ns * ns].copy_from_slice(&m);
-                    }
-                    continue;
-                }
-                p.colon()?;
-                let s = p.pick(&states, "a start state", true)?;
-                if !p.at_colon() {
-                    let row = p.block(ns, ns, "a transition probability", true)?;
-                    for a in a.range(na) {
-                        for s in s.range(ns) {
-                            t[(a * ns + s) * ns..(a * ns + s + 1) * ns].copy_from_slice(&row);
-                        }
-                    }
-                    continue;
-                }
-                p.colon()?;
-                let s2 = p.pick(&states, "an end state", true)?;
-                let x = p.number("a transition probability")?;
-                for a in a.range(na) {
-                    for s in s.range(ns) {
-                        for s2 in s2.range(ns) {
-                            t[(a * ns + s) * ns + s2] = x;
-                        }
-                    }
-                }
-            }
-            "O" => {
-                let a = p.pick(&actions, "an action", true)?;
-                if !p.at_colon() {
-                    let m = p.block(ns * no, no, "an observation probability", true)?;
-                    for a in a.range(na) {
-                        o[a * ns * no..(a + 1) * ns * no].copy_from_slice(&m);
-                    }
-                    continue;
-                }
-                p.colon()?;
-                let s2 = p.pick(&states, "an end state", true)?;
-                if !p.at_colon() {
-                    let row = p.block(no, no, "an observation probability", true)?;
-                    for a in a.range(na) {
-                        for s2 in s2.range(ns) {
-                            o[(a * ns + s2) * no..(a * ns + s2 + 1) * no].copy_from_slice(&row);
-                        }
-                    }
-                    continue;
-                }
-                p.colon()?;
-                let z = p.pick(&observations, "an observation", true)?;
-                let x = p.number("an observation probability")?;
-                for a in a.range(na) {
-                    for s2 in s2.range(ns) {
-                        for z in z.range(no) {
-                            o[(a * ns + s2) * no + z] = x;
-                        }
-                    }
-                }
-            }
+            "T" => probabilities(
+                &mut p,
+                &mut t,
+                [
+                    (&actions, ""),
+                    (&states, "a start state"),
+                    (&states, "an end state"),
+                ],
+                "a transition probability",
+            )?,
+            "O" => probabilities(
+                &mut p,
+                &mut o,
+                [
+                    (&actions, ""),
+                    (&states, "an end state"),
+                    (&observations, "an observation"),
+                ],
+                "an observation probability",
+            )?,
             "R" => {
                 let a = p.pick(&actions, "an action", true)?;
                 p.colon()?;
@@ -456,6 +414,49 @@ pub fn parse(text: &str, file: &str) -> Result<PomdpTables> {
     };
     check_rows(&tables, file)?;
     Ok(tables)
+}
+
+/// A `T:` or `O:` entry into `table`, indexed `(a * n1 + x) * n2 + y` over the three name
+/// lists: after the action a matrix (or `uniform`, `identity`), after `x` a row (or
+/// `uniform`), after `y` one number; `*` anywhere.
+fn probabilities(
+    p: &mut Parser,
+    table: &mut [f64],
+    [(acts, _), (xs, x_what), (ys, y_what)]: [(&[String], &str); 3],
+    what: &str,
+) -> Result<()> {
+    let (na, n1, n2) = (acts.len(), xs.len(), ys.len());
+    let a = p.pick(acts, "an action", true)?;
+    if !p.at_colon() {
+        let m = p.block(n1 * n2, n2, what, true)?;
+        for a in a.range(na) {
+            table[a * n1 * n2..(a + 1) * n1 * n2].copy_from_slice(&m);
+        }
+        return Ok(());
+    }
+    p.colon()?;
+    let x = p.pick(xs, x_what, true)?;
+    if !p.at_colon() {
+        let row = p.block(n2, n2, what, true)?;
+        for a in a.range(na) {
+            for x in x.range(n1) {
+                let at = (a * n1 + x) * n2;
+                table[at..at + n2].copy_from_slice(&row);
+            }
+        }
+        return Ok(());
+    }
+    p.colon()?;
+    let y = p.pick(ys, y_what, true)?;
+    let v = p.number(what)?;
+    for a in a.range(na) {
+        for x in x.range(n1) {
+            for y in y.range(n2) {
+                table[(a * n1 + x) * n2 + y] = v;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The start distribution: a vector of `|S|`, `uniform`, one state, or `include:` /

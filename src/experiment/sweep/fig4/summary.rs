@@ -316,16 +316,19 @@ mod tests {
         serde_json::from_str(json).unwrap()
     }
 
+    /// An RS(7,8) line with smart rollouts, `reuse` as given, and `extra` fields.
+    fn rs_line(planner: &str, reuse: bool, extra: &str) -> Series {
+        series(&format!(
+            r#"{{"domain": "rocksample", "size": [7, 8], "planner": "{planner}", "tree": "legal", "rollout": "smart", "reuse": {reuse}{extra}}}"#
+        ))
+    }
+
     /// The twin of an object-oriented line: POMCP of OO-POMCP whatever POMCP's own belief
-    /// settings, at the same UCB constant, DESPOT of OO-DESPOT only at the same DESPOT settings (AR-DESPOT is no twin of
-    /// OO-DESPOT), and never across sizes or rollouts.
+    /// settings, at the same UCB constant, DESPOT of OO-DESPOT only at the same DESPOT
+    /// settings (AR-DESPOT is no twin of OO-DESPOT), and never across sizes or rollouts.
     #[test]
     fn twins_share_everything_but_the_belief() {
-        let line = |planner: &str, extra: &str| {
-            series(&format!(
-                r#"{{"domain": "rocksample", "size": [7, 8], "planner": "{planner}", "tree": "legal", "rollout": "smart", "reuse": true{extra}}}"#
-            ))
-        };
+        let line = |planner: &str, extra: &str| rs_line(planner, true, extra);
         let oo = line("oo-pomcp", "");
         assert!(pomcp_twin(&line("pomcp", ""), &oo));
         assert!(pomcp_twin(
@@ -358,11 +361,7 @@ mod tests {
     /// same reuse, rollout and UCB constant.
     #[test]
     fn fv_twins_differ_in_the_search_alone() {
-        let line = |planner: &str, extra: &str| {
-            series(&format!(
-                r#"{{"domain": "rocksample", "size": [7, 8], "planner": "{planner}", "tree": "legal", "rollout": "smart", "reuse": false{extra}}}"#
-            ))
-        };
+        let line = |planner: &str, extra: &str| rs_line(planner, false, extra);
         let oo = line("oo-pomcp", "");
         assert!(fv_twin(&oo, &line("fv-pomcp", "")));
         assert!(fv_twin(&oo, &line("fv-pomcp", r#", "fv": {"group": 2}"#)));
