@@ -761,5 +761,5 @@ fn every_figure_is_listed_once_with_its_definition() {
         "{e}"
     );
     // `all` makes the short figures and only redraws the long ones.
-    assert_eq!(names(|f| !f.long()).len(), 7);
+    assert_eq!(names(|f| !f.long()).len(), 8);
 }
