@@ -300,12 +300,8 @@ pub fn run(a: PlanArgs) -> Result<()> {
         None => domain_of(&a)?,
     };
     let size = domain.size();
-    let gamma = match (&domain, a.gamma) {
-        (PlanDomain::Pomdp(spec), None) => spec.load()?.discount,
-        (_, g) => g.unwrap_or(0.95),
-    };
     // Built once, here: its reward range is the UCB constant's default, and the run takes it.
-    let model = domain.build(gamma, a.seed)?;
+    let (model, gamma) = domain.build_at(a.gamma, a.seed)?;
     let mut search = SearchParams::new(budget);
     search.ucb = a.ucb.unwrap_or_else(|| model.default_ucb());
     search.accuracy = a.accuracy;

@@ -3,6 +3,20 @@
 use super::PomdpTables;
 use crate::model::object::{ObjectDomain, Value};
 use crate::model::{ActionId, ObjectHints};
+use rand::{Rng, RngExt};
+
+/// Inverse-CDF draw from `row` with `u`, the last entry when rounding leaves `u` above the sum
+/// (the trait's default samplers' rule).
+fn pick<T: Copy>(row: &[(T, f64)], u: f64) -> T {
+    let mut acc = 0.0;
+    row.iter()
+        .find(|(_, p)| {
+            acc += p;
+            u < acc
+        })
+        .unwrap_or(&row[row.len() - 1])
+        .0
+}
 
 /// The reading of no group (the one object reads everything).
 const NONE: u32 = u32::MAX;
@@ -104,6 +118,25 @@ impl ObjectDomain for FileModel {
     ) {
         out.clone_from(&self.next[self.at(a, v)]);
     }
+    /// The default's draws (one uniform only where the row branches), without its per-call
+    /// buffer.
+    fn sample_objects<R: Rng + ?Sized>(
+        &self,
+        _k: &(),
+        a: ActionId,
+        _group: &[usize],
+        values: &mut [Value],
+        rng: &mut R,
+    ) {
+        for v in values.iter_mut() {
+            let row = &self.next[self.at(a, *v)];
+            *v = if row.len() == 1 {
+                row[0].0
+            } else {
+                pick(row, rng.random())
+            };
+        }
+    }
     fn shared_reward(&self, _k: &(), _a: ActionId) -> f64 {
         0.0
     }
@@ -133,6 +166,21 @@ impl ObjectDomain for FileModel {
                 out.push((NONE, 1.0));
             }
             _ => out.clone_from(&self.reads[self.at(a, values[0])]),
+        }
+    }
+    /// The default's draw (one uniform, inverse CDF), without its per-call buffer.
+    fn sample_observation<R: Rng + ?Sized>(
+        &self,
+        _next: &(),
+        a: ActionId,
+        group: &[usize],
+        values: &[Value],
+        rng: &mut R,
+    ) -> u32 {
+        let u: f64 = rng.random();
+        match group {
+            [] => NONE,
+            _ => pick(&self.reads[self.at(a, values[0])], u),
         }
     }
     fn observation_space(&self, _a: ActionId, group: &[usize]) -> Vec<u32> {

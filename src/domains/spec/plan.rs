@@ -11,7 +11,7 @@
 use crate::domains::cdap::Cdap;
 use crate::domains::indoor_map::Map;
 use crate::domains::mos::Mos;
-use crate::domains::pomdp_file::{FileModel, PomdpSpec};
+use crate::domains::pomdp_file::{FileModel, PomdpSpec, PomdpTables};
 use crate::domains::rock_sample::RockSample;
 use crate::domains::tiger::Tiger;
 use crate::error::{check_half_open, Error, Result};
@@ -267,6 +267,38 @@ impl PlanDomain {
         }
     }
 
+    /// [`Self::build`] at `gamma`, or without it at the domain's own discount (a `.pomdp`
+    /// file's, read once; 0.95 for the others): the model and the discount it has.
+    pub fn build_at(&self, gamma: Option<f64>, seed: u64) -> Result<(PlanModel, f64)> {
+        match (self, gamma) {
+            (Self::Pomdp(spec), None) => {
+                let t = spec.load()?;
+                let g = t.discount;
+                Ok((Self::file_model(t, g)?, g))
+            }
+            (_, g) => {
+                let g = g.unwrap_or(0.95);
+                Ok((self.build(g, seed)?, g))
+            }
+        }
+    }
+
+    /// A `.pomdp` file's model at `gamma`, which must be the file's own discount.
+    fn file_model(t: PomdpTables, gamma: f64) -> Result<PlanModel> {
+        if t.discount != gamma {
+            return Err(Error::invalid(
+                "gamma",
+                format!(
+                    "{gamma} differs from the file's discount {}: give --gamma {} (or leave it out)",
+                    t.discount, t.discount
+                ),
+            ));
+        }
+        Ok(PlanModel::Pomdp(Box::new(JointModel::new(
+            std::sync::Arc::new(FileModel::new(t)),
+        ))))
+    }
+
     /// The model at discount `gamma`, with its settings checked (`seed` lays out a Rock Sample
     /// of a size that has no standard layout).
     pub fn build(&self, gamma: f64, seed: u64) -> Result<PlanModel> {
@@ -300,21 +332,7 @@ impl PlanDomain {
                 d.set_gamma(gamma)?;
                 PlanModel::Mos(Box::new(d.joint_model()))
             }
-            Self::Pomdp(spec) => {
-                let t = spec.load()?;
-                if t.discount != gamma {
-                    return Err(Error::invalid(
-                        "gamma",
-                        format!(
-                            "{gamma} differs from the file's discount {}: give --gamma {} (or leave it out)",
-                            t.discount, t.discount
-                        ),
-                    ));
-                }
-                PlanModel::Pomdp(Box::new(JointModel::new(std::sync::Arc::new(
-                    FileModel::new(t),
-                ))))
-            }
+            Self::Pomdp(spec) => Self::file_model(spec.load()?, gamma)?,
         })
     }
 }
