@@ -11,6 +11,8 @@
 //! - [`cdap`]: Car Driving Among Pedestrians (the paper's Figure 4).
 //! - [`indoor_map`]: the text maps MOS runs on, and their loader.
 //! - [`mos`]: Multi-Object Search on shipped indoor maps (the paper's Figure 4).
+//! - [`pomdp_file`]: Cassandra's `.pomdp` format, read and written.
+//! - [`tabular`]: a model of your own from arrays (the Python package's `TabularModel`).
 //! - [`spec`]: which domain a record names ([`spec::DomainSpec`]), and [`with_domain!`](crate::with_domain).
 
 pub mod cdap;
@@ -22,4 +24,5 @@ pub mod rock_ceiling;
 pub mod rock_layout;
 pub mod rock_sample;
 pub mod spec;
+pub mod tabular;
 pub mod tiger;
