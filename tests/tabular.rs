@@ -292,3 +292,90 @@ fn factored_update_of_a_noisy_table_is_exact() {
         s = st.next;
     }
 }
+
+fn rad() -> assert_cmd::Command {
+    assert_cmd::Command::cargo_bin("rademacher").unwrap()
+}
+
+/// `--model FILE` and `--pomdp FILE` run the analysis and the planners from the command line,
+/// and a bad table gets one line naming it, a non-zero exit, and no record.
+#[test]
+fn the_command_line_runs_on_a_model_file_and_refuses_a_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/models/light_bulbs.json");
+    let out = dir.path().join("e.json");
+    rad()
+        .args([
+            "estimate",
+            "--model",
+            model,
+            "--horizons",
+            "1",
+            "--samples",
+            "8",
+        ])
+        .args(["--sigma-draws", "20", "--trees", "20", "--quiet", "--json"])
+        .arg(&out)
+        .assert()
+        .success();
+    let rec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(rec["params"]["instance_file"], model);
+    let plan = rad()
+        .args([
+            "plan",
+            "--model",
+            model,
+            "--planner",
+            "oo-pomcp",
+            "--trials",
+            "2",
+        ])
+        .args(["--steps", "5", "--sims", "50", "--json", "-"])
+        .assert()
+        .success();
+    let rec: serde_json::Value = serde_json::from_slice(&plan.get_output().stdout).unwrap();
+    assert_eq!(rec["params"]["domain"], "tabular");
+    assert_eq!(
+        rec["params"]["tabular"],
+        serde_json::to_value(bulbs_spec(4)).unwrap()
+    );
+    let tiger = concat!(env!("CARGO_MANIFEST_DIR"), "/models/tiger.pomdp");
+    rad()
+        .args([
+            "estimate",
+            "--pomdp",
+            tiger,
+            "--horizons",
+            "0,1",
+            "--sup",
+            "exact",
+        ])
+        .args(["--quiet", "--sigma-draws", "20"])
+        .assert()
+        .success();
+    let mut bad = bulbs_spec(4);
+    bad.transition[2][5][0] = vec![0.5, 0.4];
+    let path = dir.path().join("bad.json");
+    std::fs::write(&path, serde_json::to_string(&bad).unwrap()).unwrap();
+    for cmd in [
+        vec!["estimate", "--horizons", "1", "--json"],
+        vec!["plan", "--planner", "pomcp", "--trials", "1", "--json"],
+    ] {
+        let rec = dir.path().join("never.json");
+        let r = rad()
+            .args(&cmd)
+            .arg(&rec)
+            .arg("--model")
+            .arg(&path)
+            .assert()
+            .failure();
+        let err = String::from_utf8_lossy(&r.get_output().stderr).to_string();
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            err.contains("transition[2][5, 0, :]") && err.contains("0.9"),
+            "{err}"
+        );
+        assert!(!rec.exists());
+    }
+}

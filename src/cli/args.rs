@@ -3,7 +3,9 @@
 
 use clap::{Args, ValueEnum};
 use rademacher::domains::line_sense::{GenParams, LineSense};
+use rademacher::domains::pomdp_file::PomdpTables;
 use rademacher::domains::spec::{DomainSpec, RockSampleParams};
+use rademacher::domains::tabular::TabularSpec;
 use rademacher::error::{Error, Result};
 use rademacher::experiment::estimate::generate_instances;
 use rademacher::model::partition::Partition;
@@ -68,6 +70,16 @@ pub struct DomainArgs {
     /// Rock Sample's grid side and rock count, `m,n`, with --domain rocksample [default: 4,4].
     #[arg(long, value_name = "M,N", value_parser = size)]
     pub size: Option<(usize, usize)>,
+    /// A model of your own from arrays, as JSON (the book, "Bring your own domain";
+    /// `models/light_bulbs.json`), in place of --domain.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["domain", "size", "pomdp", "model_json"])]
+    pub model: Option<PathBuf>,
+    /// The same model as JSON text (the Python package passes its arrays this way).
+    #[arg(long, value_name = "JSON", hide = true, conflicts_with_all = ["domain", "size", "pomdp"])]
+    pub model_json: Option<String>,
+    /// A `.pomdp` file (Cassandra's format), the whole state one object, in place of --domain.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["domain", "size"])]
+    pub pomdp: Option<PathBuf>,
 }
 
 impl DomainArgs {
@@ -81,6 +93,18 @@ impl DomainArgs {
         default_count: usize,
         seed: u64,
     ) -> Result<(Vec<DomainSpec>, Option<GenParams>, Option<String>)> {
+        if let Some((tabular, name)) = self.tabular()? {
+            model.reject_for(&name)?;
+            if let Some(n) = count.filter(|&n| n != 1) {
+                return Err(Error::range(
+                    "--instances",
+                    n,
+                    format!("1 with {name} (one model)"),
+                ));
+            }
+            tabular.check()?;
+            return Ok((vec![DomainSpec::Tabular { tabular }], None, Some(name)));
+        }
         match self.domain {
             DomainName::Toy => {
                 if let Some((m, n)) = self.size {
@@ -113,6 +137,30 @@ impl DomainArgs {
                 Ok((vec![spec], None, None))
             }
         }
+    }
+}
+
+impl DomainArgs {
+    /// The tabular model that `--model`, `--model-json` or `--pomdp` gives, with the name a
+    /// record gives its source (the file, or `--model-json`).
+    fn tabular(&self) -> Result<Option<(TabularSpec, String)>> {
+        if let Some(path) = &self.model {
+            let spec = rademacher::io::read_json_strict(path, "--model")?;
+            return Ok(Some((spec, path.display().to_string())));
+        }
+        if let Some(text) = &self.model_json {
+            let spec = serde_json::from_str(text)
+                .map_err(|e| Error::invalid("--model-json", e.to_string()))?;
+            return Ok(Some((spec, "--model-json".into())));
+        }
+        if let Some(path) = &self.pomdp {
+            let tables = PomdpTables::load(path)?;
+            return Ok(Some((
+                TabularSpec::from_pomdp(&tables),
+                path.display().to_string(),
+            )));
+        }
+        Ok(None)
     }
 }
 

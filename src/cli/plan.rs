@@ -6,6 +6,7 @@ use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use rademacher::domains::pomdp_file::PomdpSpec;
 use rademacher::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
+use rademacher::domains::tabular::TabularSpec;
 use rademacher::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
 use rademacher::model::partition::Partition;
 use rademacher::planner::despot::DespotParams;
@@ -47,9 +48,16 @@ impl PlannerArg {
 /// Arguments of `rademacher plan`.
 #[derive(Debug, Args)]
 pub struct PlanArgs {
-    /// The domain (or --pomdp FILE).
-    #[arg(long, value_parser = super::args::named::<DomainName>(super::args::PLAN_DOMAINS), required_unless_present = "pomdp", conflicts_with = "pomdp")]
+    /// The domain (or --pomdp FILE, or --model FILE).
+    #[arg(long, value_parser = super::args::named::<DomainName>(super::args::PLAN_DOMAINS), required_unless_present_any = ["pomdp", "model", "model_json"], conflicts_with_all = ["pomdp", "model", "model_json"])]
     pub domain: Option<DomainName>,
+    /// A model of your own from arrays, as JSON (`models/light_bulbs.json`; the book, "Bring
+    /// your own domain"), in place of --domain.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["pomdp", "model_json"])]
+    pub model: Option<std::path::PathBuf>,
+    /// The same model as JSON text (the Python package passes its arrays this way).
+    #[arg(long, value_name = "JSON", hide = true, conflicts_with = "pomdp")]
+    pub model_json: Option<String>,
     /// A model in Cassandra's .pomdp format, in place of --domain: the whole state is one
     /// object. Rewards that depend on the next state or the reading enter as their
     /// expectation given (s, a).
@@ -290,14 +298,24 @@ pub fn run(a: PlanArgs) -> Result<()> {
         (s, None) => Budget::Sims(s.unwrap_or(1000) as u64),
     };
     let kind = a.planner.kind();
-    let domain = match &a.pomdp {
-        Some(file) => {
-            if a.size.is_some() || a.rock_cells.is_some() {
-                bail!("--size and --rock-cells apply to rocksample and joint-rocksample, not a --pomdp file");
-            }
-            PlanDomain::Pomdp(PomdpSpec::of(file)?)
+    let tabular: Option<TabularSpec> = match (&a.model, &a.model_json) {
+        (Some(path), _) => Some(rademacher::io::read_json_strict(path, "--model")?),
+        (None, Some(text)) => Some(
+            serde_json::from_str(text)
+                .map_err(|e| rademacher::Error::invalid("--model-json", e.to_string()))?,
+        ),
+        (None, None) => None,
+    };
+    if (a.pomdp.is_some() || tabular.is_some()) && (a.size.is_some() || a.rock_cells.is_some()) {
+        bail!("--size and --rock-cells apply to rocksample and joint-rocksample, not a --pomdp or --model file");
+    }
+    let domain = match (&a.pomdp, tabular) {
+        (Some(file), _) => PlanDomain::Pomdp(PomdpSpec::of(file)?),
+        (None, Some(t)) => {
+            t.check()?;
+            PlanDomain::Tabular(Box::new(t))
         }
-        None => domain_of(&a)?,
+        (None, None) => domain_of(&a)?,
     };
     let size = domain.size();
     // Built once, here: its reward range is the UCB constant's default, and the run takes it.
@@ -416,7 +434,10 @@ fn print_summary(
         a.domain.map_or_else(
             || a.pomdp
                 .as_ref()
-                .map_or(String::new(), |p| p.display().to_string()),
+                .or(a.model.as_ref())
+                .map_or("the --model-json model".to_string(), |p| p
+                    .display()
+                    .to_string()),
             |d| flag_value(&d),
         ),
         size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),

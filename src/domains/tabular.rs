@@ -29,6 +29,7 @@
 //! rows sum to 1 within `1e-6`, finite rewards. An error names the array and the index
 //! (`transition[1][2, 0, :] sums to 0.9`), as the Python arguments are indexed.
 
+use crate::domains::pomdp_file::PomdpTables;
 use crate::error::{Error, Result};
 use crate::model::object::{ObjectDomain, Value};
 use crate::model::{ActionId, ObjectHints};
@@ -58,6 +59,34 @@ pub struct TabularSpec {
     /// `[A]`: action names (default `a0`, `a1`, ...).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub actions: Option<Vec<String>>,
+}
+
+impl TabularSpec {
+    /// A `.pomdp` file's tables as a model of one object, the whole state: the start vector its
+    /// prior, `T` and `O` its rows, `E[R | s, a]` its reward, and no shared reward.
+    pub fn from_pomdp(t: &PomdpTables) -> Self {
+        let (ns, na, no) = t.sizes();
+        let per_action = |f: &dyn Fn(usize, usize) -> Vec<f64>| -> Vec<Vec<Vec<f64>>> {
+            (0..na)
+                .map(|a| (0..ns).map(|s| f(a, s)).collect())
+                .collect()
+        };
+        Self {
+            discount: t.discount,
+            shared_reward: vec![0.0; na],
+            prior: vec![t.start.clone()],
+            transition: vec![per_action(&|a, s| {
+                (0..ns).map(|s2| t.transition(a, s, s2)).collect()
+            })],
+            observation: vec![per_action(&|a, s2| {
+                (0..no).map(|o| t.observation(a, s2, o)).collect()
+            })],
+            reward: vec![(0..na)
+                .map(|a| (0..ns).map(|s| t.expected_reward(a, s)).collect())
+                .collect()],
+            actions: Some(t.actions.clone()),
+        }
+    }
 }
 
 /// Check that `x` is finite, naming it.

@@ -63,6 +63,8 @@ struct RawPlanParams {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pomdp: Option<crate::domains::pomdp_file::PomdpSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    tabular: Option<Box<crate::domains::tabular::TabularSpec>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     baseline: Option<Baseline>,
     gamma: f64,
     planner: PlannerKind,
@@ -74,15 +76,28 @@ struct RawPlanParams {
 impl TryFrom<RawPlanParams> for PlanParams {
     type Error = Error;
     fn try_from(r: RawPlanParams) -> Result<Self> {
-        let domain = match (r.domain, r.pomdp) {
-            (DomainName::Pomdp, Some(p)) => PlanDomain::Pomdp(p),
-            (DomainName::Pomdp, None) => {
+        let domain = match (r.domain, r.pomdp, r.tabular) {
+            (DomainName::Tabular, None, Some(t)) => PlanDomain::Tabular(t),
+            (DomainName::Tabular, ..) => {
+                return Err(Error::invalid(
+                    "tabular",
+                    "a tabular record holds its model's arrays (and no pomdp file)",
+                ))
+            }
+            (_, _, Some(_)) => {
+                return Err(Error::invalid(
+                    "tabular",
+                    "applies to the tabular domain only",
+                ))
+            }
+            (DomainName::Pomdp, Some(p), None) => PlanDomain::Pomdp(p),
+            (DomainName::Pomdp, None, None) => {
                 return Err(Error::invalid("pomdp", "a pomdp record names its file"))
             }
-            (_, Some(_)) => {
+            (_, Some(_), None) => {
                 return Err(Error::invalid("pomdp", "applies to the pomdp domain only"))
             }
-            (name, None) => PlanDomain::from_parts(name, r.size, r.cdap, r.mos)?
+            (name, None, None) => PlanDomain::from_parts(name, r.size, r.cdap, r.mos)?
                 .with_rock_cells(r.rock_cells)?,
         };
         Ok(Self {
@@ -107,6 +122,7 @@ impl From<PlanParams> for RawPlanParams {
             cdap,
             mos,
             pomdp: p.domain.pomdp().cloned(),
+            tabular: p.domain.tabular().cloned().map(Box::new),
             baseline: p.baseline,
             gamma: p.gamma,
             planner: p.planner,

@@ -12,6 +12,7 @@
 
 use crate::domains::line_sense::LineSense;
 use crate::domains::rock_sample::RockSample;
+use crate::domains::tabular::TabularSpec;
 use crate::error::{Error, Result};
 use crate::model::object::ObjectDomain;
 use serde::{Deserialize, Serialize};
@@ -51,6 +52,12 @@ pub enum DomainSpec {
         /// Its parameters.
         rock_sample: RockSampleParams,
     },
+    /// A model of the user's own from arrays (`--model FILE`, Python's `TabularModel`), or a
+    /// `.pomdp` file read as one (`--pomdp FILE`: the whole state one object).
+    Tabular {
+        /// Its arrays.
+        tabular: TabularSpec,
+    },
 }
 
 impl DomainSpec {
@@ -65,6 +72,7 @@ impl DomainSpec {
         match self {
             Self::Toy(_) => "toy",
             Self::RockSample { .. } => "rocksample",
+            Self::Tabular { .. } => "tabular",
         }
     }
 
@@ -73,15 +81,18 @@ impl DomainSpec {
         Ok(match self {
             Self::Toy(i) => i.objects,
             Self::RockSample { rock_sample } => rock_sample.build()?.num_objects(),
+            Self::Tabular { tabular } => tabular.check()?.0,
         })
     }
 
     /// How many values the known part can take (Theorem 1's `K` counts them with
-    /// `--count-agent-cell`): the toy's cells, Rock Sample's grid cells.
+    /// `--count-agent-cell`): the toy's cells, Rock Sample's grid cells; a tabular model has
+    /// no known part, so one.
     pub fn known_configurations(&self) -> f64 {
         match self {
             Self::Toy(i) => i.locations as f64,
             Self::RockSample { rock_sample } => (rock_sample.size * rock_sample.size) as f64,
+            Self::Tabular { .. } => 1.0,
         }
     }
 
@@ -115,6 +126,11 @@ macro_rules! with_domain {
             }
             $crate::domains::spec::DomainSpec::RockSample { rock_sample } => {
                 let $d = ::std::sync::Arc::new(rock_sample.build()?);
+                $body
+            }
+            $crate::domains::spec::DomainSpec::Tabular { tabular } => {
+                let $d =
+                    ::std::sync::Arc::new($crate::domains::tabular::Tabular::new(tabular.clone())?);
                 $body
             }
         }

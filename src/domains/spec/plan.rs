@@ -13,6 +13,7 @@ use crate::domains::indoor_map::Map;
 use crate::domains::mos::Mos;
 use crate::domains::pomdp_file::{FileModel, PomdpSpec, PomdpTables};
 use crate::domains::rock_sample::RockSample;
+use crate::domains::tabular::{Tabular, TabularSpec};
 use crate::domains::tiger::Tiger;
 use crate::error::{check_half_open, Error, Result};
 use crate::model::object::JointModel;
@@ -35,6 +36,8 @@ pub enum DomainName {
     Mos,
     /// A `.pomdp` file (`plan --pomdp FILE`), the whole state one object.
     Pomdp,
+    /// A model of the user's own from arrays (`plan --model FILE`, Python's `TabularModel`).
+    Tabular,
 }
 
 impl DomainName {
@@ -47,6 +50,7 @@ impl DomainName {
             Self::Cdap => "cdap",
             Self::Mos => "mos",
             Self::Pomdp => "pomdp",
+            Self::Tabular => "tabular",
         }
     }
 }
@@ -110,6 +114,8 @@ pub enum PlanDomain {
     Mos(MosSpec),
     /// A `.pomdp` file.
     Pomdp(PomdpSpec),
+    /// A model from arrays, held in the record.
+    Tabular(Box<TabularSpec>),
 }
 
 impl PlanDomain {
@@ -220,6 +226,7 @@ impl PlanDomain {
             Self::Cdap(_) => DomainName::Cdap,
             Self::Mos(_) => DomainName::Mos,
             Self::Pomdp(_) => DomainName::Pomdp,
+            Self::Tabular(_) => DomainName::Tabular,
         }
     }
 
@@ -248,6 +255,15 @@ impl PlanDomain {
             Self::Cdap(c) => Some(c.pedestrians),
             Self::Mos(m) => Some(m.objects),
             Self::Pomdp(_) => Some(1),
+            Self::Tabular(t) => Some(t.prior.len()),
+        }
+    }
+
+    /// A tabular model's arrays.
+    pub fn tabular(&self) -> Option<&TabularSpec> {
+        match self {
+            Self::Tabular(t) => Some(t),
+            _ => None,
         }
     }
 
@@ -276,6 +292,7 @@ impl PlanDomain {
                 let g = t.discount;
                 Ok((Self::file_model(t, g)?, g))
             }
+            (Self::Tabular(t), None) => Ok((self.build(t.discount, seed)?, t.discount)),
             (_, g) => {
                 let g = g.unwrap_or(0.95);
                 Ok((self.build(g, seed)?, g))
@@ -333,6 +350,20 @@ impl PlanDomain {
                 PlanModel::Mos(Box::new(d.joint_model()))
             }
             Self::Pomdp(spec) => Self::file_model(spec.load()?, gamma)?,
+            Self::Tabular(t) => {
+                if t.discount != gamma {
+                    return Err(Error::invalid(
+                        "gamma",
+                        format!(
+                            "{gamma} differs from the model's discount {}: give --gamma {} (or leave it out)",
+                            t.discount, t.discount
+                        ),
+                    ));
+                }
+                PlanModel::Tabular(Box::new(JointModel::new(std::sync::Arc::new(
+                    Tabular::new((**t).clone())?,
+                ))))
+            }
         })
     }
 }
@@ -350,6 +381,8 @@ pub enum PlanModel {
     Mos(Box<JointModel<Mos>>),
     /// A `.pomdp` file.
     Pomdp(Box<JointModel<FileModel>>),
+    /// A model from arrays.
+    Tabular(Box<JointModel<Tabular>>),
 }
 
 impl PlanModel {
@@ -390,6 +423,10 @@ macro_rules! with_plan_model {
                 $body
             }
             $crate::domains::spec::PlanModel::Pomdp(b) => {
+                let $m = &**b;
+                $body
+            }
+            $crate::domains::spec::PlanModel::Tabular(b) => {
                 let $m = &**b;
                 $body
             }

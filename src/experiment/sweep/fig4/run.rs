@@ -53,7 +53,7 @@ pub fn check_def(name: &str, def: &Fig4Def) -> Result<()> {
         let ok = match s.domain {
             DomainName::Rocksample | DomainName::JointRocksample => !cdap && s.size.is_some(),
             DomainName::Cdap => cdap && s.size.is_none(),
-            DomainName::Tiger | DomainName::Mos | DomainName::Pomdp => false,
+            DomainName::Tiger | DomainName::Mos | DomainName::Pomdp | DomainName::Tabular => false,
         };
         if !ok {
             return Err(Error::invalid(

@@ -111,6 +111,7 @@ impl Series {
             DomainName::Mos => "mos".into(),
             DomainName::Tiger => "tiger".into(),
             DomainName::Pomdp => "pomdp".into(),
+            DomainName::Tabular => "tabular".into(),
         }
     }
 
@@ -150,6 +151,7 @@ impl Series {
             DomainName::Mos => "MOS".into(),
             DomainName::Tiger => "Tiger".into(),
             DomainName::Pomdp => "POMDP file".into(),
+            DomainName::Tabular => "tabular model".into(),
         }
     }
 }
