@@ -60,6 +60,9 @@ pub enum Error {
         /// The parser's message.
         cause: serde_json::Error,
     },
+    /// The run was asked to stop ([`crate::limits::request_interrupt`]: Ctrl-C in Python).
+    #[error("interrupted: the run stopped between units at the caller's request")]
+    Interrupted,
 }
 
 /// Result alias.

@@ -18,6 +18,8 @@
 //! - [`params`]: checked parameter sets.
 //! - [`plot`]: the figures, drawn from result JSON.
 //! - [`io`], [`kernels`], [`rng`]: versioned JSON, vector kernels, seeded portable streams.
+//! - [`cli`]: the command line, as a library: [`cli::record`] runs a command line and returns
+//!   the JSON record it writes (the Python package's way in).
 //! - [`prelude`]: the traits, models, drivers and planners in one import; the entry points
 //!   [`estimate_unit_on`], [`joint_rows_on`], [`validate_row_on`] and [`run_trials`] are also
 //!   at the crate root.
@@ -34,6 +36,7 @@
 #![warn(missing_debug_implementations)]
 
 pub mod bound;
+pub mod cli;
 pub mod domains;
 pub mod error;
 pub mod experiment;

@@ -222,6 +222,35 @@ fn human_seconds(s: f64) -> String {
     }
 }
 
+/// Set by [`request_interrupt`], read by [`check_interrupt`].
+static INTERRUPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Ask every run in this process to stop at its next check (between units, trials and
+/// sweep points). The Python package calls it on Ctrl-C.
+pub fn request_interrupt() {
+    INTERRUPT.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// Withdraw a [`request_interrupt`], before a new run starts.
+pub fn clear_interrupt() {
+    INTERRUPT.store(false, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// [`Error::Interrupted`] when a stop was asked for.
+pub fn check_interrupt() -> Result<()> {
+    if INTERRUPT.load(std::sync::atomic::Ordering::SeqCst) {
+        Err(Error::Interrupted)
+    } else {
+        Ok(())
+    }
+}
+
+/// Whether `e` is (or wraps) [`Error::Interrupted`].
+pub fn is_interrupt(e: &anyhow::Error) -> bool {
+    e.chain()
+        .any(|c| matches!(c.downcast_ref::<Error>(), Some(Error::Interrupted)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

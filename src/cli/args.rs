@@ -1,14 +1,14 @@
 //! Shared argument types and parsers. Every parser names the value it rejects and what is
 //! allowed, in one line.
 
+use crate::domains::line_sense::{GenParams, LineSense};
+use crate::domains::pomdp_file::PomdpTables;
+use crate::domains::spec::{DomainSpec, RockSampleParams};
+use crate::domains::tabular::TabularSpec;
+use crate::error::{Error, Result};
+use crate::experiment::estimate::generate_instances;
+use crate::model::partition::Partition;
 use clap::{Args, ValueEnum};
-use rademacher::domains::line_sense::{GenParams, LineSense};
-use rademacher::domains::pomdp_file::PomdpTables;
-use rademacher::domains::spec::{DomainSpec, RockSampleParams};
-use rademacher::domains::tabular::TabularSpec;
-use rademacher::error::{Error, Result};
-use rademacher::experiment::estimate::generate_instances;
-use rademacher::model::partition::Partition;
 use std::path::PathBuf;
 
 /// Parse a count (a whole number `>= 0`).
@@ -29,7 +29,7 @@ pub fn seed(s: &str) -> std::result::Result<u64, String> {
 }
 
 /// Parse `--shard I/N`.
-pub fn shard(s: &str) -> std::result::Result<rademacher::experiment::runner::Shard, String> {
+pub fn shard(s: &str) -> std::result::Result<crate::experiment::runner::Shard, String> {
     s.parse().map_err(|e: Error| e.to_string())
 }
 
@@ -145,7 +145,7 @@ impl DomainArgs {
     /// record gives its source (the file, or `--model-json`).
     fn tabular(&self) -> Result<Option<(TabularSpec, String)>> {
         if let Some(path) = &self.model {
-            let spec = rademacher::io::read_json_strict(path, "--model")?;
+            let spec = crate::io::read_json_strict(path, "--model")?;
             return Ok(Some((spec, path.display().to_string())));
         }
         if let Some(text) = &self.model_json {
@@ -325,13 +325,13 @@ where
 
 /// The names of the library enums the CLI takes.
 pub const REWARD_SCALES: &[&str] = &["split", "equal"];
-/// [`rademacher::planner::episode::Baseline`]'s names.
+/// [`crate::planner::episode::Baseline`]'s names.
 pub const BASELINES: &[&str] = &["known", "random"];
-/// [`rademacher::planner::Knowledge`]'s names.
+/// [`crate::planner::Knowledge`]'s names.
 pub const KNOWLEDGE: &[&str] = &["pure", "legal", "smart"];
-/// [`rademacher::planner::Rollout`]'s names.
+/// [`crate::planner::Rollout`]'s names.
 pub const ROLLOUTS: &[&str] = &["pure", "legal", "smart", "hidden-state"];
-/// [`rademacher::domains::spec::DomainName`]'s names.
+/// [`crate::domains::spec::DomainName`]'s names.
 pub const PLAN_DOMAINS: &[&str] = &["tiger", "rocksample", "joint-rocksample", "cdap", "mos"];
 
 #[cfg(test)]
@@ -359,10 +359,10 @@ mod named_tests {
                 .collect();
             assert_eq!(back, names);
         }
-        use rademacher::domains::spec::DomainName;
-        use rademacher::model::object::RewardScale;
-        use rademacher::planner::episode::Baseline;
-        use rademacher::planner::{Knowledge, Rollout};
+        use crate::domains::spec::DomainName;
+        use crate::model::object::RewardScale;
+        use crate::planner::episode::Baseline;
+        use crate::planner::{Knowledge, Rollout};
         check(REWARD_SCALES, &[RewardScale::Split, RewardScale::Equal]);
         check(BASELINES, &[Baseline::Known, Baseline::Random]);
         check(

@@ -1,14 +1,14 @@
 //! `rademacher bound`: Theorem 1 for an estimate record or for given numbers.
 
 use super::args::{count, number};
-use anyhow::{bail, Result};
-use clap::Args;
-use rademacher::experiment::bound::{
+use crate::experiment::bound::{
     from_estimate, from_numbers, BoundParams, BoundRecord, Numbers, VariantAt,
 };
-use rademacher::experiment::estimate::load_record;
-use rademacher::io::write_json_atomic;
-use rademacher::model::partition::Partition;
+use crate::experiment::estimate::load_record;
+use crate::io::write_json_atomic;
+use crate::model::partition::Partition;
+use anyhow::{bail, Result};
+use clap::Args;
 use std::path::PathBuf;
 
 /// Arguments of `rademacher bound`.
@@ -100,7 +100,7 @@ pub fn run(a: BoundArgs) -> Result<()> {
         bail!("--n = 0 is out of range: allowed whole numbers >= 1 (samples)");
     }
     if let Some(p) = &a.json {
-        rademacher::io::check_output(p)?;
+        crate::io::check_output(p)?;
     }
     if a.joint {
         return run_joint(&a);
@@ -117,10 +117,9 @@ pub fn run(a: BoundArgs) -> Result<()> {
     let (rows, seed) = match &a.from {
         Some(path) => {
             let rec = load_record(path)?;
-            let exp = rademacher::experiment::estimate::EstimateRun::of_record(&rec)?;
+            let exp = crate::experiment::estimate::EstimateRun::of_record(&rec)?;
             let what = format!("--from {}", path.display());
-            let cov =
-                rademacher::experiment::runner::check_input(&exp, &rec, &what, a.allow_partial)?;
+            let cov = crate::experiment::runner::check_input(&exp, &rec, &what, a.allow_partial)?;
             if let Some(label) = cov.partial_label() {
                 eprintln!("note: {what} is {label}; the bounds use only those units");
                 params.from = Some(format!("{} ({label})", path.display()));
@@ -180,7 +179,7 @@ pub fn run(a: BoundArgs) -> Result<()> {
     };
     let record = BoundRecord::new(params, rows, seed);
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => rademacher::io::print_json(&record)?,
+        Some(p) if p.as_os_str() == "-" => crate::io::print_json(&record)?,
         other => {
             print_table(&record)?;
             if let Some(p) = other {
@@ -268,7 +267,7 @@ fn print_table(r: &BoundRecord) -> std::io::Result<()> {
 
 /// `rademacher bound --joint`.
 fn run_joint(a: &BoundArgs) -> Result<()> {
-    use rademacher::experiment::bound::{joint_record, JointParams};
+    use crate::experiment::bound::{joint_record, JointParams};
     if a.sigma_draws < 2 {
         bail!(
             "--sigma-draws = {} is out of range: allowed at least 2",
@@ -292,10 +291,10 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
         (None, Some(f)) => f
             .iter()
             .map(|&m| Partition::canonical(objects, m))
-            .collect::<rademacher::Result<_>>()?,
+            .collect::<crate::Result<_>>()?,
         (None, None) => (1..=objects)
             .map(|m| Partition::canonical(objects, m))
-            .collect::<rademacher::Result<_>>()?,
+            .collect::<crate::Result<_>>()?,
     };
     // An inversion searches a grid of n: each is its own statement, so delta is split over
     // the grid (calculator::JointInversion).
@@ -317,13 +316,13 @@ fn run_joint(a: &BoundArgs) -> Result<()> {
         params,
         a.target_error,
         a.seed,
-        rademacher::experiment::estimate::DEFAULT_MAX_NODES,
+        crate::experiment::estimate::DEFAULT_MAX_NODES,
     )?;
     print_joint(a, &record)
 }
 
 /// The one instance `--domain`, `--instance` and `--seed` name.
-fn asked_instance(a: &BoundArgs) -> Result<rademacher::domains::spec::DomainSpec> {
+fn asked_instance(a: &BoundArgs) -> Result<crate::domains::spec::DomainSpec> {
     let model = super::args::ModelArgs::from_instance(a.instance.clone());
     let (specs, _, _) = a.domain.resolve(&model, Some(1), 1, a.seed)?;
     Ok(specs.into_iter().next().expect("one instance"))
@@ -331,8 +330,8 @@ fn asked_instance(a: &BoundArgs) -> Result<rademacher::domains::spec::DomainSpec
 
 /// `rademacher bound --joint --samples FILE`.
 fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
-    use rademacher::experiment::bound::{JointParams, JointRecord};
-    use rademacher::experiment::samples;
+    use crate::experiment::bound::{JointParams, JointRecord};
+    use crate::experiment::samples;
     let file = samples::load(path)?;
     let inst = asked_instance(a)?;
     let what = format!("--samples {}", path.display());
@@ -345,13 +344,13 @@ fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
             file.horizon
         );
     }
-    let rows = rademacher::with_domain!(&inst, |d| samples::joint_rows_from(
+    let rows = crate::with_domain!(&inst, |d| samples::joint_rows_from(
         &d,
         &file,
         &what,
         a.sigma_draws,
         a.delta,
-        rademacher::experiment::estimate::DEFAULT_MAX_NODES,
+        crate::experiment::estimate::DEFAULT_MAX_NODES,
     ))?;
     let params = JointParams {
         ns: rows.iter().map(|r| r.n).collect(),
@@ -366,12 +365,12 @@ fn run_joint_from_samples(a: &BoundArgs, path: &std::path::Path) -> Result<()> {
 }
 
 /// The joint record to stdout (`--json -`) or as a table, and to `--json FILE`.
-fn print_joint(a: &BoundArgs, record: &rademacher::experiment::bound::JointRecord) -> Result<()> {
+fn print_joint(a: &BoundArgs, record: &crate::experiment::bound::JointRecord) -> Result<()> {
     let horizon = record.params.horizon;
     let seed = record.header.seed;
     let rows = &record.rows;
     match a.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => rademacher::io::print_json(record)?,
+        Some(p) if p.as_os_str() == "-" => crate::io::print_json(record)?,
         other => {
             out!(
                 "Theorem 1 for M_C's own trees (valid), H = {horizon}, delta = {}, seed {seed}: complexity + range = total, the max over root actions; same-sample R_hat from n samples, {} sign draws",

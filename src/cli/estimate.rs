@@ -1,15 +1,15 @@
 //! `rademacher estimate`: the empirical Rademacher complexity table and JSON.
 
 use super::args::{count, seed, DomainArgs, FactorArgs, ModelArgs};
-use anyhow::Result;
-use clap::{Args, ValueEnum};
-use rademacher::experiment::estimate::{
+use crate::experiment::estimate::{
     export_samples, load_record, run_specs as run_estimate, EstimateParams, EstimateRecord,
     SupMode, DEFAULT_MAX_NODES,
 };
-use rademacher::model::object::RewardScale;
-use rademacher::policy_tree::TreeDistribution;
-use rademacher::rademacher::SigmaMode;
+use crate::model::object::RewardScale;
+use crate::policy_tree::TreeDistribution;
+use crate::rademacher::SigmaMode;
+use anyhow::Result;
+use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
 /// How the supremum over trees is taken.
@@ -135,13 +135,13 @@ pub fn run(a: EstimateArgs) -> Result<()> {
     let checked = params.check_for(objects)?;
     // Every output is checked before the run, so a bad path fails at once and writes nothing.
     if let Some(p) = &a.export_samples {
-        rademacher::io::check_output(p)?;
+        crate::io::check_output(p)?;
     }
     let record = a.run.run(load_record, |opts| {
         run_estimate(&params, &instances, a.seed, opts)
     })?;
     if let Some(path) = &a.export_samples {
-        rademacher::io::write_export(path, &export_samples(&checked, &instances, a.seed)?)?;
+        crate::io::write_export(path, &export_samples(&checked, &instances, a.seed)?)?;
     }
     a.run.finish(&record, |r| Ok(print_table(r)?))?;
     Ok(())

@@ -1,8 +1,8 @@
 //! `rademacher figure`: run a figure's experiment from its definition and draw it.
 
+use crate::figures::{find, names, Context, Figure, ALL};
 use anyhow::{bail, Result};
 use clap::Args;
-use rademacher::figures::{find, names, Context, Figure, ALL};
 use std::path::PathBuf;
 
 /// Arguments of `rademacher figure`.
@@ -43,7 +43,7 @@ pub struct FigureArgs {
     /// those three), into `NAME.shard-I-of-N.json`, and draw nothing; join the shards with
     /// `rademacher merge`, then run `figure` unsharded to draw.
     #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
-    pub shard: Option<rademacher::experiment::runner::Shard>,
+    pub shard: Option<crate::experiment::runner::Shard>,
 }
 
 /// Run `rademacher figure`.
@@ -132,7 +132,7 @@ fn redraw_long_figures(ctx: &Context) -> Result<()> {
 /// What a long figure's points cost when recorded: the sum over points of trials x steps x
 /// (planning + update seconds per step), in one core's hours.
 fn recorded_cost(summary: &std::path::Path) -> String {
-    let Ok(v) = rademacher::io::read_json::<serde_json::Value>(summary, "a figure summary") else {
+    let Ok(v) = crate::io::read_json::<serde_json::Value>(summary, "a figure summary") else {
         return "its cost is not recorded".into();
     };
     let seconds: f64 = v["points"]

@@ -1,11 +1,11 @@
 //! `rademacher instance`: generate one toy instance and write it as JSON.
 
 use super::args::{count, seed, ModelArgs};
+use crate::domains::line_sense::LineSense;
+use crate::io::write_json_atomic;
+use crate::rng::{stream, Purpose};
 use anyhow::Result;
 use clap::Args;
-use rademacher::domains::line_sense::LineSense;
-use rademacher::io::write_json_atomic;
-use rademacher::rng::{stream, Purpose};
 use std::path::PathBuf;
 
 /// Arguments of `rademacher instance`.
@@ -42,14 +42,14 @@ pub fn run(a: InstanceArgs) -> Result<()> {
     if let Some(path) = &a.pomdp_out {
         return write_pomdp(&a, path);
     }
-    rademacher::io::check_output(&a.out)?;
+    crate::io::check_output(&a.out)?;
     let gen = a.model.gen_params()?;
     let inst = LineSense::generate(
         &gen,
         &mut stream(a.seed, Purpose::Instance, &[a.index as u64]),
     )?;
     if a.out.as_os_str() == "-" {
-        rademacher::io::print_json(&inst)?;
+        crate::io::print_json(&inst)?;
     } else {
         write_json_atomic(&a.out, &inst)?;
         eprintln!(
@@ -66,14 +66,14 @@ pub fn run(a: InstanceArgs) -> Result<()> {
 
 /// `instance --pomdp-out`: the toy instance, or RS(M,N), as a .pomdp file.
 fn write_pomdp(a: &InstanceArgs, path: &std::path::Path) -> Result<()> {
-    use rademacher::domains::pomdp_file::write;
-    use rademacher::model::object::JointModel;
+    use crate::domains::pomdp_file::write;
+    use crate::model::object::JointModel;
     use std::sync::Arc;
-    rademacher::io::check_output(path)?;
+    crate::io::check_output(path)?;
     let text = match &a.rocksample {
         Some(size) => {
             let (m, n) = super::plan::parse_size(size)?;
-            let rs = rademacher::domains::rock_sample::RockSample::new(m, n, false, a.seed)?;
+            let rs = crate::domains::rock_sample::RockSample::new(m, n, false, a.seed)?;
             write(&JointModel::new(Arc::new(rs)))?
         }
         None => {
@@ -85,7 +85,7 @@ fn write_pomdp(a: &InstanceArgs, path: &std::path::Path) -> Result<()> {
             write(&JointModel::new(Arc::new(inst)))?
         }
     };
-    rademacher::io::write::write_bytes(path, text.as_bytes(), true)?;
+    crate::io::write::write_bytes(path, text.as_bytes(), true)?;
     if path.as_os_str() != "-" {
         eprintln!("wrote {}", path.display());
     }

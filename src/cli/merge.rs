@@ -1,13 +1,13 @@
 //! `rademacher merge`: join the shard records of one run into the unsharded run's record.
 
+use crate::error::Error;
+use crate::experiment::estimate::{self, EstimateRun};
+use crate::experiment::plan::{self, PlanRun};
+use crate::experiment::runner::{merge, Experiment};
+use crate::experiment::validate::{self, ValidateRun};
+use crate::io::{read_header, write_json_atomic};
 use anyhow::{bail, Result};
 use clap::Args;
-use rademacher::error::Error;
-use rademacher::experiment::estimate::{self, EstimateRun};
-use rademacher::experiment::plan::{self, PlanRun};
-use rademacher::experiment::runner::{merge, Experiment};
-use rademacher::experiment::validate::{self, ValidateRun};
-use rademacher::io::{read_header, write_json_atomic};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -24,7 +24,7 @@ pub struct MergeArgs {
 
 fn load_all<R>(
     files: &[PathBuf],
-    load: impl Fn(&Path) -> rademacher::error::Result<R>,
+    load: impl Fn(&Path) -> crate::error::Result<R>,
 ) -> Result<Vec<(String, R)>> {
     files
         .iter()
@@ -34,8 +34,8 @@ fn load_all<R>(
 
 fn join<E: Experiment>(
     files: &[PathBuf],
-    load: impl Fn(&Path) -> rademacher::error::Result<E::Record>,
-    of_record: impl Fn(&E::Record) -> rademacher::error::Result<E>,
+    load: impl Fn(&Path) -> crate::error::Result<E::Record>,
+    of_record: impl Fn(&E::Record) -> crate::error::Result<E>,
 ) -> Result<E::Record>
 where
     E::Record: Serialize,
@@ -47,7 +47,7 @@ where
 
 fn write<T: Serialize + serde::de::DeserializeOwned>(path: &Path, rec: &T) -> Result<()> {
     if path.as_os_str() == "-" {
-        rademacher::io::print_json(rec)?;
+        crate::io::print_json(rec)?;
     } else {
         write_json_atomic(path, rec)?;
         eprintln!("wrote {}", path.display());
@@ -57,7 +57,7 @@ fn write<T: Serialize + serde::de::DeserializeOwned>(path: &Path, rec: &T) -> Re
 
 /// Run `rademacher merge`.
 pub fn run(a: MergeArgs) -> Result<()> {
-    rademacher::io::check_output(&a.json)?;
+    crate::io::check_output(&a.json)?;
     let first = &a.files[0];
     let kind = read_header(first)?.kind;
     match kind.as_str() {

@@ -21,6 +21,7 @@ mod instance;
 mod merge;
 pub(crate) mod plan;
 mod run_args;
+mod trees;
 mod validate;
 
 use clap::{Parser, Subcommand};
@@ -71,6 +72,8 @@ pub enum Command {
     Validate(validate::ValidateArgs),
     /// Join the shard records (--shard I/N) of one run into the record the unsharded run writes.
     Merge(merge::MergeArgs),
+    /// Count the policy trees of each factor of M_C (exactly where the count fits, and as log10).
+    Trees(trees::TreesArgs),
 }
 
 /// Parse `std::env::args`, run, and return the process exit code.
@@ -93,17 +96,7 @@ pub fn main_exit_code() -> i32 {
                     0
                 };
             }
-            // One line: clap's first line names the argument, the value and why.
-            let text = e.to_string();
-            let line = one_line(&text);
-            // For an enum argument, clap lists the allowed values on a later line: keep them.
-            use clap::error::{ContextKind, ContextValue};
-            match e.get(ContextKind::ValidValue) {
-                Some(ContextValue::Strings(v)) if !v.is_empty() => {
-                    eprintln!("{line} (allowed: {})", v.join(", "))
-                }
-                _ => eprintln!("{line}"),
-            }
+            eprintln!("{}", usage_line(&e));
             return 2;
         }
     };
@@ -115,6 +108,67 @@ pub fn main_exit_code() -> i32 {
             eprintln!("error: {e:#}");
             1
         }
+    }
+}
+
+/// A clap error as the one line the CLI prints.
+fn usage_line(e: &clap::Error) -> String {
+    let line = one_line(&e.to_string());
+    // For an enum argument, clap lists the allowed values on a later line: keep them.
+    use clap::error::{ContextKind, ContextValue};
+    match e.get(ContextKind::ValidValue) {
+        Some(ContextValue::Strings(v)) if !v.is_empty() => {
+            format!("{line} (allowed: {})", v.join(", "))
+        }
+        _ => line,
+    }
+}
+
+/// Why [`record`] failed, with the one line the CLI prints (without its `error: `).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum CliError {
+    /// An argument the command does not have (the CLI's exit code 2).
+    UnknownArgument(String),
+    /// An argument or value the parser refuses, or help asked for (exit code 2).
+    Usage(String),
+    /// The run refused its input or failed (exit code 1).
+    Run(String),
+    /// [`crate::limits::interrupt`] stopped the run.
+    Interrupted(String),
+}
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (Self::UnknownArgument(m) | Self::Usage(m) | Self::Run(m) | Self::Interrupted(m)) =
+            self;
+        f.write_str(m)
+    }
+}
+
+/// Run the command line `args` (without the program name; `--json -` among them) and return
+/// what it writes to standard output, the record, as bytes: the same bytes the CLI prints.
+/// The Python package calls this, so that its records are the CLI's.
+pub fn record<I, S>(args: I) -> Result<Vec<u8>, CliError>
+where
+    I: IntoIterator<Item = S>,
+    S: Into<std::ffi::OsString> + Clone,
+{
+    use clap::error::ErrorKind;
+    let argv = std::iter::once(std::ffi::OsString::from("rademacher"))
+        .chain(args.into_iter().map(Into::into));
+    let cli = Cli::try_parse_from(argv).map_err(|e| {
+        let line = usage_line(&e);
+        let line = line.strip_prefix("error: ").unwrap_or(&line).to_string();
+        match e.kind() {
+            ErrorKind::UnknownArgument => CliError::UnknownArgument(line),
+            _ => CliError::Usage(line),
+        }
+    })?;
+    let (result, bytes) = crate::io::write::captured(|| run(cli));
+    match result {
+        Ok(()) => Ok(bytes),
+        Err(e) if crate::limits::is_interrupt(&e) => Err(CliError::Interrupted(format!("{e:#}"))),
+        Err(e) => Err(CliError::Run(format!("{e:#}"))),
     }
 }
 
@@ -139,8 +193,8 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
     let broken = |io: &std::io::Error| io.kind() == std::io::ErrorKind::BrokenPipe;
     e.chain().any(|c| {
         c.downcast_ref::<std::io::Error>().is_some_and(broken)
-            || matches!(c.downcast_ref::<rademacher::error::Error>(),
-                        Some(rademacher::error::Error::Io { cause, .. }) if broken(cause))
+            || matches!(c.downcast_ref::<crate::error::Error>(),
+                        Some(crate::error::Error::Io { cause, .. }) if broken(cause))
     })
 }
 
@@ -158,7 +212,7 @@ fn ignore_file_size_signal() {
 
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    rademacher::limits::Limits::new(cli.max_memory, cli.max_hours)?.install();
+    crate::limits::Limits::new(cli.max_memory, cli.max_hours)?.install();
     match cli.command {
         Command::Estimate(a) => estimate::run(a),
         Command::Instance(a) => instance::run(a),
@@ -167,5 +221,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Figure(a) => figure::run(a),
         Command::Plan(a) => plan::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::Trees(a) => trees::run(a),
     }
 }

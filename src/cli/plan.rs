@@ -2,19 +2,17 @@
 //! Sample, CDAP or MOS.
 
 use super::args::{count, number, seed};
+use crate::domains::pomdp_file::PomdpSpec;
+use crate::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
+use crate::domains::tabular::TabularSpec;
+use crate::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
+use crate::model::partition::Partition;
+use crate::planner::despot::DespotParams;
+use crate::planner::episode::Baseline;
+use crate::planner::fv::{FvBackup, FvParams};
+use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
-use rademacher::domains::pomdp_file::PomdpSpec;
-use rademacher::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
-use rademacher::domains::tabular::TabularSpec;
-use rademacher::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
-use rademacher::model::partition::Partition;
-use rademacher::planner::despot::DespotParams;
-use rademacher::planner::episode::Baseline;
-use rademacher::planner::fv::{FvBackup, FvParams};
-use rademacher::planner::{
-    Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams,
-};
 use std::time::Duration;
 
 /// The planners.
@@ -299,10 +297,10 @@ pub fn run(a: PlanArgs) -> Result<()> {
     };
     let kind = a.planner.kind();
     let tabular: Option<TabularSpec> = match (&a.model, &a.model_json) {
-        (Some(path), _) => Some(rademacher::io::read_json_strict(path, "--model")?),
+        (Some(path), _) => Some(crate::io::read_json_strict(path, "--model")?),
         (None, Some(text)) => Some(
             serde_json::from_str(text)
-                .map_err(|e| rademacher::Error::invalid("--model-json", e.to_string()))?,
+                .map_err(|e| crate::Error::invalid("--model-json", e.to_string()))?,
         ),
         (None, None) => None,
     };
@@ -367,9 +365,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         bail!("--scenarios, --xi and --lambda apply to --planner despot and oo-despot");
     }
     if kind == PlannerKind::FvPomcp {
-        let n = rademacher::with_plan_model!(&model, |m| {
-            rademacher::model::ObjectFactored::num_objects(m)
-        });
+        let n = crate::with_plan_model!(&model, |m| crate::model::ObjectFactored::num_objects(m));
         let partition = match &a.partition {
             Some(p) => Partition::parse(p, n)?,
             None => Partition::canonical(n, n)?,
@@ -395,7 +391,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     // FV-POMCP builds its trees afresh every step: its runs say reuse off, flag or not.
     search.reuse = !a.no_reuse && kind != PlannerKind::FvPomcp;
     // Checked here first: the steps' default is the search's depth.
-    rademacher::params::ParamGuard::check_ref(&search)?;
+    crate::params::ParamGuard::check_ref(&search)?;
     let steps = a.steps.unwrap_or_else(|| search.depth_limit(gamma));
     if steps == 0 {
         bail!("--steps = 0 is out of range: allowed at least 1");
@@ -410,7 +406,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         trials: a.trials,
     };
     let record = a.run.run(load_record, |opts| {
-        rademacher::experiment::runner::run(&PlanRun::with_model(&params, a.seed, model)?, opts)
+        crate::experiment::runner::run(&PlanRun::with_model(&params, a.seed, model)?, opts)
     })?;
     a.run
         .finish(&record, |record| print_summary(&a, kind, size, record))

@@ -1,9 +1,9 @@
 //! The options every long run shares (`estimate`, `validate`, `plan`): where its record goes,
 //! resuming, progress and shards, and what happens to the record after the run.
 
+use crate::experiment::runner::{RunOptions, Shard};
 use anyhow::{Context, Result};
 use clap::Args;
-use rademacher::experiment::runner::{RunOptions, Shard};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -43,11 +43,11 @@ impl RunArgs {
     /// options that say where the record goes.
     pub fn run<R>(
         &self,
-        load: fn(&Path) -> rademacher::Result<R>,
-        f: impl FnOnce(&RunOptions<R>) -> rademacher::Result<R>,
+        load: fn(&Path) -> crate::Result<R>,
+        f: impl FnOnce(&RunOptions<R>) -> crate::Result<R>,
     ) -> Result<R> {
         if let Some(p) = &self.json {
-            rademacher::io::check_output(p)?;
+            crate::io::check_output(p)?;
         }
         let resume = match &self.resume {
             Some(p) => Some(load(p).context("--resume")?),
@@ -70,7 +70,7 @@ impl RunArgs {
         table: impl FnOnce(&R) -> Result<()>,
     ) -> Result<()> {
         if self.to_stdout() {
-            return Ok(rademacher::io::print_json(record)?);
+            return Ok(crate::io::print_json(record)?);
         }
         table(record)?;
         if let Some(p) = self.record_path() {

@@ -1,12 +1,12 @@
 //! `rademacher validate`: Theorem 1's bounds against the exact uniform deviation.
 
 use super::args::{count, number, seed, DomainArgs, FactorArgs, ModelArgs};
-use anyhow::Result;
-use clap::Args;
-use rademacher::experiment::estimate::DEFAULT_MAX_NODES;
-use rademacher::experiment::validate::{
+use crate::experiment::estimate::DEFAULT_MAX_NODES;
+use crate::experiment::validate::{
     load_record, run as run_validate, ValidateParams, ValidateRecord,
 };
+use anyhow::Result;
+use clap::Args;
 use std::path::PathBuf;
 
 /// Arguments of `rademacher validate`.
@@ -77,7 +77,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     let parts = a.factorisations.partitions(objects)?;
     if !a.planner.is_empty() || !a.fv_factors.is_empty() {
         if let Some(p) = &a.run.json {
-            rademacher::io::check_output(p)?;
+            crate::io::check_output(p)?;
         }
         return run_planner_check(&a, &instances[0]);
     }
@@ -94,15 +94,15 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     };
     let params = params.check_for(objects)?;
     if let Some(p) = &a.export_samples {
-        rademacher::io::check_output(p)?;
+        crate::io::check_output(p)?;
     }
     let record = a.run.run(load_record, |opts| {
         run_validate(&params, &instances[0], a.seed, opts)
     })?;
     if let Some(p) = &a.export_samples {
         let file =
-            rademacher::experiment::validate::export_trial_samples(&params, &instances[0], a.seed)?;
-        rademacher::io::write_json_atomic(p, &file)?;
+            crate::experiment::validate::export_trial_samples(&params, &instances[0], a.seed)?;
+        crate::io::write_json_atomic(p, &file)?;
         eprintln!("wrote {}", p.display());
     }
     a.run.finish(&record, |r| Ok(print_table(r)?))?;
@@ -110,7 +110,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
 }
 
 fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
-    use rademacher::experiment::validate::Variant;
+    use crate::experiment::validate::Variant;
     out!(
         "Exact joint deviation J = max_a sup_pi |Q - Q_hat| over the trees of M_C (Theorem 1's left side), {} trials, H = {}, delta = {}, seed {}",
         r.params.trials, r.params.horizon, r.params.delta, r.header.seed
@@ -145,8 +145,8 @@ fn print_table(r: &ValidateRecord) -> std::io::Result<()> {
     Ok(())
 }
 
-fn run_planner_check(a: &ValidateArgs, inst: &rademacher::domains::spec::DomainSpec) -> Result<()> {
-    use rademacher::experiment::planner_error::{run, PlannerErrorParams, DEFAULT_MAX_JOINT_N};
+fn run_planner_check(a: &ValidateArgs, inst: &crate::domains::spec::DomainSpec) -> Result<()> {
+    use crate::experiment::planner_error::{run, PlannerErrorParams, DEFAULT_MAX_JOINT_N};
     let params = PlannerErrorParams {
         planners: a.planner.iter().map(|p| p.kind()).collect(),
         ns: a.ns.clone(),
@@ -155,7 +155,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &rademacher::domains::spec::DomainS
         ucb: match a.ucb {
             Some(c) => c,
             None => {
-                rademacher::with_domain!(inst, |d| rademacher::domains::spec::reward_range(&*d))
+                crate::with_domain!(inst, |d| crate::domains::spec::reward_range(&*d))
             }
         },
         delta: a.delta,
@@ -166,7 +166,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &rademacher::domains::spec::DomainS
     };
     let rec = run(&params, inst, a.seed)?;
     match a.run.json.as_deref() {
-        Some(p) if p.as_os_str() == "-" => rademacher::io::print_json(&rec)?,
+        Some(p) if p.as_os_str() == "-" => crate::io::print_json(&rec)?,
         other => {
             out!(
                 "Planner error max_a |Q_hat - Q*|, depth H + 1 = {}, {} trials per row; bounds are means over the trials' beliefs",
@@ -195,7 +195,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &rademacher::domains::spec::DomainS
             for r in &rec.rows {
                 let bern = r.joint.as_ref().and_then(|j| {
                     j.iter()
-                        .find(|c| c.form == rademacher::bound::joint::JointForm::Bernstein)
+                        .find(|c| c.form == crate::bound::joint::JointForm::Bernstein)
                 });
                 out!(
                     "{:>2} {:<20} {:>6}  {:>8.4} {:>8.4} {:>8.4} {:>7.4} {:>7.4}  {:>9.3} {:>9.3} {:>9}  {:>11}",
@@ -214,7 +214,7 @@ fn run_planner_check(a: &ValidateArgs, inst: &rademacher::domains::spec::DomainS
                 );
             }
             if let Some(p) = other {
-                rademacher::io::write_json_atomic(p, &rec)?;
+                crate::io::write_json_atomic(p, &rec)?;
                 eprintln!("wrote {}", p.display());
             }
         }

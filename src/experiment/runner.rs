@@ -318,13 +318,16 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
         bar.inc(1);
         Ok(())
     };
+    let unit = |u: usize| {
+        crate::limits::check_interrupt()?;
+        exp.run_unit(u)
+    };
     if exp.sequential() {
         for &u in &todo {
-            finish(u, exp.run_unit(u)?)?;
+            finish(u, unit(u)?)?;
         }
     } else {
-        todo.par_iter()
-            .try_for_each(|&u| finish(u, exp.run_unit(u)?))?;
+        todo.par_iter().try_for_each(|&u| finish(u, unit(u)?))?;
     }
     bar.finish_and_clear();
     let slots = shared

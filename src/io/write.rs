@@ -239,10 +239,37 @@ fn write_through<W: Write + ?Sized>(w: &mut W, bytes: &[u8], path: &Path) -> Res
     w.write_all(bytes).map_err(io_err(path))
 }
 
+thread_local! {
+    /// Where [`captured`] collects what this thread writes to standard output.
+    static CAPTURE: std::cell::RefCell<Option<Vec<u8>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Whether standard output is being captured on this thread; if so, `bytes` are kept.
+fn capturing(bytes: &[u8]) -> bool {
+    CAPTURE.with(|c| match c.borrow_mut().as_mut() {
+        Some(buf) => {
+            buf.extend_from_slice(bytes);
+            true
+        }
+        None => false,
+    })
+}
+
+/// Run `f` with what it writes to standard output through [`write_bytes`] (a record with
+/// `--json -`) kept in memory instead, and return it with `f`'s result: how the Python
+/// package gets the CLI's records without a file.
+pub fn captured<T>(f: impl FnOnce() -> T) -> (T, Vec<u8>) {
+    let before = CAPTURE.with(|c| c.borrow_mut().replace(Vec::new()));
+    let out = f();
+    let got = CAPTURE.with(|c| std::mem::replace(&mut *c.borrow_mut(), before));
+    (out, got.unwrap_or_default())
+}
+
 /// Write `bytes` to `path` under the output policy. A device or standard output takes the
 /// bytes directly, with no temporary file.
 pub fn write_bytes(path: &Path, bytes: &[u8], durable: bool) -> Result<()> {
     match destination(path)? {
+        Destination::Stdout if capturing(bytes) => Ok(()),
         Destination::Stdout => {
             let mut out = std::io::stdout().lock();
             write_through(&mut out, bytes, Path::new("standard output"))?;
