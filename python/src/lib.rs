@@ -15,7 +15,8 @@ const POLL: Duration = Duration::from_millis(50);
 /// Run the command line `args` (no program name) and return what it prints with `--json -`,
 /// as text. The crate works on a thread of its own while this one waits with the interpreter
 /// released; every 50 ms it takes the interpreter back to run Python's signal handlers, and on
-/// Ctrl-C it asks the run to stop, waits at most a second, and raises `KeyboardInterrupt`.
+/// Ctrl-C it asks the run to stop (the crate checks between units and real steps), waits for it
+/// at most half a second, and raises `KeyboardInterrupt`.
 #[pyfunction]
 fn run_cli(py: Python<'_>, args: Vec<String>) -> PyResult<String> {
     rademacher::limits::clear_interrupt();
@@ -37,12 +38,14 @@ fn run_cli(py: Python<'_>, args: Vec<String>) -> PyResult<String> {
             Err(mpsc::RecvTimeoutError::Timeout) => {
                 if let Err(e) = py.check_signals() {
                     rademacher::limits::request_interrupt();
-                    let _ = py.detach(move || rx.recv_timeout(Duration::from_secs(1)));
+                    let _ = py.detach(move || rx.recv_timeout(Duration::from_millis(500)));
                     return Err(e);
                 }
             }
             Err(mpsc::RecvTimeoutError::Disconnected) => {
-                return Err(PyRuntimeError::new_err("the run's thread ended without a result"))
+                return Err(PyRuntimeError::new_err(
+                    "the run's thread ended without a result",
+                ))
             }
         }
     };
@@ -50,8 +53,9 @@ fn run_cli(py: Python<'_>, args: Vec<String>) -> PyResult<String> {
         Err(_) => Err(PyRuntimeError::new_err(
             "the run panicked (a bug: please report it with the arguments)",
         )),
-        Ok(Ok(bytes)) => String::from_utf8(bytes)
-            .map_err(|_| PyRuntimeError::new_err("the record is not UTF-8")),
+        Ok(Ok(bytes)) => {
+            String::from_utf8(bytes).map_err(|_| PyRuntimeError::new_err("the record is not UTF-8"))
+        }
         Ok(Err(e)) => Err(match e {
             CliError::UnknownArgument(m) => PyTypeError::new_err(m),
             CliError::Usage(m) | CliError::Run(m) => PyValueError::new_err(m),

@@ -318,9 +318,12 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
         bar.inc(1);
         Ok(())
     };
+    // An interrupt stops the run between units, and a unit it cut short is not kept.
     let unit = |u: usize| {
         crate::limits::check_interrupt()?;
-        exp.run_unit(u)
+        let done = exp.run_unit(u)?;
+        crate::limits::check_interrupt()?;
+        Ok::<_, Error>(done)
     };
     if exp.sequential() {
         for &u in &todo {

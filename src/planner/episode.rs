@@ -208,7 +208,12 @@ impl<'a, M: SearchHints> Episode<'a, M> {
         let (mut stranded, mut rollout_steps, mut preferred) = (false, 0, Vec::new());
         // DESPOT's searches: (steps searched, trials, root gaps, nodes).
         let mut despot: Option<(f64, f64, f64, f64)> = None;
-        while steps < self.max_steps && !m.is_terminal(&s) {
+        // An interrupt (`limits::request_interrupt`) ends the episode early; the runner then
+        // discards the unit and stops.
+        while steps < self.max_steps
+            && !m.is_terminal(&s)
+            && crate::limits::check_interrupt().is_ok()
+        {
             let action = if random {
                 m.legal_actions(&s, &mut legal);
                 legal[self.rng.random_range(0..legal.len())]
