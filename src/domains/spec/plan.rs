@@ -302,15 +302,7 @@ impl PlanDomain {
 
     /// A `.pomdp` file's model at `gamma`, which must be the file's own discount.
     fn file_model(t: PomdpTables, gamma: f64) -> Result<PlanModel> {
-        if t.discount != gamma {
-            return Err(Error::invalid(
-                "gamma",
-                format!(
-                    "{gamma} differs from the file's discount {}: give --gamma {} (or leave it out)",
-                    t.discount, t.discount
-                ),
-            ));
-        }
+        own_discount("file", t.discount, gamma)?;
         Ok(PlanModel::Pomdp(Box::new(JointModel::new(
             std::sync::Arc::new(FileModel::new(t)),
         ))))
@@ -351,21 +343,25 @@ impl PlanDomain {
             }
             Self::Pomdp(spec) => Self::file_model(spec.load()?, gamma)?,
             Self::Tabular(t) => {
-                if t.discount != gamma {
-                    return Err(Error::invalid(
-                        "gamma",
-                        format!(
-                            "{gamma} differs from the model's discount {}: give --gamma {} (or leave it out)",
-                            t.discount, t.discount
-                        ),
-                    ));
-                }
+                own_discount("model", t.discount, gamma)?;
                 PlanModel::Tabular(Box::new(JointModel::new(std::sync::Arc::new(
                     Tabular::new((**t).clone())?,
                 ))))
             }
         })
     }
+}
+
+/// A model that states its own discount (a `.pomdp` file's, a tabular model's) runs at that
+/// discount only: `gamma` must be it.
+fn own_discount(what: &str, own: f64, gamma: f64) -> Result<()> {
+    if own == gamma {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        "gamma",
+        format!("{gamma} differs from the {what}'s discount {own}: give --gamma {own} (or leave it out)"),
+    ))
 }
 
 /// The model of a plan run, one variant per domain.
