@@ -144,14 +144,8 @@ impl DomainArgs {
     /// The tabular model that `--model`, `--model-json` or `--pomdp` gives, with the name a
     /// record gives its source (the file, or `--model-json`).
     fn tabular(&self) -> Result<Option<(TabularSpec, String)>> {
-        if let Some(path) = &self.model {
-            let spec = crate::io::read_json_strict(path, "--model")?;
-            return Ok(Some((spec, path.display().to_string())));
-        }
-        if let Some(text) = &self.model_json {
-            let spec = serde_json::from_str(text)
-                .map_err(|e| Error::invalid("--model-json", e.to_string()))?;
-            return Ok(Some((spec, "--model-json".into())));
+        if let Some(found) = read_tabular(self.model.as_deref(), self.model_json.as_deref())? {
+            return Ok(Some(found));
         }
         if let Some(path) = &self.pomdp {
             let tables = PomdpTables::load(path)?;
@@ -162,6 +156,24 @@ impl DomainArgs {
         }
         Ok(None)
     }
+}
+
+/// The tabular model of `--model FILE` or `--model-json TEXT` (the file first), with the name a
+/// record gives its source; `None` when neither is given.
+pub fn read_tabular(
+    file: Option<&std::path::Path>,
+    json: Option<&str>,
+) -> Result<Option<(TabularSpec, String)>> {
+    if let Some(path) = file {
+        let spec = crate::io::read_json_strict(path, "--model")?;
+        return Ok(Some((spec, path.display().to_string())));
+    }
+    if let Some(text) = json {
+        let spec = serde_json::from_str(text)
+            .map_err(|e| Error::invalid("--model-json", e.to_string()))?;
+        return Ok(Some((spec, "--model-json".into())));
+    }
+    Ok(None)
 }
 
 /// The model: either generated instances (with these parameters) or one instance file.

@@ -4,7 +4,6 @@
 use super::args::{count, number, seed};
 use crate::domains::pomdp_file::PomdpSpec;
 use crate::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
-use crate::domains::tabular::TabularSpec;
 use crate::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
 use crate::model::partition::Partition;
 use crate::planner::despot::DespotParams;
@@ -296,14 +295,8 @@ pub fn run(a: PlanArgs) -> Result<()> {
         (s, None) => Budget::Sims(s.unwrap_or(1000) as u64),
     };
     let kind = a.planner.kind();
-    let tabular: Option<TabularSpec> = match (&a.model, &a.model_json) {
-        (Some(path), _) => Some(crate::io::read_json_strict(path, "--model")?),
-        (None, Some(text)) => Some(
-            serde_json::from_str(text)
-                .map_err(|e| crate::Error::invalid("--model-json", e.to_string()))?,
-        ),
-        (None, None) => None,
-    };
+    let tabular = super::args::read_tabular(a.model.as_deref(), a.model_json.as_deref())?
+        .map(|(spec, _)| spec);
     if (a.pomdp.is_some() || tabular.is_some()) && (a.size.is_some() || a.rock_cells.is_some()) {
         bail!("--size and --rock-cells apply to rocksample and joint-rocksample, not a --pomdp or --model file");
     }
