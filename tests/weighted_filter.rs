@@ -158,3 +158,63 @@ fn resampling_holds_the_budget_and_the_threshold_is_checked() {
         assert!(e.contains("ess_threshold") && e.contains("(0, 1]"), "{e}");
     }
 }
+
+/// DESPOT's filter, as the reference's `ParticleBelief` keeps it on Rock Sample: it starts
+/// from every rock configuration at its prior weight (16 on RS(5,4), copied to 4,096
+/// particles), so until it first resamples it *is* the exact Bayes filter; it resamples only
+/// when the effective sample size falls below half, so some reading leaves it weighted; and
+/// a resampling returns to 4,096. Planted once each: a threshold of 1 (resample at every
+/// reading) failed the second check, 4,096 prior draws instead of the support the first.
+#[test]
+fn despot_filter_is_exact_until_it_resamples_below_half() {
+    let m = RockSample::new(5, 4, false, 9).unwrap().joint_model();
+    let size = m.model().domain().size();
+    let mut p = SearchParams::new(Budget::Sims(100));
+    p.despot = Some(rademacher::planner::despot::DespotParams::default());
+    let p = p.check().unwrap();
+    let (mut exact_steps, mut weighted_steps, mut resamples) = (0, 0, 0);
+    for seed in 0..8 {
+        let mut rng = stream(seed, Purpose::Validation, &[4]);
+        let mut w = Weighted::prior(&m, 1000, &mut rng);
+        assert_eq!(w.states.len(), 4096, "16 configurations, split to 4096");
+        let mut exact = ObjectBelief::initial(&m, &mut rng);
+        let mut truth = m.true_initial_state(&mut rng);
+        let (mut legal, mut steps, mut resampled) = (Vec::new(), 0, false);
+        while steps < 30 {
+            m.legal_actions(&truth, &mut legal);
+            let a = legal[rng.random_range(0..legal.len())];
+            if a == EAST && truth.known().x as usize + 1 == size {
+                continue;
+            }
+            let step = m.step(&truth, a, &mut rng);
+            exact.track(&m, a, &step.obs);
+            let info = w.track(&m, a, &step.obs, &p, &mut rng);
+            assert!(!info.deprived, "noisy checks never zero the weight");
+            if info.resampled {
+                resamples += 1;
+                resampled = true;
+                assert_eq!(w.states.len(), 4096, "resampled to the start's count");
+            } else {
+                let ess = w.effective_size();
+                assert!(ess >= 0.5 * w.states.len() as f64, "ESS {ess} kept");
+                if ess < w.states.len() as f64 - 1e-6 {
+                    weighted_steps += 1;
+                }
+            }
+            if !resampled {
+                exact_steps += 1;
+                let q = w.object_marginals(&m);
+                for (e, q) in exact.marginals.iter().zip(&q) {
+                    for (x, y) in e.iter().zip(q) {
+                        assert!((x - y).abs() < 1e-9, "seed {seed}: {x} exact, {y} kept");
+                    }
+                }
+            }
+            truth = step.next;
+            steps += 1;
+        }
+    }
+    assert!(exact_steps >= 16, "{exact_steps} steps before a resampling");
+    assert!(weighted_steps > 0, "no reading was kept weighted");
+    assert!(resamples > 0, "no resampling in 8 runs");
+}

@@ -20,6 +20,8 @@ pub struct TrackInfo {
     /// Under [`Deprivation::Reference`](super::Deprivation::Reference): the belief is empty
     /// (no matching particle and no transform), so the agent stops searching.
     pub exhausted: bool,
+    /// A weighted filter resampled (its effective sample size fell below its threshold).
+    pub resampled: bool,
 }
 
 /// What a planner carries between real steps, as the search and the episode loop see it.
@@ -40,6 +42,12 @@ pub struct TrackInfo {
 pub trait Belief<M: SearchHints>: Clone {
     /// Draw the root state of one simulation.
     fn sample<R: Rng + ?Sized>(&self, m: &M, rng: &mut R) -> M::State;
+    /// Draw the `k` start states of a DESPOT search: by default `k` independent
+    /// [`Belief::sample`]s; a weighted belief draws them systematically, as the reference's
+    /// `ParticleBelief::Sample`.
+    fn scenarios<R: Rng + ?Sized>(&self, m: &M, k: usize, rng: &mut R) -> Vec<M::State> {
+        (0..k).map(|_| self.sample(m, rng)).collect()
+    }
     /// Whether the search tree must keep the states its simulations pass through (POMCP's
     /// filtering takes the tree child's particles).
     fn keeps_particles(&self) -> bool;

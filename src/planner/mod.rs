@@ -273,8 +273,12 @@ impl PlannerKind {
             PlannerKind::OoPomcp | PlannerKind::OoDespot | PlannerKind::FvPomcp => {
                 f.run(|r| ObjectBelief::initial(m, r))
             }
-            // The reference's `ParticleBelief`: likelihood weights, resampled when thin.
-            PlannerKind::Despot => f.run(|r| Weighted::initial(m, params.particle_count(), r)),
+            // The reference's `ParticleBelief`: the prior's support enumerated where small
+            // (or `--particles` draws), likelihood weights, resampled below half.
+            PlannerKind::Despot => match params.particles {
+                Some(n) => f.run(|r| Weighted::initial(m, n, r)),
+                None => f.run(|r| Weighted::prior(m, params.particle_count(), r)),
+            },
         }
     }
 }

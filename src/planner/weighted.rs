@@ -19,6 +19,9 @@
 //!    [`super::Deprivation`] rule decides: `reference` ends the search (the agent plays its
 //!    rollout policy), `rescue` keeps the prediction that ignores `o` (a fallback).
 //!
+//! DESPOT keeps the same filter, with the reference's threshold of one half and its start
+//! ([`Weighted::prior`]: the prior's support enumerated where it is small).
+//!
 //! The transforms are used only there. Added at every resampling at the resampled weight,
 //! they bias the filter away from the Bayes posterior, since a perturbation is not a draw
 //! from it: on RS(5,4), 20 random legal steps, 24 seeds, the marginal total variation at
@@ -42,6 +45,7 @@ use crate::model::{ActionId, ObjectFactored, SearchHints};
 use crate::params::Checked;
 use rand::distr::weighted::WeightedIndex;
 use rand::distr::Distribution;
+use rand::seq::SliceRandom;
 use rand::{Rng, RngExt};
 
 /// POMCP's belief under `--filter weighted`: states and their normalised weights.
@@ -53,7 +57,16 @@ pub struct Weighted<S> {
     pub weights: Vec<f64>,
     /// The draw by weight; `None` while the weights are equal.
     index: Option<WeightedIndex<f64>>,
+    /// The count a resampling draws: the particle count it started with.
+    budget: usize,
 }
+
+/// The largest prior support [`Weighted::prior`] enumerates (`2^16` states).
+pub const ENUMERATED_PRIOR: usize = 1 << 16;
+
+/// The particles [`Weighted::prior`] splits an enumerated prior into, at least: the reference
+/// doubles its initial particle set while twice its size is below 5,000.
+pub const SPLIT_TO: usize = 2500;
 
 impl<S: Clone> Weighted<S> {
     /// `n` equally weighted states from the model's initial belief.
@@ -65,12 +78,90 @@ impl<S: Clone> Weighted<S> {
         Self::equal((0..n).map(|_| m.initial_state(rng)).collect())
     }
 
+    /// DESPOT's belief at the model's prior, as the reference's `ParticleBelief` starts on
+    /// Rock Sample and Tiger: every state of the prior's support at its prior weight, when
+    /// the support (the product of the objects' supports, the known part being the one
+    /// [`crate::model::Pomdp::initial_state`] gives) has at most [`ENUMERATED_PRIOR`] states;
+    /// copied, at a share of the weight, until there are at least [`SPLIT_TO`] particles (the
+    /// reference's split, so that resampling keeps more of the support). A larger support gets
+    /// `n` equally weighted draws, as [`Weighted::initial`].
+    /// ```
+    /// use rademacher::domains::tiger::Tiger;
+    /// use rademacher::planner::weighted::Weighted;
+    /// use rademacher::rng::{stream, Purpose};
+    ///
+    /// let b = Weighted::prior(&Tiger::default(), 1000, &mut stream(1, Purpose::Planner, &[]));
+    /// assert_eq!(b.states.len(), 4096); // 2 states, doubled while 2 n < 5000
+    /// assert!(b.weights.iter().all(|&w| w == 1.0 / 4096.0));
+    /// ```
+    pub fn prior<M, R>(m: &M, n: usize, rng: &mut R) -> Self
+    where
+        M: ObjectFactored<State = S>,
+        R: Rng + ?Sized,
+    {
+        let priors: Vec<Vec<(usize, f64)>> = (0..m.num_objects())
+            .map(|j| {
+                (m.object_prior(j).into_iter().enumerate())
+                    .filter(|x| x.1 > 0.0)
+                    .collect()
+            })
+            .collect();
+        let support = (priors.iter()).try_fold(1usize, |acc, p| {
+            acc.checked_mul(p.len()).filter(|&x| x <= ENUMERATED_PRIOR)
+        });
+        if support.is_none_or(|x| x == 0) {
+            return Self::initial(m, n, rng);
+        }
+        let mut states = vec![m.initial_state(rng)];
+        let mut weights = vec![1.0];
+        for (j, p) in priors.iter().enumerate() {
+            let (mut s2, mut w2) = (Vec::new(), Vec::new());
+            for (s, w) in states.iter().zip(&weights) {
+                for &(v, q) in p {
+                    s2.push(m.with_object(s, j, v));
+                    w2.push(w * q);
+                }
+            }
+            (states, weights) = (s2, w2);
+        }
+        let mut copies = 1;
+        while 2 * copies * states.len() < 2 * SPLIT_TO {
+            copies *= 2;
+        }
+        let total: f64 = weights.iter().sum();
+        let share = 1.0 / (total * copies as f64);
+        let states: Vec<S> = (0..copies).flat_map(|_| states.iter().cloned()).collect();
+        let weights: Vec<f64> = (0..copies)
+            .flat_map(|_| weights.iter().map(|w| w * share))
+            .collect();
+        let equal = weights.iter().all(|&w| w == weights[0]);
+        Self {
+            index: if equal {
+                None
+            } else {
+                WeightedIndex::new(&weights).ok()
+            },
+            budget: states.len(),
+            states,
+            weights,
+        }
+    }
+
     fn equal(states: Vec<S>) -> Self {
         let w = 1.0 / states.len().max(1) as f64;
         Self {
             weights: vec![w; states.len()],
+            budget: states.len(),
             states,
             index: None,
+        }
+    }
+
+    /// [`Self::equal`] that keeps this belief's resampling count.
+    fn equal_keeping(&self, states: Vec<S>) -> Self {
+        Self {
+            budget: self.budget,
+            ..Self::equal(states)
         }
     }
 
@@ -120,20 +211,17 @@ impl<S: Clone> Weighted<S> {
                     }
                 }
             }
-            *self = Self::equal(fresh);
+            *self = self.equal_keeping(fresh);
             return info;
         }
         weights.iter_mut().for_each(|w| *w /= total);
         self.states = next;
         self.weights = weights;
-        let threshold = p.filter.ess_threshold().unwrap_or(1.0);
+        // DESPOT's filter (no `--filter` of its own) resamples below half, as the reference's.
+        let threshold = (p.filter.ess_threshold()).unwrap_or(super::Filter::ESS_THRESHOLD);
         if self.effective_size() < threshold * self.states.len() as f64 {
-            *self = Self::equal(systematic(
-                &self.states,
-                &self.weights,
-                p.particle_count(),
-                rng,
-            ));
+            *self = self.equal_keeping(systematic(&self.states, &self.weights, self.budget, rng));
+            info.resampled = true;
         } else {
             self.index = WeightedIndex::new(&self.weights).ok();
         }
@@ -186,6 +274,12 @@ where
             None => rng.random_range(0..self.states.len()),
         };
         self.states[i].clone()
+    }
+    /// The reference's `ParticleBelief::Sample`: `k` systematic draws by weight, shuffled.
+    fn scenarios<R: Rng + ?Sized>(&self, _m: &M, k: usize, rng: &mut R) -> Vec<M::State> {
+        let mut out = systematic(&self.states, &self.weights, k, rng);
+        out.shuffle(rng);
+        out
     }
     fn keeps_particles(&self) -> bool {
         false

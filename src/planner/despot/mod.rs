@@ -33,10 +33,17 @@
 //! - the uninformed upper bound counts only the `D - d` steps left (the reference's is
 //!   `R_max / (1 - gamma)`, which is looser).
 //!
-//! The belief between real steps is the planner's: DESPOT keeps a weighted particle filter by
-//! the observation likelihood ([`super::weighted`], as the reference's `ParticleBelief`),
-//! OO-DESPOT (ours) the exact factored belief of OO-POMCP, updated by Eq. (1), from which the
-//! `K` scenarios are drawn object by object.
+//! The belief between real steps is the planner's. DESPOT keeps a weighted particle filter by
+//! the observation likelihood ([`super::weighted`]) as the reference's `ParticleBelief` does:
+//! - it starts from the prior's whole support at the prior weights where the support is at
+//!   most 2^16 states (the reference's Rock Sample and Tiger enumerate theirs), copied until
+//!   there are at least 2,500 particles ([`super::weighted::Weighted::prior`]);
+//! - it resamples, systematically and back to that count, only when the effective sample
+//!   size falls below half the particles;
+//! - the `K` scenarios are `K` systematic draws by weight, shuffled (`ParticleBelief::Sample`).
+//!
+//! OO-DESPOT (ours) keeps the exact factored belief of OO-POMCP, updated by Eq. (1), from
+//! which the `K` scenarios are drawn object by object, independently.
 
 mod tree;
 
@@ -146,8 +153,8 @@ where
 {
     let started = Instant::now();
     let key: u64 = rng.random();
-    let scenarios: Vec<(u32, M::State)> = (0..dp.scenarios)
-        .map(|i| (i as u32, belief.sample(m, rng)))
+    let scenarios: Vec<(u32, M::State)> = (0u32..)
+        .zip(belief.scenarios(m, dp.scenarios, rng))
         .collect();
     let mut tree = Despot::new(m, params, dp, key, knowledge.clone(), scenarios);
     // Under a time budget the tree grows with the clock; it stops at the particle count that
