@@ -251,8 +251,13 @@ def test_an_unknown_flag_is_a_type_error():
 
 def test_ctrl_c_interrupts_a_long_call():
     """SIGINT during a long plan raises KeyboardInterrupt in the caller (the crate's run stops
-    at its next check). The timeout only keeps a broken build from hanging the suite."""
+    at its next check). The timeout only keeps a broken build from hanging the suite.
+
+    The child installs Python's own SIGINT handler: a shell starts a background job with
+    SIGINT ignored, Python then installs none, and the signal would be lost (this once hung a
+    `.ci/run` started with `&`)."""
     code = (
+        "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "import rademacher, sys\n"
         "print('started', flush=True)\n"
         "try:\n"
