@@ -266,10 +266,16 @@ def test_ctrl_c_interrupts_a_long_call():
         "    print('interrupted', flush=True); sys.exit(3)\n"
     )
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    assert p.stdout.readline().strip() == "started"
-    time.sleep(1.0)
-    p.send_signal(signal.SIGINT)
-    out, _ = p.communicate(timeout=60)
+    try:
+        assert p.stdout.readline().strip() == "started"
+        time.sleep(1.0)
+        p.send_signal(signal.SIGINT)
+        out, _ = p.communicate(timeout=60)
+    finally:
+        # A child that outlives a failure would hold a core for the rest of the suite and after.
+        if p.poll() is None:
+            p.kill()
+            p.wait()
     assert p.returncode == 3 and "interrupted" in out
 
 
