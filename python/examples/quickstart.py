@@ -38,7 +38,10 @@ def bulbs(n=2):
         observation.append(o)
         reward.append(r)
     shared = np.where(np.arange(acts) < n, -1.0, 0.0)
-    return rad.TabularModel([np.array([0.7, 0.3])] * n, transition, observation, reward, shared)
+    names = [f"inspect{j}" for j in range(n)] + [f"replace{j}" for j in range(n)]
+    return rad.TabularModel(
+        [np.array([0.7, 0.3])] * n, transition, observation, reward, shared, actions=names
+    )
 
 
 def main():

@@ -7,6 +7,7 @@ The CLI binary is ``$RADEMACHER_BIN``, else ``target/release/rademacher`` of thi
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import shutil
@@ -148,31 +149,12 @@ def test_instance_equals_the_clis():
 
 
 def light_bulbs(n: int = 4) -> rad.TabularModel:
-    """The light_bulbs example's tables as numpy arrays (examples/light_bulbs.rs)."""
-    acts = 2 * n
-    inspect, replace = range(n), range(n, acts)
-    transition, observation, reward = [], [], []
-    for j in range(n):
-        t = np.tile(np.array([[0.9, 0.1], [0.0, 1.0]]), (acts, 1, 1))
-        t[n + j] = [[1.0, 0.0], [1.0, 0.0]]
-        o = np.tile(np.array([[1.0, 0.0], [1.0, 0.0]]), (acts, 1, 1))
-        o[j] = [[0.8, 0.2], [0.2, 0.8]]
-        r = np.zeros((acts, 2))
-        r[n + j] = [-5.0, 10.0]
-        transition.append(t)
-        observation.append(o)
-        reward.append(r)
-    shared = np.array([-1.0 if a in inspect else 0.0 for a in range(acts)])
-    names = [f"inspect{j}" for j in inspect] + [f"replace{j - n}" for j in replace]
-    return rad.TabularModel(
-        prior=[np.array([0.7, 0.3])] * n,
-        transition=transition,
-        observation=observation,
-        reward=reward,
-        shared_reward=shared,
-        discount=0.95,
-        actions=names,
-    )
+    """The light_bulbs example's tables as numpy arrays (examples/light_bulbs.rs), built by
+    the quickstart's own `bulbs`, so the test also holds the quickstart to the shipped file."""
+    spec = importlib.util.spec_from_file_location("quickstart", ROOT / "python" / "examples" / "quickstart.py")
+    quickstart = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(quickstart)
+    return quickstart.bulbs(n)
 
 
 def test_the_tabular_model_is_the_shipped_light_bulbs_model():
