@@ -81,9 +81,14 @@ impl Fig4Record {
             (_, Some(Deprivation::Reference)) => "reference",
             _ => "rescue",
         };
+        // A line in a word: a POMCP line by its belief, any other by its planner's name.
+        let label = |s: &Series| match s.planner {
+            PlannerKind::Pomcp => short(s),
+            p => p.name(),
+        };
         let name = |s: &Series| match s.planner {
-            PlannerKind::Pomcp => format!("POMCP ({})", short(s)),
-            p => p.name().to_string(),
+            PlannerKind::Pomcp => format!("POMCP ({})", label(s)),
+            _ => label(s).to_string(),
         };
         // (POMCP line, its OO-POMCP twin) pairs.
         let twins: Vec<(usize, usize)> = (0..def.series.len())
@@ -116,12 +121,7 @@ impl Fig4Record {
                 rule += "---|";
             }
             for &(i, _) in &twins {
-                // A POMCP line by its belief; a DESPOT line by its name (OO-DESPOT - DESPOT).
-                let s = &def.series[i];
-                let label = match s.planner {
-                    PlannerKind::Pomcp => short(s).to_string(),
-                    p => p.name().to_string(),
-                };
+                let label = label(&def.series[i]);
                 head += &format!(" z, {label} | time, {label} / OO |");
                 rule += "---|---|";
             }
