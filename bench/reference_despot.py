@@ -3,7 +3,7 @@
 
 Usage:
     python3 bench/reference_despot.py SRC [--size 7,8] [--ms 100] [--episodes 200]
-        [--rounds 10] [--lambda 0] [--out bench/results/reference_despot-7-8-100ms.json]
+        [--rounds 10] [--lambda 0] [--shard I/N] [--out bench/results/reference_despot-7-8-100ms.json]
 
 SRC is a source tree of AdaCompNUS/despot (a folder holding src/solver/despot.cpp and
 examples/cpp_models/rock_sample). The script ships none of its code: it copies SRC into a
@@ -29,8 +29,14 @@ per program: episodes, mean discounted return ± SE, trials per step, and trials
 of search (the reference's search time is its own `Time (CPU s) ... total`; the crate's its
 `planning_seconds`), then the difference of the means with its combined SE, and the ratio
 of trials per second.
+
+Shards: `--shard I/N` (0 <= I < N) runs only the rounds r (counted from 0) with r % N == I, so N
+workers, on N cores or N machines, can share one --out. Each worker re-reads --out under a lock
+before each round and before each write, so none overwrites another's rounds; the rounds are kept
+sorted by seed. Any worker's last table covers every round --out holds by then.
 """
 import argparse
+import fcntl
 import json
 import math
 import os
@@ -163,6 +169,55 @@ def write_atomic(path, data):
     os.replace(tmp, path)
 
 
+class Record:
+    """The --out file shared by the workers of a sharded run: each read and write holds an
+    exclusive lock on a sibling `.lock` file."""
+
+    def __init__(self, path, setup):
+        self.path, self.setup = path, setup
+        self.lock = path.with_suffix(path.suffix + ".lock")
+        if path.is_dir():
+            fail(f"--out {path} is a folder: allowed a file name")
+        path.parent.mkdir(parents=True, exist_ok=True)
+
+    def _locked(self, update):
+        with open(self.lock, "w") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            done = {"setup": self.setup, "rounds": []}
+            if self.path.exists():
+                try:
+                    done = json.loads(self.path.read_text())
+                except (ValueError, UnicodeDecodeError):
+                    fail(f"{self.path} is not a bench record: give another --out")
+            if not isinstance(done, dict) or done.get("setup") != self.setup:
+                fail(f"{self.path} holds another workload ({done.get('setup')}): give another --out")
+            if update is not None:
+                update(done)
+                done["rounds"].sort(key=lambda x: x["seed"])
+                write_atomic(self.path, done)
+            return done
+
+    def read(self):
+        return self._locked(None)
+
+    def add(self, row):
+        def update(done):
+            if all(x["seed"] != row["seed"] for x in done["rounds"]):
+                done["rounds"].append(row)
+            done["machine"] = f"{platform.machine()}, {os.cpu_count()} cores, {platform.platform()}"
+        return self._locked(update)
+
+
+def parse_shard(text):
+    try:
+        i, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        fail(f"--shard '{text}' is not I/N: allowed two whole numbers, like 0/2")
+    if not (n >= 1 and 0 <= i < n):
+        fail(f"--shard {text} is out of range: allowed I/N with N >= 1 and 0 <= I < N")
+    return i, n
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("src", type=pathlib.Path)
@@ -171,8 +226,10 @@ def main():
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--rounds", type=int, default=10)
     ap.add_argument("--lambda", dest="lam", type=float, default=0.0)
+    ap.add_argument("--shard", default="0/1")
     ap.add_argument("--out", type=pathlib.Path)
     a = ap.parse_args()
+    shard, shards = parse_shard(a.shard)
     try:
         size, rocks = (int(x) for x in a.size.split(","))
     except ValueError:
@@ -191,24 +248,24 @@ def main():
     setup = {"size": size, "rocks": rocks, "ms": a.ms, "episodes_per_round": per}
     if a.lam > 0:
         setup["lambda"] = a.lam
-    done = json.loads(out.read_text()) if out.exists() else {"setup": setup, "rounds": []}
-    if done.get("setup") != setup:
-        fail(f"{out} holds another workload ({done.get('setup')}): give another --out")
+    record = Record(out, setup)
+    done = record.read()
     with tempfile.TemporaryDirectory() as tmp:
         work = pathlib.Path(tmp)
         ref = build_reference(a.src.resolve(), work)
         crate = build_crate()
-        for r in range(len(done["rounds"]), a.rounds):
+        for r in range(shard, a.rounds, shards):
             seed = r + 1
+            if any(x["seed"] == seed for x in record.read()["rounds"]):
+                continue
             reference = run_reference(ref, size, rocks, a.ms, per, seed, a.lam)
             layout = reference.get("layout")
             row = {"seed": seed,
                    "reference": reference,
                    "crate": run_crate(crate, size, rocks, a.ms, per, seed, work, a.lam, layout)}
-            done["rounds"].append(row)
-            done["machine"] = f"{platform.machine()}, {os.cpu_count()} cores, {platform.platform()}"
-            write_atomic(out, done)
+            done = record.add(row)
             print(f"round {r + 1}/{a.rounds} done", file=sys.stderr)
+    done = record.read()
     name = f"AR-DESPOT (lambda = {a.lam:g})" if a.lam > 0 else "DESPOT"
     where = "" if (size, rocks) in FIXED else ", each round on the layout the reference drew from its seed"
     print(f"{name}, RS({size},{rocks}){where}, K = 500, depth 90, {a.ms} ms/step, {len(done['rounds']) * per} episodes each, one thread")
