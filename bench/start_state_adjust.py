@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""The crate's side of a DESPOT bench record, adjusted for how many rocks its start states had good.
+
+Usage:
+    python3 bench/start_state_adjust.py RECORD.json [RECORD.json ...]
+
+RECORD is a record of bench/reference_despot.py. The two programs draw their own start states,
+and on Rock Sample the number of good rocks moves the return by far more than the search does
+(about 2 to 4 a rock at these sizes). The crate's start states are known: trial t of seed s
+draws its world from the planner stream [t, 0] (`cargo run --release --example
+rs_start_states`, which this script runs; it obeys CARGO_TARGET_DIR). Each rock is good with
+probability 1/2, so the expected count is n/2 for n rocks.
+
+Per record, the script fits the crate's returns on its good-rock counts by least squares and
+reads the fit at the expected count: the regression estimate of the crate's mean return over
+the true start-state distribution. Its standard error is s * sqrt(1/N + (gbar - n/2)^2 / Sxx),
+s the residual standard deviation, N the episodes, gbar their mean count and Sxx the counts'
+sum of squared deviations. The reference prints no start state this bench keeps, so its mean
+is left as it is, with its own luck in its SE. Prints, per record: the crate's mean count
+against n/2 (with the SE of a mean of N counts, sqrt(n/4/N)), the fitted slope, the crate's
+raw and adjusted means, the reference's mean, and z for both.
+"""
+import json
+import math
+import pathlib
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def fail(msg):
+    print(f"error: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+def mean_se(xs):
+    n = len(xs)
+    m = sum(xs) / n
+    return m, math.sqrt(sum((x - m) ** 2 for x in xs) / (n - 1) / n)
+
+
+def good_counts(size, rocks, seeds, trials):
+    """{(seed, trial): good rocks} for seeds in [min, max] and trials 0..trials."""
+    cmd = ["cargo", "run", "--release", "--quiet", "--example", "rs_start_states", "--",
+           str(size), str(rocks), str(min(seeds)), str(max(seeds)), str(trials)]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    if r.returncode != 0:
+        fail("the rs_start_states example failed: " + (r.stderr.strip().splitlines() or ["?"])[-1])
+    out = {}
+    for line in r.stdout.splitlines():
+        s, t, g, _ = line.split()
+        out[(int(s), int(t))] = int(g)
+    return out
+
+
+def adjust(path):
+    try:
+        d = json.loads(path.read_text())
+        setup, rounds = d["setup"], d["rounds"]
+        size, rocks, per = setup["size"], setup["rocks"], setup["episodes_per_round"]
+    except (OSError, ValueError, KeyError, TypeError):
+        fail(f"{path} is not a record of bench/reference_despot.py")
+    if len(rounds) < 2:
+        fail(f"{path} holds {len(rounds)} rounds: allowed at least 2")
+    counts = good_counts(size, rocks, [r["seed"] for r in rounds], per)
+    y, g = [], []
+    for r in rounds:
+        for t, v in enumerate(r["crate"]["returns"]):
+            y.append(v)
+            g.append(counts[(r["seed"], t)])
+    n, mu = len(y), rocks / 2
+    my, mg = sum(y) / n, sum(g) / n
+    sxx = sum((a - mg) ** 2 for a in g)
+    if sxx == 0:
+        fail(f"{path}: every start state has {g[0]} good rocks, so no slope can be fitted")
+    b = sum((a - mg) * (c - my) for a, c in zip(g, y)) / sxx
+    s2 = sum((c - my - b * (a - mg)) ** 2 for a, c in zip(g, y)) / (n - 2)
+    adj, adj_se = my - b * (mg - mu), math.sqrt(s2 * (1 / n + (mg - mu) ** 2 / sxx))
+    cm, cs = mean_se(y)
+    rm, rs = mean_se([v for r in rounds for v in r["reference"]["returns"]])
+    lam = f", lambda {setup['lambda']:g}" if "lambda" in setup else ""
+    print(f"{path.name}: RS({size},{rocks}), {setup['ms']} ms{lam}, {n} crate episodes")
+    print(f"  crate's good rocks a start state: {mg:.2f} (expected {mu:g}, SE of a mean of {n}: {math.sqrt(rocks / 4 / n):.2f}); slope {b:.2f} a rock")
+    print(f"  crate raw {cm:.2f} ± {cs:.2f}, adjusted {adj:.2f} ± {adj_se:.2f}; reference {rm:.2f} ± {rs:.2f}")
+    print(f"  z raw {(cm - rm) / math.hypot(cs, rs):+.2f}, z adjusted {(adj - rm) / math.hypot(adj_se, rs):+.2f}")
+
+
+def main():
+    if len(sys.argv) < 2:
+        fail("no record given: allowed one or more records of bench/reference_despot.py")
+    for p in sys.argv[1:]:
+        adjust(pathlib.Path(p))
+
+
+if __name__ == "__main__":
+    main()
