@@ -21,6 +21,11 @@ reads the layout the reference printed for its seed (its first state, at -v 3) a
 same cells to the crate (`plan --rock-cells`), so both programs play the same layouts. The
 layouts go into --out with the round.
 
+Start states: each round also keeps, per reference episode, the rocks its start grid shows
+good and the rocks it shows at all (`start_good`, `start_seen`; a rock under the robot is
+hidden), so that bench/start_state_adjust.py can adjust both programs' returns for their luck
+in good rocks. Records made before 2026-12-18 lack them.
+
 Each round runs the reference for episodes/rounds episodes, then the crate for as many, so
 both see the same machine state; rounds alternate and use seeds 1, 2, .... After each round
 the per-episode returns and per-step trial counts go to --out (rewritten atomically), and a
@@ -110,6 +115,23 @@ def read_layout(text, size, rocks):
     return [cells[i] for i in range(rocks)]
 
 
+def read_start_rocks(text, size):
+    """Per episode, from the grid the reference prints after `Initial state:` (at -v 3): the
+    rocks it shows good (`$`) and the rocks it shows at all (`$` or `X`; a rock under the
+    robot is hidden)."""
+    border = "# " * (size + 1) + "#"
+    good, seen = [], []
+    for part in text.split("Initial state:")[1:]:
+        lines = part.splitlines()
+        top = next((k for k, l in enumerate(lines) if l.strip() == border), None)
+        if top is None or top + size >= len(lines):
+            fail("could not find a start grid in the reference's output")
+        grid = "".join(lines[top + 1 : top + 1 + size])
+        good.append(grid.count("$"))
+        seen.append(grid.count("$") + grid.count("X"))
+    return good, seen
+
+
 def run_reference(exe, size, rocks, ms, episodes, seed, lam):
     cmd = [str(exe), "--size", str(size), "--number", str(rocks), "--runs", str(episodes),
            "-t", str(ms / 1000.0), "-r", str(seed), "-v", "3"]
@@ -124,7 +146,11 @@ def run_reference(exe, size, rocks, ms, episodes, seed, lam):
     search = [float(x) for x in re.findall(r"Time \(CPU s\): path / expansion / backup / total = [^/]+/[^/]+/[^/]+/ *([\d.e+-]+)", text)]
     if len(returns) != episodes or not trials or len(search) != len(trials):
         fail(f"could not read the reference's output ({len(returns)} returns, {len(trials)} trial counts, {len(search)} times)")
-    row = {"returns": returns, "trials": trials, "search_seconds": sum(search)}
+    good, seen = read_start_rocks(text, size)
+    if len(good) != episodes:
+        fail(f"could not read the reference's start states ({len(good)} for {episodes} episodes)")
+    row = {"returns": returns, "trials": trials, "search_seconds": sum(search),
+           "start_good": good, "start_seen": seen}
     if (size, rocks) not in FIXED:
         row["layout"] = read_layout(text, size, rocks)
     return row

@@ -15,10 +15,12 @@ Per record, the script fits the crate's returns on its good-rock counts by least
 reads the fit at the expected count: the regression estimate of the crate's mean return over
 the true start-state distribution. Its standard error is s * sqrt(1/N + (gbar - n/2)^2 / Sxx),
 s the residual standard deviation, N the episodes, gbar their mean count and Sxx the counts'
-sum of squared deviations. The reference prints no start state this bench keeps, so its mean
-is left as it is, with its own luck in its SE. Prints, per record: the crate's mean count
-against n/2 (with the SE of a mean of N counts, sqrt(n/4/N)), the fitted slope, the crate's
-raw and adjusted means, the reference's mean, and z for both.
+sum of squared deviations. Where the record keeps the reference's start states for every
+round (`start_good`, `start_seen`, from the grids it prints; records made before 2026-12-18
+lack them), the reference's returns are adjusted in the same way, a rock hidden under the robot
+counting a half; otherwise its mean is left as it is, with its own luck in its SE. Prints, per
+record: the crate's mean count against n/2 (with the SE of a mean of N counts, sqrt(n/4/N)),
+the fitted slopes, the raw and adjusted means, and z for both.
 """
 import json
 import math
@@ -69,21 +71,43 @@ def adjust(path):
         for t, v in enumerate(r["crate"]["returns"]):
             y.append(v)
             g.append(counts[(r["seed"], t)])
-    n, mu = len(y), rocks / 2
+    n = len(y)
+    adj, adj_se, mg, b = regression(y, g, rocks / 2, path)
+    cm, cs = mean_se(y)
+    ref_y = [v for r in rounds for v in r["reference"]["returns"]]
+    rm, rs = mean_se(ref_y)
+    # The reference's start states, where the record keeps them for every round (a rock the
+    # robot hides counts a half).
+    ref = None
+    if all("start_good" in r["reference"] for r in rounds):
+        ref_g = [gd + (rocks - sn) / 2 for r in rounds
+                 for gd, sn in zip(r["reference"]["start_good"], r["reference"]["start_seen"])]
+        ref = regression(ref_y, ref_g, rocks / 2, path)
+    lam = f", lambda {setup['lambda']:g}" if "lambda" in setup else ""
+    print(f"{path.name}: RS({size},{rocks}), {setup['ms']} ms{lam}, {n} crate episodes")
+    mu = rocks / 2
+    print(f"  crate's good rocks a start state: {mg:.2f} (expected {mu:g}, SE of a mean of {n}: {math.sqrt(rocks / 4 / n):.2f}); slope {b:.2f} a rock")
+    if ref is None:
+        print(f"  crate raw {cm:.2f} ± {cs:.2f}, adjusted {adj:.2f} ± {adj_se:.2f}; reference {rm:.2f} ± {rs:.2f} (its start states not kept)")
+        print(f"  z raw {(cm - rm) / math.hypot(cs, rs):+.2f}, z adjusted {(adj - rm) / math.hypot(adj_se, rs):+.2f}")
+        return
+    ra, ra_se, rg, rb = ref
+    print(f"  reference's good rocks a start state: {rg:.2f}; slope {rb:.2f} a rock")
+    print(f"  crate raw {cm:.2f} ± {cs:.2f}, adjusted {adj:.2f} ± {adj_se:.2f}; reference raw {rm:.2f} ± {rs:.2f}, adjusted {ra:.2f} ± {ra_se:.2f}")
+    print(f"  z raw {(cm - rm) / math.hypot(cs, rs):+.2f}, z adjusted {(adj - ra) / math.hypot(adj_se, ra_se):+.2f}")
+
+
+def regression(y, g, mu, path):
+    """The least-squares fit of returns `y` on good-rock counts `g`, read at the expected count
+    `mu`: (estimate, its SE, the mean count, the slope)."""
+    n = len(y)
     my, mg = sum(y) / n, sum(g) / n
     sxx = sum((a - mg) ** 2 for a in g)
     if sxx == 0:
         fail(f"{path}: every start state has {g[0]} good rocks, so no slope can be fitted")
     b = sum((a - mg) * (c - my) for a, c in zip(g, y)) / sxx
     s2 = sum((c - my - b * (a - mg)) ** 2 for a, c in zip(g, y)) / (n - 2)
-    adj, adj_se = my - b * (mg - mu), math.sqrt(s2 * (1 / n + (mg - mu) ** 2 / sxx))
-    cm, cs = mean_se(y)
-    rm, rs = mean_se([v for r in rounds for v in r["reference"]["returns"]])
-    lam = f", lambda {setup['lambda']:g}" if "lambda" in setup else ""
-    print(f"{path.name}: RS({size},{rocks}), {setup['ms']} ms{lam}, {n} crate episodes")
-    print(f"  crate's good rocks a start state: {mg:.2f} (expected {mu:g}, SE of a mean of {n}: {math.sqrt(rocks / 4 / n):.2f}); slope {b:.2f} a rock")
-    print(f"  crate raw {cm:.2f} ± {cs:.2f}, adjusted {adj:.2f} ± {adj_se:.2f}; reference {rm:.2f} ± {rs:.2f}")
-    print(f"  z raw {(cm - rm) / math.hypot(cs, rs):+.2f}, z adjusted {(adj - rm) / math.hypot(adj_se, rs):+.2f}")
+    return my - b * (mg - mu), math.sqrt(s2 * (1 / n + (mg - mu) ** 2 / sxx)), mg, b
 
 
 def main():
