@@ -84,16 +84,26 @@ def build_crate():
     return ROOT / "target" / "release" / "rademacher"
 
 
-def read_layout(text, size, rocks):
-    """The rock cells of the first grid the reference printed (rows top down, `R` the robot,
-    `.` an empty cell, `i$` or `iX` rock i, good or bad); a rock hidden under the robot is on
-    the start cell (0, size // 2)."""
-    lines = text.splitlines()
-    top = next((k for k, l in enumerate(lines) if l.strip() == "# " * (size + 1) + "#"), None)
-    if top is None or top + size >= len(lines):
-        fail("could not find the reference's first grid in its output")
+def start_grids(text, size):
+    """The rows, top down, of the grid the reference prints after each `Initial state:` (at
+    -v 3): one grid an episode."""
+    border = "# " * (size + 1) + "#"
+    grids = []
+    for part in text.split("Initial state:")[1:]:
+        lines = part.splitlines()
+        top = next((k for k, l in enumerate(lines) if l.strip() == border), None)
+        if top is None or top + size >= len(lines):
+            fail("could not find a start grid in the reference's output")
+        grids.append(lines[top + 1 : top + 1 + size])
+    return grids
+
+
+def read_layout(grid, size, rocks):
+    """The rock cells of a start grid (rows top down, `R` the robot, `.` an empty cell, `i$` or
+    `iX` rock i, good or bad); a rock hidden under the robot is on the start cell
+    (0, size // 2)."""
     cells = {}
-    for row, line in enumerate(lines[top + 1 : top + 1 + size]):
+    for row, line in enumerate(grid):
         y, x, k = size - 1 - row, 0, 2
         while x < size:
             if line[k] in "R.":
@@ -115,20 +125,11 @@ def read_layout(text, size, rocks):
     return [cells[i] for i in range(rocks)]
 
 
-def read_start_rocks(text, size):
-    """Per episode, from the grid the reference prints after `Initial state:` (at -v 3): the
-    rocks it shows good (`$`) and the rocks it shows at all (`$` or `X`; a rock under the
-    robot is hidden)."""
-    border = "# " * (size + 1) + "#"
-    good, seen = [], []
-    for part in text.split("Initial state:")[1:]:
-        lines = part.splitlines()
-        top = next((k for k, l in enumerate(lines) if l.strip() == border), None)
-        if top is None or top + size >= len(lines):
-            fail("could not find a start grid in the reference's output")
-        grid = "".join(lines[top + 1 : top + 1 + size])
-        good.append(grid.count("$"))
-        seen.append(grid.count("$") + grid.count("X"))
+def start_rocks(grids):
+    """Per start grid: the rocks it shows good (`$`), and the rocks it shows at all (`$` or `X`;
+    a rock under the robot is hidden)."""
+    good = [sum(l.count("$") for l in g) for g in grids]
+    seen = [sum(l.count("$") + l.count("X") for l in g) for g in grids]
     return good, seen
 
 
@@ -146,13 +147,14 @@ def run_reference(exe, size, rocks, ms, episodes, seed, lam):
     search = [float(x) for x in re.findall(r"Time \(CPU s\): path / expansion / backup / total = [^/]+/[^/]+/[^/]+/ *([\d.e+-]+)", text)]
     if len(returns) != episodes or not trials or len(search) != len(trials):
         fail(f"could not read the reference's output ({len(returns)} returns, {len(trials)} trial counts, {len(search)} times)")
-    good, seen = read_start_rocks(text, size)
-    if len(good) != episodes:
-        fail(f"could not read the reference's start states ({len(good)} for {episodes} episodes)")
+    grids = start_grids(text, size)
+    if len(grids) != episodes:
+        fail(f"could not read the reference's start states ({len(grids)} for {episodes} episodes)")
+    good, seen = start_rocks(grids)
     row = {"returns": returns, "trials": trials, "search_seconds": sum(search),
            "start_good": good, "start_seen": seen}
     if (size, rocks) not in FIXED:
-        row["layout"] = read_layout(text, size, rocks)
+        row["layout"] = read_layout(grids[0], size, rocks)
     return row
 
 
@@ -231,7 +233,7 @@ class Record:
             if all(x["seed"] != row["seed"] for x in done["rounds"]):
                 done["rounds"].append(row)
             done["machine"] = f"{platform.machine()}, {os.cpu_count()} cores, {platform.platform()}"
-        return self._locked(update)
+        self._locked(update)
 
 
 def parse_shard(text):
@@ -275,7 +277,7 @@ def main():
     if a.lam > 0:
         setup["lambda"] = a.lam
     record = Record(out, setup)
-    done = record.read()
+    record.read()  # refuses an --out that holds another workload, before anything is built
     with tempfile.TemporaryDirectory() as tmp:
         work = pathlib.Path(tmp)
         ref = build_reference(a.src.resolve(), work)
@@ -289,7 +291,7 @@ def main():
             row = {"seed": seed,
                    "reference": reference,
                    "crate": run_crate(crate, size, rocks, a.ms, per, seed, work, a.lam, layout)}
-            done = record.add(row)
+            record.add(row)
             print(f"round {r + 1}/{a.rounds} done", file=sys.stderr)
     done = record.read()
     name = f"AR-DESPOT (lambda = {a.lam:g})" if a.lam > 0 else "DESPOT"

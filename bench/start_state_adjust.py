@@ -28,18 +28,7 @@ import pathlib
 import subprocess
 import sys
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-
-
-def fail(msg):
-    print(f"error: {msg}", file=sys.stderr)
-    sys.exit(2)
-
-
-def mean_se(xs):
-    n = len(xs)
-    m = sum(xs) / n
-    return m, math.sqrt(sum((x - m) ** 2 for x in xs) / (n - 1) / n)
+from reference_despot import ROOT, fail, mean_se
 
 
 def good_counts(size, rocks, seeds, trials):
@@ -71,29 +60,26 @@ def adjust(path):
         for t, v in enumerate(r["crate"]["returns"]):
             y.append(v)
             g.append(counts[(r["seed"], t)])
-    n = len(y)
-    adj, adj_se, mg, b = regression(y, g, rocks / 2, path)
+    n, mu = len(y), rocks / 2
+    adj, adj_se, mg, b = regression(y, g, mu, path)
     cm, cs = mean_se(y)
     ref_y = [v for r in rounds for v in r["reference"]["returns"]]
     rm, rs = mean_se(ref_y)
+    lam = f", lambda {setup['lambda']:g}" if "lambda" in setup else ""
+    print(f"{path.name}: RS({size},{rocks}), {setup['ms']} ms{lam}, {n} crate episodes")
+    print(f"  crate's good rocks a start state: {mg:.2f} (expected {mu:g}, SE of a mean of {n}: {math.sqrt(rocks / 4 / n):.2f}); slope {b:.2f} a rock")
+    crate = f"  crate raw {cm:.2f} ± {cs:.2f}, adjusted {adj:.2f} ± {adj_se:.2f}"
     # The reference's start states, where the record keeps them for every round (a rock the
-    # robot hides counts a half).
-    ref = None
+    # robot hides counts a half); otherwise its raw mean stands in for its adjusted one.
     if all("start_good" in r["reference"] for r in rounds):
         ref_g = [gd + (rocks - sn) / 2 for r in rounds
                  for gd, sn in zip(r["reference"]["start_good"], r["reference"]["start_seen"])]
-        ref = regression(ref_y, ref_g, rocks / 2, path)
-    lam = f", lambda {setup['lambda']:g}" if "lambda" in setup else ""
-    print(f"{path.name}: RS({size},{rocks}), {setup['ms']} ms{lam}, {n} crate episodes")
-    mu = rocks / 2
-    print(f"  crate's good rocks a start state: {mg:.2f} (expected {mu:g}, SE of a mean of {n}: {math.sqrt(rocks / 4 / n):.2f}); slope {b:.2f} a rock")
-    if ref is None:
-        print(f"  crate raw {cm:.2f} ± {cs:.2f}, adjusted {adj:.2f} ± {adj_se:.2f}; reference {rm:.2f} ± {rs:.2f} (its start states not kept)")
-        print(f"  z raw {(cm - rm) / math.hypot(cs, rs):+.2f}, z adjusted {(adj - rm) / math.hypot(adj_se, rs):+.2f}")
-        return
-    ra, ra_se, rg, rb = ref
-    print(f"  reference's good rocks a start state: {rg:.2f}; slope {rb:.2f} a rock")
-    print(f"  crate raw {cm:.2f} ± {cs:.2f}, adjusted {adj:.2f} ± {adj_se:.2f}; reference raw {rm:.2f} ± {rs:.2f}, adjusted {ra:.2f} ± {ra_se:.2f}")
+        ra, ra_se, rg, rb = regression(ref_y, ref_g, mu, path)
+        print(f"  reference's good rocks a start state: {rg:.2f}; slope {rb:.2f} a rock")
+        print(f"{crate}; reference raw {rm:.2f} ± {rs:.2f}, adjusted {ra:.2f} ± {ra_se:.2f}")
+    else:
+        ra, ra_se = rm, rs
+        print(f"{crate}; reference {rm:.2f} ± {rs:.2f} (its start states not kept)")
     print(f"  z raw {(cm - rm) / math.hypot(cs, rs):+.2f}, z adjusted {(adj - ra) / math.hypot(adj_se, ra_se):+.2f}")
 
 

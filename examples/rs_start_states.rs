@@ -41,7 +41,7 @@ fn main() {
                 .iter()
                 .map(|v| if *v == 1 { '1' } else { '0' })
                 .collect();
-            let good = s.values().iter().filter(|v| **v == 1).count();
+            let good = bits.matches('1').count();
             println!("{seed} {t} {good} {bits}");
         }
     }
