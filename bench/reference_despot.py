@@ -161,10 +161,12 @@ def run_reference(exe, size, rocks, ms, episodes, seed, lam):
 FIXED = ((7, 8), (11, 11))
 
 
-def run_crate(exe, size, rocks, ms, episodes, seed, work, lam, layout):
+def run_crate(exe, size, rocks, budget, episodes, seed, work, lam, layout):
+    """The crate's episodes of one round; budget is the search budget's flags, like
+    ["--time-ms", "100"] or ["--sims", "100"]."""
     out = work / f"crate-{seed}.json"
     cmd = [str(exe), "plan", "--domain", "rocksample", "--size", f"{size},{rocks}",
-           "--planner", "despot", "--time-ms", str(ms), "--trials", str(episodes),
+           "--planner", "despot", *budget, "--trials", str(episodes),
            "--steps", "90", "--seed", str(seed), "--json", str(out), "--quiet"]
     if lam > 0:
         cmd += ["--lambda", str(lam)]
@@ -290,7 +292,8 @@ def main():
             layout = reference.get("layout")
             row = {"seed": seed,
                    "reference": reference,
-                   "crate": run_crate(crate, size, rocks, a.ms, per, seed, work, a.lam, layout)}
+                   "crate": run_crate(crate, size, rocks, ["--time-ms", str(a.ms)], per, seed, work,
+                                        a.lam, layout)}
             record.add(row)
             print(f"round {r + 1}/{a.rounds} done", file=sys.stderr)
     done = record.read()

@@ -1,0 +1,103 @@
+#!/usr/bin/env python3
+"""The crate's DESPOT at a fixed trial count per step, on the rounds of a bench record.
+
+Usage:
+    python3 bench/despot_fixed_trials.py RECORD.json --trials N [--shard I/N] [--out OUT.json]
+
+RECORD is a record of bench/reference_despot.py. For each of its rounds, the crate plays the
+round's seed, episodes and layout (the reference's, where the record keeps one) again with the
+same settings (K = 500, depth 90, the record's lambda), but with `plan --sims N`: N trials a
+step in place of the record's time budget (fewer where the root's gap closes first, as in the
+reference). The crate draws trial t's start state from its seed alone, whatever the budget, so
+each episode here starts where the record's crate episode started, and the two pair episode by
+episode.
+
+The question it answers: is a gap between the two programs in a record the crate's larger
+trial count, or something else? At N near the reference's trials a step, the crate should
+play as the reference does, if the two search alike.
+
+After each round the returns go to --out (default: RECORD's name with -sims N), rewritten
+atomically; a rerun skips the rounds --out holds. `--shard I/N` runs the rounds r with
+r % N == I, and N workers can share one --out, as in reference_despot.py. Prints the crate at
+N trials against the reference (by round, each round one layout) and against the record's
+crate (by episode, the same start states), each as the mean difference ± SE and z.
+"""
+import argparse
+import json
+import math
+import pathlib
+import sys
+import tempfile
+
+from reference_despot import Record, build_crate, fail, mean_se, parse_shard, run_crate
+
+
+def load(path):
+    try:
+        d = json.loads(path.read_text())
+        setup, rounds = d["setup"], d["rounds"]
+        setup["size"], setup["rocks"], setup["episodes_per_round"]
+    except (OSError, ValueError, KeyError, TypeError):
+        fail(f"{path} is not a record of bench/reference_despot.py")
+    if not rounds:
+        fail(f"{path} holds no rounds: allowed a record with at least one")
+    return setup, rounds
+
+
+def paired(xs, ys):
+    d = [x - y for x, y in zip(xs, ys)]
+    m, se = mean_se(d)
+    z = m / se if se else 0.0
+    return f"{m:+.3f} ± {se:.3f} (z = {z:+.2f}, n = {len(d)}, ahead in {sum(1 for v in d if v > 0)})"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("record", type=pathlib.Path)
+    ap.add_argument("--trials", type=int, required=True)
+    ap.add_argument("--shard", default="0/1")
+    ap.add_argument("--out", type=pathlib.Path)
+    a = ap.parse_args()
+    shard, shards = parse_shard(a.shard)
+    if a.trials < 1:
+        fail(f"--trials {a.trials} is out of range: allowed at least 1")
+    setup, rounds = load(a.record)
+    size, rocks, per = setup["size"], setup["rocks"], setup["episodes_per_round"]
+    lam = setup.get("lambda", 0.0)
+    out = a.out or a.record.with_name(f"{a.record.stem}-sims{a.trials}.json")
+    if out.resolve() == a.record.resolve():
+        fail(f"--out {out} is the record itself: allowed another file")
+    record = Record(out, {"record": a.record.name, "trials_per_step": a.trials, **setup})
+    record.read()
+    with tempfile.TemporaryDirectory() as tmp:
+        crate = build_crate()
+        for r in range(shard, len(rounds), shards):
+            src = rounds[r]
+            if any(x["seed"] == src["seed"] for x in record.read()["rounds"]):
+                continue
+            row = run_crate(crate, size, rocks, ["--sims", str(a.trials)], per, src["seed"],
+                            pathlib.Path(tmp), lam, src["reference"].get("layout"))
+            record.add({"seed": src["seed"], "crate": row})
+            print(f"round {r + 1}/{len(rounds)} done", file=sys.stderr)
+    done = {x["seed"]: x["crate"] for x in record.read()["rounds"]}
+    both = [x for x in rounds if x["seed"] in done]
+    fixed = [v for x in both for v in done[x["seed"]]["returns"]]
+    timed = [v for x in both for v in x["crate"]["returns"]]
+    m, se = mean_se(fixed)
+    name = f"AR-DESPOT (lambda = {lam:g})" if lam > 0 else "DESPOT"
+    print(f"{name}, RS({size},{rocks}), the crate at {a.trials} trials a step on {len(both)} of "
+          f"{len(rounds)} rounds of {a.record.name} ({len(fixed)} episodes)")
+    print(f"crate at {a.trials} trials: {m:.3f} ± {se:.3f}")
+    for prog in ("reference", "crate"):
+        mm, ss = mean_se([v for x in both for v in x[prog]["returns"]])
+        print(f"record's {prog}: {mm:.3f} ± {ss:.3f}")
+    def by_round(rows):
+        return [sum(v) / len(v) for v in rows]
+    print("minus the reference, by round: " + paired(
+        by_round([done[x["seed"]]["returns"] for x in both]),
+        by_round([x["reference"]["returns"] for x in both])))
+    print("minus the record's crate, by episode: " + paired(fixed, timed))
+
+
+if __name__ == "__main__":
+    main()
