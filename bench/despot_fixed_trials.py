@@ -2,7 +2,8 @@
 """The crate's DESPOT at a fixed trial count per step, on the rounds of a bench record.
 
 Usage:
-    python3 bench/despot_fixed_trials.py RECORD.json --trials N [--shard I/N] [--out OUT.json]
+    python3 bench/despot_fixed_trials.py RECORD.json --trials N [--tree legal|pure]
+        [--shard I/N] [--out OUT.json]
 
 RECORD is a record of bench/reference_despot.py. For each of its rounds, the crate plays the
 round's seed, episodes and layout (the reference's, where the record keeps one) again with the
@@ -12,13 +13,16 @@ reference). The crate draws trial t's start state from its seed alone, whatever 
 each episode here starts where the record's crate episode started, and the two pair episode by
 episode.
 
+`--tree pure` has each node offer every action, as the reference's does, in place of the
+crate's default of the legal ones (`plan --tree`).
+
 The question it answers: is a gap between the two programs in a record the crate's larger
 trial count, or something else? At N near the reference's trials a step, the crate should
 play as the reference does, if the two search alike.
 
-After each round the returns go to --out (default: RECORD's name with -sims N), rewritten
-atomically; a rerun skips the rounds --out holds. `--shard I/N` runs the rounds r with
-r % N == I, and N workers can share one --out, as in reference_despot.py. Prints the crate at
+After each round the returns go to --out (default: RECORD's name with -sims N, and -pure for
+--tree pure), rewritten atomically; a rerun skips the rounds --out holds. `--shard I/N` runs the
+rounds r with r % N == I, and N workers can share one --out, as in reference_despot.py. Prints the crate at
 N trials against the reference (by round, each round one layout) and against the record's
 crate (by episode, the same start states), each as the mean difference ± SE and z.
 """
@@ -55,6 +59,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("record", type=pathlib.Path)
     ap.add_argument("--trials", type=int, required=True)
+    ap.add_argument("--tree", choices=("legal", "pure"), default="legal")
     ap.add_argument("--shard", default="0/1")
     ap.add_argument("--out", type=pathlib.Path)
     a = ap.parse_args()
@@ -64,10 +69,14 @@ def main():
     setup, rounds = load(a.record)
     size, rocks, per = setup["size"], setup["rocks"], setup["episodes_per_round"]
     lam = setup.get("lambda", 0.0)
-    out = a.out or a.record.with_name(f"{a.record.stem}-sims{a.trials}.json")
+    pure = "-pure" if a.tree == "pure" else ""
+    out = a.out or a.record.with_name(f"{a.record.stem}-sims{a.trials}{pure}.json")
     if out.resolve() == a.record.resolve():
         fail(f"--out {out} is the record itself: allowed another file")
-    record = Record(out, {"record": a.record.name, "trials_per_step": a.trials, **setup})
+    fixed = {"record": a.record.name, "trials_per_step": a.trials, **setup}
+    if a.tree == "pure":
+        fixed["tree"] = "pure"
+    record = Record(out, fixed)
     record.read()
     with tempfile.TemporaryDirectory() as tmp:
         crate = build_crate()
@@ -75,7 +84,8 @@ def main():
             src = rounds[r]
             if any(x["seed"] == src["seed"] for x in record.read()["rounds"]):
                 continue
-            row = run_crate(crate, size, rocks, ["--sims", str(a.trials)], per, src["seed"],
+            budget = ["--sims", str(a.trials), "--tree", a.tree]
+            row = run_crate(crate, size, rocks, budget, per, src["seed"],
                             pathlib.Path(tmp), lam, src["reference"].get("layout"))
             record.add({"seed": src["seed"], "crate": row})
             print(f"round {r + 1}/{len(rounds)} done", file=sys.stderr)
@@ -85,7 +95,7 @@ def main():
     timed = [v for x in both for v in x["crate"]["returns"]]
     m, se = mean_se(fixed)
     name = f"AR-DESPOT (lambda = {lam:g})" if lam > 0 else "DESPOT"
-    print(f"{name}, RS({size},{rocks}), the crate at {a.trials} trials a step on {len(both)} of "
+    print(f"{name}, RS({size},{rocks}), the crate at {a.trials} trials a step ({a.tree} tree) on {len(both)} of "
           f"{len(rounds)} rounds of {a.record.name} ({len(fixed)} episodes)")
     print(f"crate at {a.trials} trials: {m:.3f} ± {se:.3f}")
     for prog in ("reference", "crate"):

@@ -79,7 +79,8 @@ def adjust(path):
         print(f"{crate}; reference raw {rm:.2f} ± {rs:.2f}, adjusted {ra:.2f} ± {ra_se:.2f}")
     else:
         ra, ra_se = rm, rs
-        print(f"{crate}; reference {rm:.2f} ± {rs:.2f} (its start states not kept)")
+        kept = sum("start_good" in r["reference"] for r in rounds)
+        print(f"{crate}; reference {rm:.2f} ± {rs:.2f} (its start states kept in {kept} of {len(rounds)} rounds)")
     print(f"  z raw {(cm - rm) / math.hypot(cs, rs):+.2f}, z adjusted {(adj - ra) / math.hypot(adj_se, ra_se):+.2f}")
 
 
