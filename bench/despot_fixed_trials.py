@@ -22,9 +22,11 @@ play as the reference does, if the two search alike.
 
 After each round the returns go to --out (default: RECORD's name with -sims N, and -pure for
 --tree pure), rewritten atomically; a rerun skips the rounds --out holds. `--shard I/N` runs the
-rounds r with r % N == I, and N workers can share one --out, as in reference_despot.py. Prints the crate at
-N trials against the reference (by round, each round one layout) and against the record's
-crate (by episode, the same start states), each as the mean difference ± SE and z.
+rounds r with r % N == I, and N workers can share one --out, as in reference_despot.py. Prints
+the crate at N trials against the reference (by round, each round one layout), against the
+record's crate (by episode, the same start states) and, where the replay at the other --tree
+sits beside --out under its default name, against that (by episode), each as the mean difference
+± SE and z.
 """
 import argparse
 import json
@@ -107,6 +109,14 @@ def main():
         by_round([done[x["seed"]]["returns"] for x in both]),
         by_round([x["reference"]["returns"] for x in both])))
     print("minus the record's crate, by episode: " + paired(fixed, timed))
+    # The replay at the other tree knowledge, where it sits beside this one under its default name.
+    other = "legal" if a.tree == "pure" else "pure"
+    twin = a.record.with_name(f"{a.record.stem}-sims{a.trials}{'-pure' if other == 'pure' else ''}.json")
+    if twin.exists() and twin.resolve() != out.resolve():
+        rows = {x["seed"]: x["crate"]["returns"] for x in json.loads(twin.read_text())["rounds"]}
+        seeds = [x["seed"] for x in both if x["seed"] in rows]
+        print(f"minus the crate at {a.trials} trials with the {other} tree, by episode: " + paired(
+            [v for sd in seeds for v in done[sd]["returns"]], [v for sd in seeds for v in rows[sd]]))
 
 
 if __name__ == "__main__":
