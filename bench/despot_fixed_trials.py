@@ -30,24 +30,22 @@ sits beside --out under its default name, against that (by episode), each as the
 """
 import argparse
 import json
-import math
 import pathlib
 import sys
 import tempfile
 
-from reference_despot import Record, build_crate, fail, mean_se, parse_shard, run_crate
+from reference_despot import (Record, build_crate, fail, mean_se, parse_shard, read_record,
+                              run_crate)
 
 
-def load(path):
-    try:
-        d = json.loads(path.read_text())
-        setup, rounds = d["setup"], d["rounds"]
-        setup["size"], setup["rocks"], setup["episodes_per_round"]
-    except (OSError, ValueError, KeyError, TypeError):
-        fail(f"{path} is not a record of bench/reference_despot.py")
-    if not rounds:
-        fail(f"{path} holds no rounds: allowed a record with at least one")
-    return setup, rounds
+def default_out(record, trials, tree):
+    """Where a replay at `trials` a step and `tree` knowledge goes unless --out says."""
+    pure = "-pure" if tree == "pure" else ""
+    return record.with_name(f"{record.stem}-sims{trials}{pure}.json")
+
+
+def round_means(rows):
+    return [sum(v) / len(v) for v in rows]
 
 
 def paired(xs, ys):
@@ -68,25 +66,26 @@ def main():
     shard, shards = parse_shard(a.shard)
     if a.trials < 1:
         fail(f"--trials {a.trials} is out of range: allowed at least 1")
-    setup, rounds = load(a.record)
+    setup, rounds = read_record(a.record)
+    if not rounds:
+        fail(f"{a.record} holds no rounds: allowed a record with at least one")
     size, rocks, per = setup["size"], setup["rocks"], setup["episodes_per_round"]
     lam = setup.get("lambda", 0.0)
-    pure = "-pure" if a.tree == "pure" else ""
-    out = a.out or a.record.with_name(f"{a.record.stem}-sims{a.trials}{pure}.json")
+    out = a.out or default_out(a.record, a.trials, a.tree)
     if out.resolve() == a.record.resolve():
         fail(f"--out {out} is the record itself: allowed another file")
-    fixed = {"record": a.record.name, "trials_per_step": a.trials, **setup}
+    workload = {"record": a.record.name, "trials_per_step": a.trials, **setup}
     if a.tree == "pure":
-        fixed["tree"] = "pure"
-    record = Record(out, fixed)
+        workload["tree"] = "pure"
+    record = Record(out, workload)
     record.read()
+    budget = ["--sims", str(a.trials), "--tree", a.tree]
     with tempfile.TemporaryDirectory() as tmp:
         crate = build_crate()
         for r in range(shard, len(rounds), shards):
             src = rounds[r]
             if any(x["seed"] == src["seed"] for x in record.read()["rounds"]):
                 continue
-            budget = ["--sims", str(a.trials), "--tree", a.tree]
             row = run_crate(crate, size, rocks, budget, per, src["seed"],
                             pathlib.Path(tmp), lam, src["reference"].get("layout"))
             record.add({"seed": src["seed"], "crate": row})
@@ -103,15 +102,13 @@ def main():
     for prog in ("reference", "crate"):
         mm, ss = mean_se([v for x in both for v in x[prog]["returns"]])
         print(f"record's {prog}: {mm:.3f} ± {ss:.3f}")
-    def by_round(rows):
-        return [sum(v) / len(v) for v in rows]
     print("minus the reference, by round: " + paired(
-        by_round([done[x["seed"]]["returns"] for x in both]),
-        by_round([x["reference"]["returns"] for x in both])))
+        round_means([done[x["seed"]]["returns"] for x in both]),
+        round_means([x["reference"]["returns"] for x in both])))
     print("minus the record's crate, by episode: " + paired(fixed, timed))
     # The replay at the other tree knowledge, where it sits beside this one under its default name.
     other = "legal" if a.tree == "pure" else "pure"
-    twin = a.record.with_name(f"{a.record.stem}-sims{a.trials}{'-pure' if other == 'pure' else ''}.json")
+    twin = default_out(a.record, a.trials, other)
     if twin.exists() and twin.resolve() != out.resolve():
         rows = {x["seed"]: x["crate"]["returns"] for x in json.loads(twin.read_text())["rounds"]}
         seeds = [x["seed"] for x in both if x["seed"] in rows]

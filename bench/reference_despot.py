@@ -186,6 +186,17 @@ def run_crate(exe, size, rocks, budget, episodes, seed, work, lam, layout):
     }
 
 
+def read_record(path):
+    """The setup and rounds of a record of this script; one line and exit 2 if it is not one."""
+    try:
+        d = json.loads(path.read_text())
+        setup, rounds = d["setup"], d["rounds"]
+        setup["size"], setup["rocks"], setup["episodes_per_round"]
+    except (OSError, ValueError, KeyError, TypeError):
+        fail(f"{path} is not a record of bench/reference_despot.py")
+    return setup, rounds
+
+
 def mean_se(xs):
     n = len(xs)
     m = sum(xs) / n

@@ -22,13 +22,12 @@ counting a half; otherwise its mean is left as it is, with its own luck in its S
 record: the crate's mean count against n/2 (with the SE of a mean of N counts, sqrt(n/4/N)),
 the fitted slopes, the raw and adjusted means, and z for both.
 """
-import json
 import math
 import pathlib
 import subprocess
 import sys
 
-from reference_despot import ROOT, fail, mean_se
+from reference_despot import ROOT, fail, mean_se, read_record
 
 
 def good_counts(size, rocks, seeds, trials):
@@ -46,12 +45,8 @@ def good_counts(size, rocks, seeds, trials):
 
 
 def adjust(path):
-    try:
-        d = json.loads(path.read_text())
-        setup, rounds = d["setup"], d["rounds"]
-        size, rocks, per = setup["size"], setup["rocks"], setup["episodes_per_round"]
-    except (OSError, ValueError, KeyError, TypeError):
-        fail(f"{path} is not a record of bench/reference_despot.py")
+    setup, rounds = read_record(path)
+    size, rocks, per = setup["size"], setup["rocks"], setup["episodes_per_round"]
     if len(rounds) < 2:
         fail(f"{path} holds {len(rounds)} rounds: allowed at least 2")
     counts = good_counts(size, rocks, [r["seed"] for r in rounds], per)
