@@ -8,7 +8,9 @@
 //!
 //! - **Memory**: the smaller of the machine's available memory (`MemAvailable` in
 //!   `/proc/meminfo`, where there is one) and [`DEFAULT_MAX_MEMORY_GIB`] GiB, or
-//!   `--max-memory GIB`.
+//!   `--max-memory GIB`; either way at most the process's own address-space limit
+//!   (`RLIMIT_AS`, `ulimit -v`) less what the process already maps and a margin for its
+//!   allocator and threads ([`process_headroom`]).
 //! - **Time**: [`DEFAULT_MAX_HOURS`] hours, or `--max-hours H`.
 //!
 //! The estimates are models fitted to measurements on the development machine (2 cores,
@@ -55,9 +57,36 @@ pub fn available_memory() -> Option<f64> {
     Some(kib * 1024.0)
 }
 
+/// Address space the process may still map under its `RLIMIT_AS` (`ulimit -v`), where it has
+/// one: the limit, less the address space mapped now (`VmSize`), less a margin of 256 MiB plus
+/// 64 MiB per thread of the pool, which glibc's allocator reserves per arena. `None` when the
+/// process has no such limit.
+pub fn process_headroom() -> Option<f64> {
+    let mut lim = libc::rlimit {
+        rlim_cur: 0,
+        rlim_max: 0,
+    };
+    // SAFETY: getrlimit writes one rlimit into the struct it is given.
+    if unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut lim) } != 0
+        || lim.rlim_cur == libc::RLIM_INFINITY
+    {
+        return None;
+    }
+    let mapped = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|t| {
+            let line = t.lines().find(|l| l.starts_with("VmSize:"))?.to_string();
+            line.split_whitespace().nth(1)?.parse::<f64>().ok()
+        })
+        .map_or(0.0, |kib| kib * 1024.0);
+    let margin = 256.0 * 1024.0 * 1024.0 * (1.0 + rayon::current_num_threads() as f64 / 4.0);
+    Some((lim.rlim_cur as f64 - mapped - margin).max(0.0))
+}
+
 impl Limits {
     /// The ceilings from the flags: `max_memory_gib` (else the default, capped by the
-    /// available memory) and `max_hours` (else the default).
+    /// available memory), never above the process's own limit ([`process_headroom`]), and
+    /// `max_hours` (else the default).
     pub fn new(max_memory_gib: Option<f64>, max_hours: Option<f64>) -> Result<Self> {
         if let Some(g) = max_memory_gib {
             if !(g.is_finite() && g > 0.0) {
@@ -84,6 +113,7 @@ impl Limits {
                 available_memory().map_or(d, |a| a.min(d))
             }
         };
+        let memory_bytes = process_headroom().map_or(memory_bytes, |h| memory_bytes.min(h));
         Ok(Self {
             memory_bytes,
             seconds: max_hours.unwrap_or(DEFAULT_MAX_HOURS) * 3600.0,
@@ -123,7 +153,7 @@ impl Limits {
             needed: human_bytes(bytes),
             unit: "of memory".into(),
             cap: format!(
-                "{} (the smaller of the available memory and --max-memory, default {DEFAULT_MAX_MEMORY_GIB} GiB)",
+                "{} (the smallest of the available memory, the process's limit, ulimit -v, and --max-memory, default {DEFAULT_MAX_MEMORY_GIB} GiB)",
                 human_bytes(self.memory_bytes)
             ),
             hint: format!("lower {param}, or raise --max-memory"),

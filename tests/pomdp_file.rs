@@ -68,7 +68,10 @@ fn instance_writes_files_that_read_back_exactly() {
             .collect();
         common::succeeds(&args);
         let once = parse(&std::fs::read_to_string(&path).unwrap(), p).unwrap();
-        let again = write(&JointModel::new(Arc::new(FileModel::new(once.clone())))).unwrap();
+        let again = write(&JointModel::new(Arc::new(
+            FileModel::new(once.clone()).unwrap(),
+        )))
+        .unwrap();
         assert_eq!(once, parse(&again, "again").unwrap(), "{name}");
     }
     std::fs::remove_dir_all(&dir).unwrap();

@@ -150,7 +150,7 @@ impl DomainArgs {
         if let Some(path) = &self.pomdp {
             let tables = PomdpTables::load(path)?;
             return Ok(Some((
-                TabularSpec::from_pomdp(&tables),
+                TabularSpec::from_pomdp(&tables)?,
                 path.display().to_string(),
             )));
         }
@@ -164,16 +164,29 @@ pub fn read_tabular(
     file: Option<&std::path::Path>,
     json: Option<&str>,
 ) -> Result<Option<(TabularSpec, String)>> {
-    if let Some(path) = file {
-        let spec = crate::io::read_json_strict(path, "--model")?;
-        return Ok(Some((spec, path.display().to_string())));
-    }
-    if let Some(text) = json {
-        let spec = serde_json::from_str(text)
-            .map_err(|e| Error::invalid("--model-json", e.to_string()))?;
-        return Ok(Some((spec, "--model-json".into())));
-    }
-    Ok(None)
+    let limits = crate::limits::Limits::current();
+    let spec: TabularSpec = if let Some(path) = file {
+        // The text, and the arrays read from it (8 bytes a number, a number at least 2 bytes
+        // of text). `TabularSpec` denies unknown fields itself, so no `Value` tree is built.
+        let bytes = std::fs::metadata(path).map_or(0, |m| m.len()) as f64;
+        limits.memory(
+            &format!("reading --model {}", path.display()),
+            "the file's length",
+            5.0 * bytes,
+        )?;
+        crate::io::read_json(path, "--model")?
+    } else if let Some(text) = json {
+        serde_json::from_str(text).map_err(|e| Error::invalid("--model-json", e.to_string()))?
+    } else {
+        return Ok(None);
+    };
+    limits.memory(
+        "the --model tables, their copies and the record",
+        "the model's size",
+        TabularSpec::run_bytes(spec.numbers()),
+    )?;
+    let name = file.map_or_else(|| "--model-json".into(), |p| p.display().to_string());
+    Ok(Some((spec, name)))
 }
 
 /// The model: either generated instances (with these parameters) or one instance file.

@@ -6,7 +6,7 @@ use crate::domains::pomdp_file::PomdpSpec;
 use crate::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
 use crate::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
 use crate::model::partition::Partition;
-use crate::planner::despot::DespotParams;
+use crate::planner::despot::{DespotLower, DespotParams};
 use crate::planner::episode::Baseline;
 use crate::planner::fv::{FvBackup, FvParams};
 use crate::planner::{Budget, Deprivation, Filter, Knowledge, PlannerKind, Rollout, SearchParams};
@@ -108,6 +108,12 @@ pub struct PlanArgs {
     /// [default: 0, DESPOT].
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub lambda: Option<f64>,
+    /// DESPOT's lower bound where the domain has none of its own (Tiger and Rock Sample
+    /// have theirs): trivial (the reference's: the best worst-case action's reward floor, no
+    /// simulation) or rollout (ours: the rollout policy on every scenario of a new node)
+    /// [default: trivial].
+    #[arg(long, value_enum)]
+    pub despot_lower: Option<DespotLowerArg>,
     /// FV-POMCP's factors, a partition of the objects like `0,1/2/3` [default: every object
     /// apart].
     #[arg(long)]
@@ -228,6 +234,15 @@ pub(crate) fn parse_size(text: &str) -> Result<(usize, usize)> {
         },
         _ => bail!("--size '{text}' is not M,N: allowed two whole numbers, grid side and rocks, like 11,11"),
     }
+}
+
+/// DESPOT's default lower bound, as the flag spells it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DespotLowerArg {
+    /// The reference's: the best worst-case action's reward floor at every step left.
+    Trivial,
+    /// Ours: the rollout policy run on each scenario of a new node.
+    Rollout,
 }
 
 /// FV-POMCP's backup, as the flag spells it.
@@ -353,9 +368,18 @@ pub fn run(a: PlanArgs) -> Result<()> {
             scenarios: a.scenarios.unwrap_or(d.scenarios),
             xi: a.xi.unwrap_or(d.xi),
             lambda: a.lambda.unwrap_or(d.lambda),
+            lower: match a.despot_lower {
+                None => d.lower,
+                Some(DespotLowerArg::Trivial) => DespotLower::Trivial,
+                Some(DespotLowerArg::Rollout) => DespotLower::Rollout,
+            },
         });
-    } else if a.scenarios.is_some() || a.xi.is_some() || a.lambda.is_some() {
-        bail!("--scenarios, --xi and --lambda apply to --planner despot and oo-despot");
+    } else if a.scenarios.is_some()
+        || a.xi.is_some()
+        || a.lambda.is_some()
+        || a.despot_lower.is_some()
+    {
+        bail!("--scenarios, --xi, --lambda and --despot-lower apply to --planner despot and oo-despot");
     }
     if kind == PlannerKind::FvPomcp {
         let n = crate::with_plan_model!(&model, |m| crate::model::ObjectFactored::num_objects(m));

@@ -31,7 +31,7 @@
 
 use crate::domains::pomdp_file::PomdpTables;
 use crate::error::{Error, Result};
-use crate::model::object::{ObjectDomain, Value};
+use crate::model::object::{ObjectDomain, Value, MAX_OBJECTS};
 use crate::model::{ActionId, ObjectHints};
 use serde::{Deserialize, Serialize};
 
@@ -63,15 +63,23 @@ pub struct TabularSpec {
 
 impl TabularSpec {
     /// A `.pomdp` file's tables as a model of one object, the whole state: the start vector its
-    /// prior, `T` and `O` its rows, `E[R | s, a]` its reward, and no shared reward.
-    pub fn from_pomdp(t: &PomdpTables) -> Self {
+    /// prior, `T` and `O` its rows, `E[R | s, a]` its reward, and no shared reward. Refused
+    /// when the model, with the copies a run makes of it, would not fit the memory ceiling
+    /// ([`TabularSpec::run_bytes`]).
+    pub fn from_pomdp(t: &PomdpTables) -> Result<Self> {
         let (ns, na, no) = t.sizes();
+        let numbers = na as f64 * ns as f64 * (ns + no + 1) as f64 + ns as f64;
+        crate::limits::Limits::current().memory(
+            "the .pomdp file's model, its copies and its record",
+            "its states, actions and observations",
+            Self::run_bytes(numbers),
+        )?;
         let per_action = |f: &dyn Fn(usize, usize) -> Vec<f64>| -> Vec<Vec<Vec<f64>>> {
             (0..na)
                 .map(|a| (0..ns).map(|s| f(a, s)).collect())
                 .collect()
         };
-        Self {
+        Ok(Self {
             discount: t.discount,
             shared_reward: vec![0.0; na],
             prior: vec![t.start.clone()],
@@ -85,7 +93,24 @@ impl TabularSpec {
                 .map(|a| (0..ns).map(|s| t.expected_reward(a, s)).collect())
                 .collect()],
             actions: Some(t.actions.clone()),
-        }
+        })
+    }
+
+    /// How many numbers its arrays hold.
+    pub fn numbers(&self) -> f64 {
+        let rows = |x: &Vec<Vec<Vec<Vec<f64>>>>| -> f64 {
+            x.iter().flatten().flatten().map(|r| r.len() as f64).sum()
+        };
+        let reward: f64 = self.reward.iter().flatten().map(|r| r.len() as f64).sum();
+        let prior: f64 = self.prior.iter().map(|r| r.len() as f64).sum();
+        rows(&self.transition) + rows(&self.observation) + reward + prior
+    }
+
+    /// Peak memory of a run on a model of `numbers` numbers: the arrays, the domain's sparse
+    /// rows, a copy, and the record's JSON text, which holds the arrays. 72 bytes a number,
+    /// fitted to an estimate on a 4096-state `.pomdp` file (1.1 GB peak for 16.8 M numbers).
+    pub fn run_bytes(numbers: f64) -> f64 {
+        72.0 * numbers
     }
 }
 
@@ -141,8 +166,12 @@ impl TabularSpec {
             finite(r, || format!("shared_reward[{a}]"))?;
         }
         let n = self.prior.len();
-        if n == 0 {
-            return Err(Error::range("prior length", 0, "at least 1 object"));
+        if n == 0 || n > MAX_OBJECTS {
+            return Err(Error::range(
+                "prior length (the objects)",
+                n,
+                format!("1 to {MAX_OBJECTS} objects (a derived state holds at most {MAX_OBJECTS})"),
+            ));
         }
         shape(
             self.transition.len(),

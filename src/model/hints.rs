@@ -107,6 +107,14 @@ pub trait SearchHints: Generative {
         None
     }
 
+    /// The least one-step reward of action `a` from any state, when the model states it:
+    /// DESPOT's trivial lower bound (the reference's `TrivialParticleLowerBound`) plays the
+    /// action whose floor is highest and bounds its value by that floor. Default: unknown
+    /// (the bound then takes the least reward of [`SearchHints::reward_range`]).
+    fn reward_floor(&self, _a: ActionId) -> Option<f64> {
+        None
+    }
+
     /// DESPOT's lower bound at `s`: a fixed policy's first action and the discounted return
     /// it gets from `s` (not discounted to the root), when the domain has it in closed form
     /// (Rock Sample: go east to the exit, the reference's default). It must be the value of a
@@ -209,6 +217,10 @@ pub trait ObjectHints: ObjectDomain {
     }
     /// DESPOT's upper bound ([`SearchHints::despot_upper_bound`]). Default: none.
     fn despot_upper_bound(&self, _known: &Self::Known, _values: &[Value]) -> Option<f64> {
+        None
+    }
+    /// The least one-step reward of action `a` ([`SearchHints::reward_floor`]). Default: none.
+    fn reward_floor(&self, _a: ActionId) -> Option<f64> {
         None
     }
     /// The part of the joint reading `o` after `a` that concerns `group`'s objects

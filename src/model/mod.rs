@@ -20,6 +20,7 @@ pub mod at_belief;
 pub mod check;
 mod forward;
 pub mod hints;
+pub mod mdp;
 pub mod object;
 pub mod partition;
 

@@ -52,6 +52,9 @@ impl SignDraws {
                 "at least 2 (a standard error needs two draws)",
             ));
         }
+        // Every caller's last line of defence: the draws are held as f64, 8 bytes a sign.
+        let bytes = 8.0 * k as f64 * draws as f64;
+        crate::limits::Limits::current().memory("the sign draws", "--sigma-draws", bytes)?;
         let mut values = Vec::with_capacity(k * draws);
         let mut bits = 0u64;
         let mut left = 0;

@@ -2,11 +2,15 @@
 //!
 //! A `.pomdp` file is a flat POMDP: `discount`, `values` (reward or cost), `states`, `actions`
 //! and `observations` (counts or names), `start`, then `T:`, `O:` and `R:` entries with `*`
-//! wildcards, each in its single-entry, row and matrix forms (`uniform` and `identity` where
-//! the format allows them). Later entries overwrite earlier ones. [`parse`] reads one into
-//! dense [`PomdpTables`]; an error names the file's line and column and what was expected,
-//! and after parsing a probability row that does not sum to 1 within 1e-6 is an error naming
-//! the row. [`write`] writes any explicit model with a finite reachable state space.
+//! wildcards, each in its single-entry, row and matrix forms (`uniform`, `identity` and, for a
+//! transition row, `reset` where the format allows them). Later entries overwrite earlier
+//! ones. [`parse`] reads one into dense [`PomdpTables`] in time linear in the file and in the
+//! cells its live entries write, both checked against the ceilings before they are spent; an
+//! error names the file's line and column and what was expected. After parsing, a probability
+//! row that does not sum to 1 within 1e-5 (pomdp-solve's and SARSOP's tolerance) is an error
+//! naming the row, and a row within it is divided by its sum. A discount of 1 is read: the
+//! planners then run to a finite depth and episode length, which their records state.
+//! [`write`] writes any explicit model with a finite reachable state space.
 //!
 //! The crate runs a file as an object-factored domain of one object, the whole state
 //! ([`FileModel`]): every planner and the one-factor analysis apply. Rewards that depend on
@@ -16,6 +20,7 @@
 
 mod model;
 mod parse;
+mod resolve;
 mod write;
 
 pub use model::FileModel;
@@ -85,7 +90,7 @@ fn read(path: &Path) -> Result<Vec<u8>> {
 /// A parsed `.pomdp` file, as dense tables (rewards, costs negated).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PomdpTables {
-    /// Discount, in `[0, 1)`.
+    /// Discount, in `[0, 1]`.
     pub discount: f64,
     /// State names (`"0"`, `"1"`, ... when the file gives a count).
     pub states: Vec<String>,
@@ -99,8 +104,9 @@ pub struct PomdpTables {
     pub t: Vec<f64>,
     /// `O(o | s', a)` at `(a * S + s') * O + o`.
     pub o: Vec<f64>,
-    /// `R(a, s, s', o)` at `((a * S + s) * S + s') * O + o`.
-    pub r: Vec<f64>,
+    /// `E[R | s, a] = sum_{s', o} T(s' | s, a) O(o | s', a) R(a, s, s', o)` at `a * S + s`
+    /// (costs negated).
+    pub reward: Vec<f64>,
 }
 
 impl PomdpTables {
@@ -134,21 +140,9 @@ impl PomdpTables {
         self.o[(a * ns + s2) * no + o]
     }
 
-    /// `E[R | s, a] = sum_{s', o} T(s' | s, a) O(o | s', a) R(a, s, s', o)`.
+    /// `E[R | s, a]`.
     pub fn expected_reward(&self, a: usize, s: usize) -> f64 {
-        let (ns, _, no) = self.sizes();
-        (0..ns)
-            .map(|s2| {
-                let t = self.transition(a, s, s2);
-                if t == 0.0 {
-                    return 0.0;
-                }
-                let base = ((a * ns + s) * ns + s2) * no;
-                t * (0..no)
-                    .map(|o| self.observation(a, s2, o) * self.r[base + o])
-                    .sum::<f64>()
-            })
-            .sum()
+        self.reward[a * self.states.len() + s]
     }
 }
 

@@ -34,12 +34,23 @@ pub struct FileModel {
     /// `E[R | s, a]` per `(a, s)`.
     reward: Vec<f64>,
     bounds: (f64, f64),
+    /// The MDP's values, computed at DESPOT's first call ([`crate::model::mdp`]).
+    mdp: std::sync::OnceLock<Option<Vec<f64>>>,
 }
 
 impl FileModel {
-    /// The domain of checked tables (as [`super::parse`] returns them).
-    pub fn new(tables: PomdpTables) -> Self {
+    /// The domain of checked tables (as [`super::parse`] returns them), refused when its sparse
+    /// rows would not fit the memory ceiling beside the tables.
+    pub fn new(tables: PomdpTables) -> crate::Result<Self> {
         let (ns, na, no) = tables.sizes();
+        let nonzero = |x: &[f64]| x.iter().filter(|&&p| p > 0.0).count() as f64;
+        // 16 bytes an entry of a sparse row, 24 a row's header, twice (T and O).
+        let bytes = 16.0 * (nonzero(&tables.t) + nonzero(&tables.o)) + 48.0 * (na * ns) as f64;
+        crate::limits::Limits::current().memory(
+            "the .pomdp file's sparse rows",
+            "its states, actions and observations",
+            bytes,
+        )?;
         let mut next = Vec::with_capacity(na * ns);
         let mut reads = Vec::with_capacity(na * ns);
         let mut reward = Vec::with_capacity(na * ns);
@@ -65,13 +76,32 @@ impl FileModel {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &r| {
                 (lo.min(r), hi.max(r))
             });
-        Self {
+        Ok(Self {
             tables,
             next,
             reads,
             reward,
             bounds,
-        }
+            mdp: std::sync::OnceLock::new(),
+        })
+    }
+
+    /// `V*_MDP(s)` per state, from above (none at discount 1).
+    fn mdp_values(&self) -> Option<&[f64]> {
+        let (ns, na, _) = self.tables.sizes();
+        let (lo, hi) = self.bounds;
+        self.mdp
+            .get_or_init(|| {
+                crate::model::mdp::upper_values(
+                    ns,
+                    na,
+                    |a, s| &self.next[a * ns + s],
+                    |a, s| self.reward[a * ns + s],
+                    self.tables.discount,
+                    1e-9 * (hi - lo).abs().max(1.0),
+                )
+            })
+            .as_deref()
     }
 
     /// The tables it was made from.
@@ -207,6 +237,21 @@ impl ObjectDomain for FileModel {
     }
 }
 
+/// The reference's defaults for a table model (AdaCompNUS/despot, `POMDPX`): the MDP's value
+/// as DESPOT's upper bound, and each action's least expected reward as the floor of the
+/// trivial lower bound.
 impl ObjectHints for FileModel {
     type Summary = ();
+    fn despot_upper_bound(&self, _known: &(), values: &[Value]) -> Option<f64> {
+        self.mdp_values().map(|v| v[values[0] as usize])
+    }
+    fn reward_floor(&self, a: ActionId) -> Option<f64> {
+        let ns = self.tables.states.len();
+        Some(
+            self.reward[a * ns..(a + 1) * ns]
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min),
+        )
+    }
 }

@@ -1,58 +1,68 @@
-//! The reader of Cassandra's `.pomdp` format: tokens with their places, the preamble, the
-//! `T:`, `O:` and `R:` entries in every form the format allows, and the checks after parsing.
+//! The reader of Cassandra's `.pomdp` format: tokens with their places, the preamble, and the
+//! `T:`, `O:` and `R:` entries in every form the format allows, read into a list of
+//! [`Entry`]s that `resolve` turns into tables. Reading is linear in the file's length: tokens
+//! borrow the text, names are looked up by hash, and no entry is expanded here.
 
+use super::resolve::{self, Block, Entry, Table};
 use super::PomdpTables;
 use crate::error::{Error, Result};
+use std::collections::HashMap;
 
-/// The most table entries a file may ask for (`|A| |S|^2 |O|` for the rewards, and the
-/// transitions' and observations' tables): 2^27, a gibibyte of `f64`.
+/// The most table entries a file may ask for (`|A| |S|^2` transitions and `|A| |S| |O|`
+/// observations): 2^27, a gibibyte of `f64`.
 pub const MAX_ENTRIES: u128 = 1 << 27;
 /// The most states, actions or observations (a state is one object's value, a `u16`).
 pub const MAX_COUNT: usize = 65_536;
-/// How far a probability row may be from summing to 1.
-pub const ROW_TOLERANCE: f64 = 1e-6;
+/// How far a probability row may be from summing to 1: 1e-5, the tolerance of pomdp-solve's
+/// and SARSOP's readers (`EPSILON` in their `pomdp_spec.y`). A row within it is then divided by
+/// its sum, so that every row the crate uses sums to 1 to rounding.
+pub const ROW_TOLERANCE: f64 = 1e-5;
 
 /// A token and where it starts (1-based line and column).
-#[derive(Debug, Clone)]
-struct Tok {
-    text: String,
-    line: usize,
-    col: usize,
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Tok<'a> {
+    pub(super) text: &'a str,
+    pub(super) line: usize,
+    pub(super) col: usize,
 }
 
 /// Split the text into tokens: whitespace separates, `#` comments to the end of the line, and
-/// every `:` is a token of its own.
-fn tokens(text: &str) -> Vec<Tok> {
+/// every `:` is a token of its own. One pass; a column is counted in characters.
+fn tokens(text: &str) -> Vec<Tok<'_>> {
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("");
-        let mut start: Option<usize> = None;
-        let chars: Vec<(usize, char)> = line.char_indices().collect();
-        let col_of = |byte: usize| line[..byte].chars().count() + 1;
-        let flush = |start: &mut Option<usize>, end: usize, out: &mut Vec<Tok>| {
-            if let Some(s) = start.take() {
-                out.push(Tok {
-                    text: line[s..end].to_string(),
-                    line: i + 1,
-                    col: col_of(s),
-                });
-            }
-        };
-        for &(b, c) in &chars {
-            if c.is_whitespace() {
-                flush(&mut start, b, &mut out);
-            } else if c == ':' {
-                flush(&mut start, b, &mut out);
-                out.push(Tok {
-                    text: ":".into(),
-                    line: i + 1,
-                    col: col_of(b),
-                });
+        let mut start: Option<(usize, usize)> = None;
+        let mut col = 0;
+        for (b, c) in line.char_indices() {
+            col += 1;
+            let split = c.is_whitespace() || c == ':';
+            if split {
+                if let Some((s, sc)) = start.take() {
+                    out.push(Tok {
+                        text: &line[s..b],
+                        line: i + 1,
+                        col: sc,
+                    });
+                }
+                if c == ':' {
+                    out.push(Tok {
+                        text: ":",
+                        line: i + 1,
+                        col,
+                    });
+                }
             } else if start.is_none() {
-                start = Some(b);
+                start = Some((b, col));
             }
         }
-        flush(&mut start, line.len(), &mut out);
+        if let Some((s, sc)) = start {
+            out.push(Tok {
+                text: &line[s..],
+                line: i + 1,
+                col: sc,
+            });
+        }
     }
     out
 }
@@ -70,33 +80,68 @@ const KEYWORDS: [&str; 9] = [
     "R",
 ];
 
+fn is_keyword(t: &Tok) -> bool {
+    KEYWORDS.contains(&t.text)
+}
+
 /// One index, or `*` for all.
-#[derive(Debug, Clone, Copy)]
-enum Pick {
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Pick {
     One(usize),
     All,
 }
 
 impl Pick {
-    fn range(self, n: usize) -> std::ops::Range<usize> {
+    pub(super) fn range(self, n: usize) -> std::ops::Range<usize> {
         match self {
             Pick::One(i) => i..i + 1,
             Pick::All => 0..n,
         }
     }
+    pub(super) fn len(self, n: usize) -> usize {
+        match self {
+            Pick::One(_) => 1,
+            Pick::All => n,
+        }
+    }
+}
+
+/// A list of names (`"0"`, `"1"`, ... when the file gives a count), looked up by hash.
+pub(super) struct Names {
+    pub(super) list: Vec<String>,
+    index: HashMap<String, usize>,
+}
+
+impl Names {
+    fn counted(n: usize) -> Self {
+        Self {
+            list: (0..n).map(|i| i.to_string()).collect(),
+            index: HashMap::new(),
+        }
+    }
+    pub(super) fn len(&self) -> usize {
+        self.list.len()
+    }
+    fn find(&self, word: &str) -> Option<usize> {
+        match word.parse::<usize>() {
+            Ok(i) if i < self.list.len() => Some(i),
+            Ok(_) => None,
+            Err(_) => self.index.get(word).copied(),
+        }
+    }
 }
 
 /// The parser's state: the tokens, the position, and the file's name for errors.
-struct Parser<'a> {
-    file: &'a str,
-    toks: Vec<Tok>,
+pub(super) struct Parser<'a> {
+    pub(super) file: &'a str,
+    toks: Vec<Tok<'a>>,
     at: usize,
     end: (usize, usize),
 }
 
-impl Parser<'_> {
-    fn peek(&self) -> Option<&Tok> {
-        self.toks.get(self.at)
+impl<'a> Parser<'a> {
+    fn peek(&self) -> Option<Tok<'a>> {
+        self.toks.get(self.at).copied()
     }
 
     /// An error at the current token (or the end of the file): `FILE:LINE:COL: expected X,
@@ -109,12 +154,12 @@ impl Parser<'_> {
         self.error_at(place, format!("expected {what}, found {found}"))
     }
 
-    fn error_at(&self, (line, col): (usize, usize), detail: String) -> Error {
+    pub(super) fn error_at(&self, (line, col): (usize, usize), detail: String) -> Error {
         Error::invalid(format!("{}:{line}:{col}", self.file), detail)
     }
 
-    fn next(&mut self, what: &str) -> Result<Tok> {
-        let t = self.peek().cloned().ok_or_else(|| self.expected(what))?;
+    fn next(&mut self, what: &str) -> Result<Tok<'a>> {
+        let t = self.peek().ok_or_else(|| self.expected(what))?;
         self.at += 1;
         Ok(t)
     }
@@ -137,9 +182,14 @@ impl Parser<'_> {
         self.peek().is_some_and(|t| t.text == w)
     }
 
+    /// At a keyword or the end of the file: where a section ends.
+    fn at_section_end(&self) -> bool {
+        self.peek().is_none_or(|t| is_keyword(&t))
+    }
+
     /// A finite number (a plain decimal, no `inf` or `nan`).
     fn number(&mut self, what: &str) -> Result<f64> {
-        let t = self.peek().cloned().ok_or_else(|| self.expected(what))?;
+        let t = self.peek().ok_or_else(|| self.expected(what))?;
         let plain = !t.text.is_empty()
             && t.text
                 .chars()
@@ -154,8 +204,8 @@ impl Parser<'_> {
         }
     }
 
-    /// A count (`states: 4`) or a list of names up to the next keyword.
-    fn count_or_names(&mut self, what: &str) -> Result<Vec<String>> {
+    /// A count (`states: 4`) or a list of names up to the next keyword or `:`.
+    fn count_or_names(&mut self, what: &str) -> Result<Names> {
         let first = self.next(what)?;
         if let Ok(n) = first.text.parse::<u64>() {
             if n == 0 || n as u128 > MAX_COUNT as u128 {
@@ -164,14 +214,14 @@ impl Parser<'_> {
                     format!("{what} = {n}: allowed 1..={MAX_COUNT}"),
                 ));
             }
-            return Ok((0..n).map(|i| i.to_string()).collect());
+            return Ok(Names::counted(n as usize));
         }
         let mut names = vec![first];
         while let Some(t) = self.peek() {
-            if KEYWORDS.contains(&t.text.as_str()) || t.text == ":" {
+            if is_keyword(&t) || t.text == ":" {
                 break;
             }
-            names.push(t.clone());
+            names.push(t);
             self.at += 1;
         }
         if names.len() > MAX_COUNT {
@@ -180,8 +230,9 @@ impl Parser<'_> {
                 format!("{} {what}: allowed at most {MAX_COUNT}", names.len()),
             ));
         }
+        let mut index = HashMap::with_capacity(names.len());
         for (i, n) in names.iter().enumerate() {
-            if n.text.parse::<u64>().is_ok() || names[..i].iter().any(|m| m.text == n.text) {
+            if n.text.parse::<u64>().is_ok() || index.insert(n.text.to_string(), i).is_some() {
                 return Err(self.error_at(
                     (n.line, n.col),
                     format!(
@@ -191,119 +242,121 @@ impl Parser<'_> {
                 ));
             }
         }
-        Ok(names.into_iter().map(|t| t.text).collect())
+        Ok(Names {
+            list: names.into_iter().map(|t| t.text.to_string()).collect(),
+            index,
+        })
     }
 
     /// An index into `names` by number or by name, or `*` where `wild`.
-    fn pick(&mut self, names: &[String], what: &str, wild: bool) -> Result<Pick> {
-        let want = format!(
-            "{what} (0..{}{}, or a name)",
-            names.len(),
-            if wild { ", '*'" } else { "" }
-        );
-        let t = self.peek().cloned().ok_or_else(|| self.expected(&want))?;
-        if wild && t.text == "*" {
+    fn pick(&mut self, names: &Names, what: &str, wild: bool) -> Result<Pick> {
+        let t = self.peek();
+        if wild && t.is_some_and(|t| t.text == "*") {
             self.at += 1;
             return Ok(Pick::All);
         }
-        let i = match t.text.parse::<usize>() {
-            Ok(i) if i < names.len() => Some(i),
-            Ok(_) => None,
-            Err(_) => names.iter().position(|n| *n == t.text),
-        };
-        match i {
+        match t.and_then(|t| names.find(t.text)) {
             Some(i) => {
                 self.at += 1;
                 Ok(Pick::One(i))
             }
-            None => Err(self.expected(&want)),
+            None => Err(self.expected(&format!(
+                "{what} (0..{}{}, or a name)",
+                names.len(),
+                if wild { ", '*'" } else { "" }
+            ))),
         }
     }
 
-    /// `count` numbers, or (where allowed) `uniform` or `identity`, as a row-major block.
-    fn block(&mut self, count: usize, width: usize, what: &str, words: bool) -> Result<Vec<f64>> {
-        if words && self.at_word("uniform") {
-            self.at += 1;
-            return Ok(vec![1.0 / width as f64; count]);
+    /// `count` numbers, or (where allowed) one of `words`, as a block of a row or matrix.
+    fn block(&mut self, count: usize, what: &str, words: &[&str]) -> Result<Block> {
+        for w in words {
+            if self.at_word(w) {
+                self.at += 1;
+                return Ok(match *w {
+                    "uniform" => Block::Uniform,
+                    "identity" => Block::Identity,
+                    _ => Block::Reset,
+                });
+            }
         }
-        if words && self.at_word("identity") && count == width * width {
-            self.at += 1;
-            return Ok((0..count)
-                .map(|k| f64::from(u8::from(k / width == k % width)))
-                .collect());
-        }
-        (0..count).map(|_| self.number(what)).collect()
+        let values = (0..count)
+            .map(|_| self.number(what))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Block::Values(values))
     }
 }
 
 /// Parse a `.pomdp` file's text (`file` names it in errors), then check it: every transition
-/// and observation row and the start vector sum to 1 within [`ROW_TOLERANCE`].
+/// and observation row and the start vector sum to 1 within [`ROW_TOLERANCE`] (and are then
+/// divided by their sums). The memory the tables need and the work their entries ask for are
+/// checked against the ceilings in force before either is spent.
 pub fn parse(text: &str, file: &str) -> Result<PomdpTables> {
-    let toks = tokens(text);
+    // A token is three words; the text's length bounds their count.
+    crate::limits::Limits::current().memory(
+        &format!("reading {file}"),
+        "the file's length",
+        text.len() as f64 * 16.0,
+    )?;
     let lines = text.lines().count().max(1);
     let last = text.lines().last().map_or(0, |l| l.chars().count());
     let mut p = Parser {
         file,
-        toks,
+        toks: tokens(text),
         at: 0,
         end: (lines, last + 1),
     };
     let (mut discount, mut cost) = (None, false);
     let (mut states, mut actions, mut observations) = (None, None, None);
-    let mut start_tok: Option<usize> = None;
+    let mut start_at: Option<(usize, usize)> = None;
     // The preamble, in any order, up to the first entry.
-    while let Some(t) = p.peek().cloned() {
-        match t.text.as_str() {
+    while let Some(t) = p.peek() {
+        match t.text {
             "discount" => {
                 p.at += 1;
                 p.colon()?;
-                let d = p.number("a discount in [0, 1)")?;
-                if !(0.0..1.0).contains(&d) {
-                    return Err(p.error_at(
-                        (t.line, t.col),
-                        format!("discount = {d}: allowed [0, 1) (the crate's planners and bounds need gamma < 1)"),
-                    ));
+                let d = p.number("a discount in [0, 1]")?;
+                if !(0.0..=1.0).contains(&d) {
+                    return Err(
+                        p.error_at((t.line, t.col), format!("discount = {d}: allowed [0, 1]"))
+                    );
                 }
                 discount = Some(d);
             }
             "values" => {
                 p.at += 1;
                 p.colon()?;
-                cost = match p.next("'reward' or 'cost'")?.text.as_str() {
-                    "reward" => false,
-                    "cost" => true,
-                    _ => {
-                        p.at -= 1;
-                        return Err(p.expected("'reward' or 'cost'"));
-                    }
+                cost = match p.peek().map(|t| t.text) {
+                    Some("reward") => false,
+                    Some("cost") => true,
+                    _ => return Err(p.expected("'reward' or 'cost'")),
                 };
+                p.at += 1;
             }
             "states" | "actions" | "observations" => {
                 p.at += 1;
                 p.colon()?;
-                let names = p.count_or_names(&t.text)?;
-                *match t.text.as_str() {
+                let names = p.count_or_names(t.text)?;
+                *match t.text {
                     "states" => &mut states,
                     "actions" => &mut actions,
                     _ => &mut observations,
                 } = Some(names);
             }
             "start" => {
-                // Read once the states are known; remember where it is.
-                start_tok = Some(p.at);
+                // Read once the states are known; remember where it is and where it ends.
+                let from = p.at + 1;
                 p.at += 1;
-                while let Some(u) = p.peek() {
-                    if KEYWORDS.contains(&u.text.as_str()) {
-                        break;
-                    }
+                while !p.at_section_end() {
                     p.at += 1;
                 }
+                start_at = Some((from, p.at));
             }
             _ => break,
         }
     }
     let head = p.at;
-    let need = |x: Option<Vec<String>>, what: &str, p: &Parser| {
+    let need = |x: Option<Names>, what: &str, p: &Parser| {
         x.ok_or_else(|| p.error_at((1, 1), format!("the preamble has no '{what}:' line")))
     };
     let discount = discount
@@ -312,8 +365,7 @@ pub fn parse(text: &str, file: &str) -> Result<PomdpTables> {
     let actions = need(actions, "actions", &p)?;
     let observations = need(observations, "observations", &p)?;
     let (ns, na, no) = (states.len(), actions.len(), observations.len());
-    let entries = (na as u128) * (ns as u128) * (ns as u128) * (no as u128 + 1)
-        + (na as u128) * (ns as u128) * (no as u128);
+    let entries = (na as u128) * (ns as u128) * (ns as u128 + no as u128);
     if entries > MAX_ENTRIES {
         return Err(p.error_at(
             (1, 1),
@@ -322,146 +374,128 @@ pub fn parse(text: &str, file: &str) -> Result<PomdpTables> {
             ),
         ));
     }
-    let start = match start_tok {
+    resolve::check_memory(file, ns, na, no)?;
+    let start = match start_at {
         None => vec![1.0 / ns as f64; ns],
-        Some(at) => {
-            p.at = at + 1;
+        Some((from, to)) => {
+            p.at = from;
             let s = start_of(&mut p, &states)?;
+            if p.at != to {
+                return Err(p.expected("the end of the start distribution (a keyword)"));
+            }
             p.at = head;
             s
         }
     };
-    let mut t = vec![0.0; na * ns * ns];
-    let mut o = vec![0.0; na * ns * no];
-    let mut r = vec![0.0; na * ns * ns * no];
-    while let Some(k) = p.peek().cloned() {
+    let mut list = Vec::new();
+    while let Some(k) = p.peek() {
+        let table = match k.text {
+            "T" => Table::T,
+            "O" => Table::O,
+            "R" => Table::R,
+            _ => return Err(p.expected("'T:', 'O:' or 'R:' (or a preamble line before them)")),
+        };
         p.at += 1;
         p.colon()?;
-        match k.text.as_str() {
-            "T" => probabilities(
-                &mut p,
-                &mut t,
-                [
-                    (&actions, ""),
-                    (&states, "a start state"),
-                    (&states, "an end state"),
-                ],
-                "a transition probability",
-            )?,
-            "O" => probabilities(
-                &mut p,
-                &mut o,
-                [
-                    (&actions, ""),
-                    (&states, "an end state"),
-                    (&observations, "an observation"),
-                ],
-                "an observation probability",
-            )?,
-            "R" => {
-                let a = p.pick(&actions, "an action", true)?;
-                p.colon()?;
-                let s = p.pick(&states, "a start state", true)?;
-                // R: a : s  then a |S| x |O| matrix; R: a : s : s' then a row of |O|.
-                let (s2, z, vals) = if !p.at_colon() {
-                    (
-                        Pick::All,
-                        Pick::All,
-                        p.block(ns * no, no, "a reward", false)?,
-                    )
-                } else {
-                    p.colon()?;
-                    let s2 = p.pick(&states, "an end state", true)?;
-                    if !p.at_colon() {
-                        (s2, Pick::All, p.block(no, no, "a reward", false)?)
-                    } else {
-                        p.colon()?;
-                        let z = p.pick(&observations, "an observation", true)?;
-                        (s2, z, vec![p.number("a reward")?])
-                    }
-                };
-                let sign = if cost { -1.0 } else { 1.0 };
-                for a in a.range(na) {
-                    for s in s.range(ns) {
-                        for (i2, s2) in s2.range(ns).enumerate() {
-                            for (iz, z) in z.range(no).enumerate() {
-                                let v = match vals.len() {
-                                    1 => vals[0],
-                                    len if len == no => vals[iz],
-                                    _ => vals[i2 * no + iz],
-                                };
-                                r[((a * ns + s) * ns + s2) * no + z] = sign * v;
-                            }
-                        }
-                    }
-                }
-            }
-            _ => {
-                p.at -= 2;
-                return Err(p.expected("'T:', 'O:' or 'R:' (or a preamble line before them)"));
-            }
-        }
+        list.push(match table {
+            Table::R => reward(&mut p, &actions, &states, &observations)?,
+            _ => probabilities(&mut p, table, &actions, &states, &observations)?,
+        });
     }
-    let tables = PomdpTables {
+    let sign = if cost { -1.0 } else { 1.0 };
+    resolve::tables(
+        file,
         discount,
-        states,
-        actions,
-        observations,
+        [states.list, actions.list, observations.list],
         start,
-        t,
-        o,
-        r,
-    };
-    check_rows(&tables, file)?;
-    Ok(tables)
+        &list,
+        sign,
+    )
 }
 
-/// A `T:` or `O:` entry into `table`, indexed `(a * n1 + x) * n2 + y` over the three name
-/// lists: after the action a matrix (or `uniform`, `identity`), after `x` a row (or
-/// `uniform`), after `y` one number; `*` anywhere.
+/// A `T:` or `O:` entry: after the action a matrix (or `uniform`, `identity`), after the row's
+/// state a row (or `uniform`, and for `T:` `reset`, the start distribution), after the column
+/// one number; `*` anywhere.
 fn probabilities(
     p: &mut Parser,
-    table: &mut [f64],
-    [(acts, _), (xs, x_what), (ys, y_what)]: [(&[String], &str); 3],
-    what: &str,
-) -> Result<()> {
-    let (na, n1, n2) = (acts.len(), xs.len(), ys.len());
+    table: Table,
+    acts: &Names,
+    states: &Names,
+    obs: &Names,
+) -> Result<Entry> {
+    let (x_what, ys, y_what, what) = match table {
+        Table::T => (
+            "a start state",
+            states,
+            "an end state",
+            "a transition probability",
+        ),
+        _ => (
+            "an end state",
+            obs,
+            "an observation",
+            "an observation probability",
+        ),
+    };
+    let (n1, n2) = (states.len(), ys.len());
     let a = p.pick(acts, "an action", true)?;
     if !p.at_colon() {
-        let m = p.block(n1 * n2, n2, what, true)?;
-        for a in a.range(na) {
-            table[a * n1 * n2..(a + 1) * n1 * n2].copy_from_slice(&m);
-        }
-        return Ok(());
+        let words: &[&str] = if n1 == n2 {
+            &["uniform", "identity"]
+        } else {
+            &["uniform"]
+        };
+        let block = p.block(n1 * n2, what, words)?;
+        return Ok(Entry::new(
+            table,
+            a,
+            Pick::All,
+            [Pick::All, Pick::All],
+            block,
+        ));
     }
     p.colon()?;
-    let x = p.pick(xs, x_what, true)?;
+    let x = p.pick(states, x_what, true)?;
     if !p.at_colon() {
-        let row = p.block(n2, n2, what, true)?;
-        for a in a.range(na) {
-            for x in x.range(n1) {
-                let at = (a * n1 + x) * n2;
-                table[at..at + n2].copy_from_slice(&row);
-            }
-        }
-        return Ok(());
+        let words: &[&str] = match table {
+            Table::T => &["uniform", "reset"],
+            _ => &["uniform"],
+        };
+        let block = p.block(n2, what, words)?;
+        return Ok(Entry::new(table, a, x, [Pick::All, Pick::All], block));
     }
     p.colon()?;
     let y = p.pick(ys, y_what, true)?;
     let v = p.number(what)?;
-    for a in a.range(na) {
-        for x in x.range(n1) {
-            for y in y.range(n2) {
-                table[(a * n1 + x) * n2 + y] = v;
-            }
-        }
+    Ok(Entry::new(table, a, x, [y, Pick::All], Block::One(v)))
+}
+
+/// An `R:` entry: after the start state an `|S| x |O|` matrix, after the end state a row of
+/// `|O|`, after the observation one number.
+fn reward(p: &mut Parser, acts: &Names, states: &Names, obs: &Names) -> Result<Entry> {
+    let (ns, no) = (states.len(), obs.len());
+    let a = p.pick(acts, "an action", true)?;
+    p.colon()?;
+    let s = p.pick(states, "a start state", true)?;
+    if !p.at_colon() {
+        let block = p.block(ns * no, "a reward", &[])?;
+        return Ok(Entry::new(Table::R, a, s, [Pick::All, Pick::All], block));
     }
-    Ok(())
+    p.colon()?;
+    let s2 = p.pick(states, "an end state", true)?;
+    if !p.at_colon() {
+        let block = p.block(no, "a reward", &[])?;
+        return Ok(Entry::new(Table::R, a, s, [s2, Pick::All], block));
+    }
+    p.colon()?;
+    let z = p.pick(obs, "an observation", true)?;
+    let v = p.number("a reward")?;
+    Ok(Entry::new(Table::R, a, s, [s2, z], Block::One(v)))
 }
 
 /// The start distribution: a vector of `|S|`, `uniform`, one state, or `include:` /
 /// `exclude:` and a list of states (uniform over those included, or over the rest).
-fn start_of(p: &mut Parser, states: &[String]) -> Result<Vec<f64>> {
+fn start_of(p: &mut Parser, states: &Names) -> Result<Vec<f64>> {
     let ns = states.len();
     let mode = if p.at_word("include") || p.at_word("exclude") {
         let w = p.next("include or exclude")?.text;
@@ -473,10 +507,7 @@ fn start_of(p: &mut Parser, states: &[String]) -> Result<Vec<f64>> {
     let mut listed = vec![false; ns];
     match mode {
         Some(include) => {
-            while p
-                .peek()
-                .is_some_and(|t| !KEYWORDS.contains(&t.text.as_str()))
-            {
+            while !p.at_section_end() {
                 if let Pick::One(s) = p.pick(states, "a state", false)? {
                     listed[s] = true;
                 }
@@ -501,54 +532,15 @@ fn start_of(p: &mut Parser, states: &[String]) -> Result<Vec<f64>> {
                 // One state by index: a lone integer followed by a keyword or the end.
                 let next = p.toks.get(p.at + 1);
                 p.peek().is_some_and(|t| t.text.parse::<usize>().is_ok())
-                    && next.is_none_or(|t| KEYWORDS.contains(&t.text.as_str()))
+                    && next.is_none_or(is_keyword)
             };
             if is_number && !single {
-                return p.block(ns, ns, "a start probability", false);
+                return (0..ns).map(|_| p.number("a start probability")).collect();
             }
-            let Pick::One(s) = p.pick(states, "a start state, 'uniform' or a vector", false)?
-            else {
-                unreachable!("no wildcard asked for")
-            };
-            listed[s] = true;
+            if let Pick::One(s) = p.pick(states, "a start state, 'uniform' or a vector", false)? {
+                listed[s] = true;
+            }
             Ok(listed.iter().map(|&l| f64::from(u8::from(l))).collect())
         }
     }
-}
-
-/// Every probability row sums to 1 within [`ROW_TOLERANCE`], and none is negative.
-fn check_rows(m: &PomdpTables, file: &str) -> Result<()> {
-    let (ns, na, no) = (m.states.len(), m.actions.len(), m.observations.len());
-    let bad = |what: String, row: &[f64]| -> Result<()> {
-        let sum: f64 = row.iter().sum();
-        if let Some(x) = row.iter().find(|x| **x < 0.0) {
-            return Err(Error::invalid(
-                format!("{file}: {what}"),
-                format!(
-                    "has a negative probability {x}: allowed probabilities in [0, 1] summing to 1"
-                ),
-            ));
-        }
-        if (sum - 1.0).abs() > ROW_TOLERANCE {
-            return Err(Error::invalid(
-                format!("{file}: {what}"),
-                format!("sums to {sum}: allowed 1 within {ROW_TOLERANCE:e}"),
-            ));
-        }
-        Ok(())
-    };
-    bad("the start distribution".into(), &m.start)?;
-    for a in 0..na {
-        for s in 0..ns {
-            bad(
-                format!("T: {} : {}", m.actions[a], m.states[s]),
-                &m.t[(a * ns + s) * ns..(a * ns + s + 1) * ns],
-            )?;
-            bad(
-                format!("O: {} : {}", m.actions[a], m.states[s]),
-                &m.o[(a * ns + s) * no..(a * ns + s + 1) * no],
-            )?;
-        }
-    }
-    Ok(())
 }

@@ -60,12 +60,15 @@ fn a_round_trip_is_exact() {
     ];
     for text in texts {
         let once = parse(&text, "first").unwrap();
-        let again = write(&JointModel::new(Arc::new(FileModel::new(once.clone())))).unwrap();
+        let again = write(&JointModel::new(Arc::new(
+            FileModel::new(once.clone()).unwrap(),
+        )))
+        .unwrap();
         let twice = parse(&again, "second").unwrap();
         assert_eq!(once, twice);
         // And the file's model starts as the model did: the same expected first reward.
         let first = |text: &str| {
-            let m = JointModel::new(Arc::new(FileModel::new(parse(text, "t").unwrap())));
+            let m = JointModel::new(Arc::new(FileModel::new(parse(text, "t").unwrap()).unwrap()));
             let mut init = Vec::new();
             m.initial_distribution(&mut init);
             (0..m.num_actions())
@@ -97,11 +100,21 @@ fn every_entry_form_reads() {
     assert_eq!(f.observation(0, 0, 0), 1.0);
     assert_eq!(f.observation(0, 1, 1), 0.5);
     assert_eq!(f.observation(1, 2, 1), 0.75);
-    // Costs are negated.
-    let r = |a: usize, s: usize, s2: usize, o: usize| f.r[((a * 3 + s) * 3 + s2) * 2 + o];
-    assert_eq!(r(0, 0, 1, 1), -3.0);
-    assert_eq!(r(1, 2, 2, 1), -7.0);
-    assert_eq!(r(1, 0, 0, 0), -1.0);
+    // Costs are negated; a reward that varies with s' or o enters as its expectation. Action
+    // 0 from a: T is identity, so s' = a, where O reads x surely, and R(0, a, a, x) = 1.
+    assert_eq!(f.expected_reward(0, 0), -1.0);
+    // Action 1 from c: s' = a surely, O(x | a) = 1, and R(1, c, a, x) = 1.
+    assert_eq!(f.expected_reward(1, 2), -1.0);
+    // Action 0 from b: s' = b, O reads x or y at 0.5, R(0, b, b, .) = 1.
+    assert_eq!(f.expected_reward(0, 1), -1.0);
+    // Action 1 from b: s' = c surely, O(. | c) = (0.25, 0.75), and R(1, b, c, .) = 1.
+    assert_eq!(f.expected_reward(1, 1), -1.0);
+    let varying = text.replace("R: 1 : c\n1 1\n1 1\n5 7\n", "R: 1 : b\n1 1\n1 1\n5 7\n");
+    let g = parse(&varying, "t").map_err(|e| e.to_string()).unwrap();
+    assert_eq!(g.expected_reward(1, 1), -(0.25 * 5.0 + 0.75 * 7.0));
+    let row = text.replace("R: 0 : a : b\n2 3\n", "R: 0 : b : b\n2 3\n");
+    let g = parse(&row, "t").map_err(|e| e.to_string()).unwrap();
+    assert_eq!(g.expected_reward(0, 1), -(0.5 * 2.0 + 0.5 * 3.0));
     // A single start state by name, or by number.
     let one = text.replace("start include: a c", "start: b");
     assert_eq!(parse(&one, "t").unwrap().start, [0.0, 1.0, 0.0]);
@@ -143,7 +156,7 @@ fn bad_files_name_the_place() {
         ),
         (
             good.replace("discount: 0.95", "discount: 1.5"),
-            &["discount = 1.5", "[0, 1)"],
+            &["discount = 1.5", "[0, 1]"],
         ),
         (good.replace("discount: 0.95", ""), &["no 'discount:'"]),
         (
@@ -163,7 +176,7 @@ fn bad_files_name_the_place() {
 #[test]
 fn the_file_model_is_its_tables() {
     let f = tiger_file();
-    let m = JointModel::new(Arc::new(FileModel::new(f.clone())));
+    let m = JointModel::new(Arc::new(FileModel::new(f.clone()).unwrap()));
     let mut init = Vec::new();
     m.initial_distribution(&mut init);
     assert_eq!(init.len(), 2);

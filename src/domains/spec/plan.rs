@@ -304,7 +304,7 @@ impl PlanDomain {
     fn file_model(t: PomdpTables, gamma: f64) -> Result<PlanModel> {
         own_discount("file", t.discount, gamma)?;
         Ok(PlanModel::Pomdp(Box::new(JointModel::new(
-            std::sync::Arc::new(FileModel::new(t)),
+            std::sync::Arc::new(FileModel::new(t)?),
         ))))
     }
 

@@ -168,6 +168,9 @@ impl<D: ObjectHints> SearchHints for JointModel<D> {
     fn despot_upper_bound(&self, s: &Self::State) -> Option<f64> {
         self.domain().despot_upper_bound(s.known(), s.values())
     }
+    fn reward_floor(&self, a: ActionId) -> Option<f64> {
+        self.domain().reward_floor(a)
+    }
     fn factor_reading(&self, a: ActionId, group: &[usize], o: &D::Obs) -> Option<D::Obs> {
         self.domain().group_reading(a, group, o)
     }

@@ -14,9 +14,12 @@
 //! (every action, the node's scenarios stepped and split by observation), until the depth `D`
 //! or no excess uncertainty is left; then the bounds are backed up to the root. The bounds of
 //! a new node are hooks of the domain ([`crate::model::SearchHints::despot_lower_bound`],
-//! [`crate::model::SearchHints::despot_upper_bound`]): by default the rollout policy at the
-//! run's knowledge level, run on the node's scenarios, below, and the uninformed
-//! `R_max (1 - gamma^(D - d)) / (1 - gamma)` above.
+//! [`crate::model::SearchHints::despot_upper_bound`]); where a domain has none, the
+//! reference's trivial bound below ([`DespotLower::Trivial`]: the best worst-case action's
+//! floor at every step left, no simulation), or with `--despot-lower rollout` (ours) the
+//! rollout policy run on each scenario, and the uninformed
+//! `R_max (1 - gamma^(D - d)) / (1 - gamma)` above. A table model (`.pomdp`) has the
+//! reference's POMDPX defaults as hooks: the MDP's value above and the trivial bound below.
 //!
 //! With `lambda > 0` each policy node costs `lambda` (the regularised utility of AR-DESPOT),
 //! and a node whose gain cannot pay for its subtree is pruned to its default policy (the
@@ -59,12 +62,37 @@ use serde::{Deserialize, Serialize};
 use std::time::Instant;
 use tree::Despot;
 
+/// The lower bound of a new node where the domain has no
+/// [`SearchHints::despot_lower_bound`] of its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DespotLower {
+    /// The reference's default (`TrivialParticleLowerBound`): the action `a*` of the highest
+    /// [`SearchHints::reward_floor`], played throughout, bounded by that floor at every step
+    /// left (`floor (1 - gamma^(D - d)) / (1 - gamma)`; the reference's `floor / (1 - gamma)`
+    /// counts steps past `D` too). A model without floors gives its least reward and the
+    /// node's first legal action. No simulation: O(1) a node.
+    Trivial,
+    /// Ours, the default of records made before the trivial bound: the rollout policy at the
+    /// run's knowledge level, run on each of the node's scenarios to depth `D` (each scenario
+    /// its own action sequence), and the first scenario's first action as the default move.
+    Rollout,
+}
+
+impl DespotLower {
+    /// What a record without the field ran: the rollout bound.
+    fn legacy() -> Self {
+        DespotLower::Rollout
+    }
+}
+
 /// DESPOT's own parameters (the depth is the search's, [`SearchParams::depth_limit`]).
 /// ```
-/// use rademacher::planner::despot::DespotParams;
+/// use rademacher::planner::despot::{DespotLower, DespotParams};
 ///
 /// let p = DespotParams::default(); // the reference's defaults
 /// assert_eq!((p.scenarios, p.xi, p.lambda), (500, 0.95, 0.0));
+/// assert_eq!(p.lower, DespotLower::Trivial);
 /// assert!(DespotParams { scenarios: 0, ..p }.check().is_err());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -77,6 +105,10 @@ pub struct DespotParams {
     /// The regularisation `lambda >= 0` per policy node: 0 is DESPOT, above 0 AR-DESPOT (the
     /// reference's `pruning_constant`, 0 by default).
     pub lambda: f64,
+    /// The lower bound where the domain has none of its own (a record without the field ran
+    /// [`DespotLower::Rollout`]).
+    #[serde(default = "DespotLower::legacy")]
+    pub lower: DespotLower,
 }
 
 impl Default for DespotParams {
@@ -85,6 +117,7 @@ impl Default for DespotParams {
             scenarios: 500,
             xi: 0.95,
             lambda: 0.0,
+            lower: DespotLower::Trivial,
         }
     }
 }

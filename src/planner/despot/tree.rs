@@ -2,7 +2,7 @@
 //! expansion, the bounds of a new node and the backups (the reference's `Trial`, `Expand`,
 //! `InitBounds`, `Update`, `Backup`, `ExploitBlockers`, `FindBlocker` and `OptimalAction`).
 
-use super::DespotParams;
+use super::{DespotLower, DespotParams};
 use crate::model::{ActionId, SearchHints};
 use crate::params::Checked;
 use crate::planner::search::rollout_action;
@@ -60,6 +60,9 @@ pub(super) struct Despot<'a, M: SearchHints> {
     gamma: f64,
     /// The uninformed upper bound's one-step reward, `R_max`.
     r_max: f64,
+    /// The trivial lower bound's action (none: the node's first legal action) and per-step
+    /// floor ([`DespotLower::Trivial`]).
+    trivial: (Option<ActionId>, f64),
     smart: bool,
     v: Vec<VNode<M::State, M::Summary>>,
     q: Vec<QNode<M::Obs>>,
@@ -94,6 +97,7 @@ impl<'a, M: SearchHints> Despot<'a, M> {
             weight: 1.0 / scenarios.len().max(1) as f64,
             gamma,
             r_max: m.reward_range().map_or(f64::NAN, |r| r.1),
+            trivial: trivial_policy(m),
             smart: params.uses_knowledge(),
             v: Vec::new(),
             q: Vec::new(),
@@ -203,17 +207,25 @@ impl<'a, M: SearchHints> Despot<'a, M> {
         let mut lower = 0.0;
         let mut action = None;
         let mut upper = 0.0;
-        let uninformed = if self.gamma < 1.0 {
-            self.r_max * (1.0 - self.gamma.powi(steps as i32)) / (1.0 - self.gamma)
+        let geometric = if self.gamma < 1.0 {
+            (1.0 - self.gamma.powi(steps as i32)) / (1.0 - self.gamma)
         } else {
-            self.r_max * steps as f64
+            steps as f64
         };
+        let uninformed = self.r_max * geometric;
         let parts = std::mem::take(&mut self.v[id].parts);
         let summary = std::mem::take(&mut self.v[id].summary);
         for (i, s) in &parts {
-            let (a, l) = match self.m.despot_lower_bound(s) {
-                Some(b) => (Some(b.0), b.1),
-                None => self.rollout(*i, s.clone(), depth, &summary),
+            let (a, l) = match (self.m.despot_lower_bound(s), self.dp.lower) {
+                (Some(b), _) => (Some(b.0), b.1),
+                (None, DespotLower::Rollout) => self.rollout(*i, s.clone(), depth, &summary),
+                (None, DespotLower::Trivial) => {
+                    let a = self.trivial.0.or_else(|| {
+                        self.m.legal_actions(s, &mut self.legal);
+                        self.legal.first().copied()
+                    });
+                    (a, self.trivial.1 * geometric)
+                }
             };
             if action.is_none() {
                 action = a;
@@ -508,5 +520,30 @@ impl<'a, M: SearchHints> Despot<'a, M> {
             best = root.default;
         }
         best.0
+    }
+}
+
+/// The trivial lower bound's policy ([`DespotLower::Trivial`]): the action of the highest
+/// [`SearchHints::reward_floor`] and that floor, where the model gives every action's floor;
+/// else no fixed action and the least reward of [`SearchHints::reward_range`] (NaN where the
+/// model has neither, which `check_model` refuses before a search).
+fn trivial_policy<M: SearchHints>(m: &M) -> (Option<ActionId>, f64) {
+    let floors: Option<Vec<f64>> = (0..m.num_actions()).map(|a| m.reward_floor(a)).collect();
+    match floors {
+        Some(f) if !f.is_empty() => {
+            // The first action of the highest floor, as the reference's `GetBestAction`.
+            let (a, v) = f
+                .iter()
+                .enumerate()
+                .fold((0, f64::NEG_INFINITY), |(ba, bv), (a, &v)| {
+                    if v > bv {
+                        (a, v)
+                    } else {
+                        (ba, bv)
+                    }
+                });
+            (Some(a), v)
+        }
+        _ => (None, m.reward_range().map_or(f64::NAN, |r| r.0)),
     }
 }
