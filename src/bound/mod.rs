@@ -161,8 +161,12 @@ fn check_nonneg(name: &str, v: f64) -> Result<()> {
     }
 }
 
-/// `(1 - gamma^(H+1)) / (1 - gamma)` for a horizon, `1 / (1 - gamma)` without one.
+/// `(1 - gamma^(H+1)) / (1 - gamma)` for a horizon (`H + 1` at `gamma = 1`), `1 / (1 - gamma)`
+/// without one.
 pub fn horizon_factor(gamma: f64, horizon: Option<usize>) -> Result<f64> {
+    if let (1.0, Some(h)) = (gamma, horizon) {
+        return Ok(h as f64 + 1.0);
+    }
     check_half_open("gamma", gamma, 0.0, 1.0)?;
     Ok(match horizon {
         // `h as i32` wrapped for h >= 2^31 (4294967297 became 1, so the range read 3.556

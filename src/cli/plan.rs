@@ -129,9 +129,12 @@ pub struct PlanArgs {
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub time_ms: Option<usize>,
     /// The horizon: simulations (tree and rollout) stop at depth ceil(ln(accuracy)/ln(gamma)),
-    /// 90 at gamma = 0.95 and the default 0.01.
-    #[arg(long, default_value_t = 0.01, value_parser = number, allow_negative_numbers = true)]
-    pub accuracy: f64,
+    /// 90 at gamma = 0.95 and the default 0.01. Without this flag and --max-depth the depth is
+    /// at most 90, the AdaCompNUS DESPOT's search depth and episode length, so that a discount
+    /// near or at 1 (a .pomdp file's) plans to 90 steps; the record states the depth used
+    /// [default: 0.01].
+    #[arg(long, value_parser = number, allow_negative_numbers = true)]
+    pub accuracy: Option<f64>,
     /// Largest simulation depth, in place of the horizon by --accuracy.
     #[arg(long, value_parser = count, allow_negative_numbers = true)]
     pub max_depth: Option<usize>,
@@ -150,9 +153,12 @@ pub struct PlanArgs {
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub ucb: Option<f64>,
     /// Rollout knowledge: pure, legal, smart (preferred actions from the history summary), or
-    /// hidden-state (a heuristic that reads the simulated hidden state; not a policy).
-    #[arg(long, value_parser = super::args::named::<Rollout>(super::args::ROLLOUTS), default_value = "legal")]
-    pub rollout: Rollout,
+    /// hidden-state (a heuristic that reads the simulated hidden state; not a policy). On a
+    /// .pomdp file smart is QMDP's action on the rollout's exact belief, from the file's own
+    /// tables, and hidden-state the MDP's action [default: legal; on a .pomdp file of at most
+    /// 1024 states, smart (ours: the uniform rollout opens Tiger's doors at random)].
+    #[arg(long, value_parser = super::args::named::<Rollout>(super::args::ROLLOUTS))]
+    pub rollout: Option<Rollout>,
     /// Discount gamma in [0, 1) [default: 0.95, or a .pomdp file's own discount].
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub gamma: Option<f64>,
@@ -235,6 +241,15 @@ pub(crate) fn parse_size(text: &str) -> Result<(usize, usize)> {
         _ => bail!("--size '{text}' is not M,N: allowed two whole numbers, grid side and rocks, like 11,11"),
     }
 }
+
+/// The most depth (and so episode length) a run gets by default: AdaCompNUS DESPOT's
+/// `search_depth` and `sim_len` (`include/despot/config.h`), which the default accuracy
+/// gives at gamma = 0.95 too.
+pub const DEFAULT_DEPTH_CAP: usize = 90;
+
+/// The most states of a `.pomdp` file whose default rollout is QMDP's on the exact belief
+/// (each rollout step updates a belief over the states).
+pub const SMART_FILE_STATES: usize = 1024;
 
 /// DESPOT's default lower bound, as the flag spells it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -328,10 +343,27 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let (model, gamma) = domain.build_at(a.gamma, a.seed)?;
     let mut search = SearchParams::new(budget);
     search.ucb = a.ucb.unwrap_or_else(|| model.default_ucb());
-    search.accuracy = a.accuracy;
-    search.max_depth = a.max_depth;
+    search.accuracy = a.accuracy.unwrap_or(search.accuracy);
+    search.max_depth = match (a.max_depth, a.accuracy) {
+        (Some(d), _) => Some(d),
+        (None, Some(acc)) if gamma >= 1.0 => {
+            bail!("--accuracy = {acc} gives no finite depth at discount {gamma}: give --max-depth")
+        }
+        (None, Some(_)) => None,
+        // The default horizon, capped where a discount near 1 would make it long.
+        (None, None) => (gamma >= 1.0 || search.depth_limit(gamma) > DEFAULT_DEPTH_CAP)
+            .then_some(DEFAULT_DEPTH_CAP),
+    };
     search.tree = a.tree;
-    search.rollout = a.rollout;
+    search.rollout = a.rollout.unwrap_or(match &model {
+        crate::domains::spec::PlanModel::Pomdp(m)
+            if crate::model::object::ObjectDomain::object_domain(m.domain(), 0)
+                <= SMART_FILE_STATES =>
+        {
+            Rollout::Smart
+        }
+        _ => Rollout::Legal,
+    });
     search.smart_visits = a.smart_visits as u64;
     search.smart_value = a.smart_value;
     search.particles = a.particles;
@@ -461,6 +493,21 @@ fn print_summary(
         s.discounted_return_std_err,
         s.undiscounted_return_mean,
         record.units_done
+    );
+    let (p, sp) = (&record.params, &record.params.search);
+    out!(
+        "settings: gamma {}, depth {}{}, at most {} steps, rollout {}, tree {}, UCB c {}",
+        p.gamma,
+        sp.depth_limit(p.gamma),
+        if a.max_depth.is_none() && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
+            " (the default horizon capped at 90, the AdaCompNUS DESPOT's)"
+        } else {
+            ""
+        },
+        p.steps,
+        flag_value(&sp.rollout),
+        flag_value(&sp.tree),
+        sp.ucb
     );
     out!(
         "steps {:.1}, planning {:.2} ms/step, {:.0} sims/s, deprivation events {} (fallbacks {})",

@@ -44,7 +44,7 @@ const MAX_VALUES: usize = 1 << 16;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TabularSpec {
-    /// `γ` in `[0, 1)`.
+    /// `γ` in `[0, 1]`.
     pub discount: f64,
     /// `[A]`: the reward the factors split evenly.
     pub shared_reward: Vec<f64>,
@@ -157,7 +157,9 @@ fn shape(got: usize, want: usize, name: impl FnOnce() -> String, of: &str) -> Re
 impl TabularSpec {
     /// Check every array (module docs), returning the sizes `(n, A)`.
     pub fn check(&self) -> Result<(usize, usize)> {
-        crate::error::check_half_open("discount", self.discount, 0.0, 1.0)?;
+        // 1 is a table's legitimate discount (a finite-horizon problem): the planners then need
+        // a finite depth and the bounds a horizon, which they ask for where they need it.
+        crate::error::check_closed("discount", self.discount, 0.0, 1.0)?;
         let na = self.shared_reward.len();
         if na == 0 {
             return Err(Error::range("shared_reward length", 0, "at least 1 action"));

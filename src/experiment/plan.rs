@@ -276,7 +276,16 @@ impl PlanRun {
                 crate::planner::fv::check_model(m, objects, fv)
             })?;
         }
-        check_half_open("gamma", params.gamma, 0.0, 1.0)?;
+        if params.gamma == 1.0 && search.max_depth.is_none() {
+            return Err(Error::range(
+                "gamma",
+                1,
+                "[0, 1) without a --max-depth (at discount 1 the accuracy gives no finite depth)",
+            ));
+        }
+        if params.gamma != 1.0 {
+            check_half_open("gamma", params.gamma, 0.0, 1.0)?;
+        }
         if params.steps == 0 {
             return Err(Error::range("steps", 0, "at least 1"));
         }

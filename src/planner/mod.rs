@@ -495,10 +495,13 @@ impl SearchParams {
     }
 
     /// The depth at which a simulation with discount `gamma` stops (tree and rollout steps
-    /// together): `max_depth`, else `ceil(ln(accuracy) / ln(gamma))`, at least 1.
+    /// together): `max_depth`, else `ceil(ln(accuracy) / ln(gamma))`, at least 1 (unbounded,
+    /// `usize::MAX`, at `gamma >= 1`, which a run refuses without `max_depth`).
     pub fn depth_limit(&self, gamma: f64) -> usize {
         self.max_depth.unwrap_or_else(|| {
-            if gamma <= 0.0 {
+            if gamma >= 1.0 {
+                usize::MAX
+            } else if gamma <= 0.0 {
                 1
             } else {
                 ((self.accuracy.ln() / gamma.ln()).ceil() as usize).max(1)

@@ -23,7 +23,7 @@ mod parse;
 mod resolve;
 mod write;
 
-pub use model::FileModel;
+pub use model::{FileBelief, FileModel};
 pub use parse::{parse, MAX_COUNT, MAX_ENTRIES, ROW_TOLERANCE};
 pub use write::write;
 

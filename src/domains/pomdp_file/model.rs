@@ -18,6 +18,23 @@ fn pick<T: Copy>(row: &[(T, f64)], u: f64) -> T {
         .0
 }
 
+/// The fully observable relaxation of a file's model.
+#[derive(Debug, Clone)]
+struct Mdp {
+    values: Vec<f64>,
+    greedy: Vec<ActionId>,
+    q: Vec<f64>,
+}
+
+/// The exact belief over a file's states after the history, the table model's history summary:
+/// the QMDP rollout (`--rollout smart`, the default on a file) acts on it. Empty before the
+/// first [`ObjectHints::initial_summary`].
+#[derive(Debug, Clone, Default)]
+pub struct FileBelief {
+    p: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
 /// The reading of no group (the one object reads everything).
 const NONE: u32 = u32::MAX;
 
@@ -34,8 +51,9 @@ pub struct FileModel {
     /// `E[R | s, a]` per `(a, s)`.
     reward: Vec<f64>,
     bounds: (f64, f64),
-    /// The MDP's values, computed at DESPOT's first call ([`crate::model::mdp`]).
-    mdp: std::sync::OnceLock<Option<Vec<f64>>>,
+    /// The MDP's values, a greedy action per state and `Q_MDP` at `a * S + s`, computed at
+    /// the first call that needs them ([`crate::model::mdp`]).
+    mdp: std::sync::OnceLock<Option<Mdp>>,
 }
 
 impl FileModel {
@@ -86,22 +104,40 @@ impl FileModel {
         })
     }
 
-    /// `V*_MDP(s)` per state, from above (none at discount 1).
-    fn mdp_values(&self) -> Option<&[f64]> {
+    /// `V*_MDP(s)` per state, from above, an action greedy for it, and `Q_MDP` (none at
+    /// discount 1).
+    fn mdp(&self) -> Option<&Mdp> {
         let (ns, na, _) = self.tables.sizes();
         let (lo, hi) = self.bounds;
+        let gamma = self.tables.discount;
         self.mdp
             .get_or_init(|| {
-                crate::model::mdp::upper_values(
+                let next = |a: ActionId, s: usize| self.next[a * ns + s].as_slice();
+                let v = crate::model::mdp::upper_values(
                     ns,
                     na,
-                    |a, s| &self.next[a * ns + s],
+                    next,
                     |a, s| self.reward[a * ns + s],
-                    self.tables.discount,
+                    gamma,
                     1e-9 * (hi - lo).abs().max(1.0),
-                )
+                )?;
+                let q = |a: ActionId, s: usize| {
+                    let future: f64 = next(a, s).iter().map(|&(t, p)| p * v[t as usize]).sum();
+                    self.reward[a * ns + s] + gamma * future
+                };
+                let q: Vec<f64> = (0..na * ns).map(|k| q(k / ns, k % ns)).collect();
+                let greedy = (0..ns)
+                    .map(|s| {
+                        (0..na).fold(0, |b, a| if q[a * ns + s] > q[b * ns + s] { a } else { b })
+                    })
+                    .collect();
+                Some(Mdp {
+                    values: v,
+                    greedy,
+                    q,
+                })
             })
-            .as_deref()
+            .as_ref()
     }
 
     /// The tables it was made from.
@@ -241,9 +277,84 @@ impl ObjectDomain for FileModel {
 /// as DESPOT's upper bound, and each action's least expected reward as the floor of the
 /// trivial lower bound.
 impl ObjectHints for FileModel {
-    type Summary = ();
+    type Summary = FileBelief;
+    fn initial_summary(&self) -> FileBelief {
+        FileBelief {
+            p: self.tables.start.clone(),
+            scratch: vec![0.0; self.tables.start.len()],
+        }
+    }
+    /// Bayes' rule on the tables: `b'(s') ~ O(o | s', a) sum_s T(s' | s, a) b(s)`. A reading
+    /// the belief cannot give leaves the prediction (it does not arise in a simulation,
+    /// whose state lies in the belief's support).
+    fn update_summary(&self, k: &mut FileBelief, a: ActionId, o: &u32, _next: &()) {
+        if k.p.is_empty() || self.mdp().is_none() {
+            return;
+        }
+        let FileBelief { p, scratch } = k;
+        scratch.iter_mut().for_each(|x| *x = 0.0);
+        for (s, &w) in p.iter().enumerate() {
+            if w > 0.0 {
+                for &(s2, t) in &self.next[self.at(a, s as Value)] {
+                    scratch[s2 as usize] += w * t;
+                }
+            }
+        }
+        let mut sum = 0.0;
+        if *o != NONE {
+            for (s2, x) in scratch.iter_mut().enumerate() {
+                *x *= self.tables.observation(a, s2, *o as usize);
+                sum += *x;
+            }
+        }
+        if sum > 0.0 {
+            scratch.iter_mut().for_each(|x| *x /= sum);
+        }
+        std::mem::swap(p, scratch);
+    }
+    /// QMDP's action at the belief, `argmax_a sum_s b(s) Q_MDP(s, a)` among `legal` (none at
+    /// discount 1, where the relaxation has no values).
+    fn preferred_actions(
+        &self,
+        k: &FileBelief,
+        _known: &(),
+        legal: &[ActionId],
+        out: &mut Vec<ActionId>,
+    ) {
+        out.clear();
+        let (Some(m), false) = (self.mdp(), k.p.is_empty()) else {
+            return;
+        };
+        let ns = k.p.len();
+        let value = |a: ActionId| -> f64 {
+            k.p.iter()
+                .zip(&m.q[a * ns..(a + 1) * ns])
+                .map(|(b, q)| b * q)
+                .sum()
+        };
+        let best = legal.iter().copied().map(|a| (a, value(a))).fold(
+            None,
+            |b: Option<(ActionId, f64)>, (a, v)| match b {
+                Some((_, bv)) if bv >= v => b,
+                _ => Some((a, v)),
+            },
+        );
+        out.extend(best.map(|(a, _)| a));
+    }
     fn despot_upper_bound(&self, _known: &(), values: &[Value]) -> Option<f64> {
-        self.mdp_values().map(|v| v[values[0] as usize])
+        self.mdp().map(|m| m.values[values[0] as usize])
+    }
+    /// The MDP's greedy action at the simulated state (`--rollout hidden-state`, the default
+    /// rollout on a table model): the rollout of QMDP's leaf values.
+    fn hidden_state_action<R: Rng + ?Sized>(
+        &self,
+        _k: &(),
+        values: &[Value],
+        legal: &[ActionId],
+        _rng: &mut R,
+    ) -> Option<ActionId> {
+        let a = self.mdp()?.greedy[values[0] as usize];
+        legal.contains(&a).then_some(a)
     }
     fn reward_floor(&self, a: ActionId) -> Option<f64> {
         let ns = self.tables.states.len();

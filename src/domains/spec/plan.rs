@@ -15,7 +15,7 @@ use crate::domains::pomdp_file::{FileModel, PomdpSpec, PomdpTables};
 use crate::domains::rock_sample::RockSample;
 use crate::domains::tabular::{Tabular, TabularSpec};
 use crate::domains::tiger::Tiger;
-use crate::error::{check_half_open, Error, Result};
+use crate::error::{check_closed, check_half_open, Error, Result};
 use crate::model::object::JointModel;
 use crate::model::Explicit;
 use serde::{Deserialize, Serialize};
@@ -311,7 +311,11 @@ impl PlanDomain {
     /// The model at discount `gamma`, with its settings checked (`seed` lays out a Rock Sample
     /// of a size that has no standard layout).
     pub fn build(&self, gamma: f64, seed: u64) -> Result<PlanModel> {
-        check_half_open("gamma", gamma, 0.0, 1.0)?;
+        // A table's own discount may be 1 (planned to a finite depth); --gamma may not.
+        match self {
+            Self::Pomdp(_) | Self::Tabular(_) => check_closed("gamma", gamma, 0.0, 1.0)?,
+            _ => check_half_open("gamma", gamma, 0.0, 1.0)?,
+        }
         Ok(match self {
             Self::Tiger => PlanModel::Tiger(Tiger {
                 gamma,
