@@ -21,7 +21,17 @@ fn returns(record: &serde_json::Value) -> (f64, f64) {
 /// and trials, the two means within 3 combined SE. The record names the file and its digest.
 #[test]
 fn pomcp_on_the_tiger_file_gives_tigers_returns() {
-    let common = ["--planner", "pomcp", "--sims", "200", "--trials", "100"];
+    // The same rollout on both: the file's default is QMDP's, the built-in Tiger's the uniform one.
+    let common = [
+        "--planner",
+        "pomcp",
+        "--sims",
+        "200",
+        "--trials",
+        "100",
+        "--rollout",
+        "legal",
+    ];
     let file: Vec<&str> = ["--pomdp", TIGER].iter().chain(&common).copied().collect();
     let built: Vec<&str> = ["--domain", "tiger"]
         .iter()

@@ -430,7 +430,7 @@ fn a_resume_file_with_a_trial_twice_is_refused() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("holds unit 1 twice"), "{err}");
+    assert!(err.contains("trial 1 is repeated"), "{err}");
 }
 
 fn json_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {

@@ -84,6 +84,15 @@ pub fn run(a: FigureArgs) -> Result<()> {
         }
         return Ok(());
     }
+    // Every drawing's place checked before any figure runs: a folder that cannot take them is
+    // refused in one line, not after the work.
+    let long = all.then(|| names(|f| f.long())).unwrap_or_default();
+    for name in figures.iter().map(|f| f.name()).chain(long) {
+        let stem = ctx.figure_stem(name);
+        for ext in ["png", "svg"] {
+            crate::io::check_output(&stem.with_extension(ext))?;
+        }
+    }
     for f in &figures {
         let t = std::time::Instant::now();
         let (png, svg) = if a.no_run {

@@ -69,10 +69,24 @@ pub fn run(a: MergeArgs) -> Result<()> {
             &a.json,
             &join(&a.files, validate::load_record, ValidateRun::of_record)?,
         ),
-        "plan" => write(
-            &a.json,
-            &join(&a.files, plan::load_record, PlanRun::of_record)?,
-        ),
+        "plan" => {
+            // A `.pomdp` path is as the run was given it, relative to the folder it ran in:
+            // where that is not this folder, it is looked for beside the first shard record.
+            // The file's digest still decides, and the merged record keeps the path as given.
+            let beside = first.parent().map(Path::to_path_buf).unwrap_or_default();
+            let of_record = |rec: &plan::PlanRecord| {
+                let mut domain = rec.params.domain.clone();
+                if let crate::domains::spec::PlanDomain::Pomdp(spec) = &mut domain {
+                    let given = Path::new(&spec.file);
+                    if given.is_relative() && !given.exists() && beside.join(given).exists() {
+                        spec.file = beside.join(given).display().to_string();
+                    }
+                }
+                let model = domain.build(rec.params.gamma, rec.header.seed)?;
+                PlanRun::with_model(&rec.params, rec.header.seed, model)
+            };
+            write(&a.json, &join(&a.files, plan::load_record, of_record)?)
+        }
         other => bail!(Error::invalid(
             format!("file {}", first.display()),
             format!("holds a '{other}' record: allowed estimate, validate or plan shards")

@@ -34,7 +34,8 @@ pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
     /// Memory ceiling in GiB: a run whose estimated memory is above it is refused before it
-    /// starts [default: the smaller of the available memory and 8].
+    /// starts [default: the smaller of the available memory and 8; never above the process's
+    /// own limit, ulimit -v].
     #[arg(long, global = true, value_name = "GIB", value_parser = args::number, allow_negative_numbers = true)]
     pub max_memory: Option<f64>,
     /// Time ceiling in hours: a run whose estimated time (on a machine 2x this project's
@@ -53,13 +54,13 @@ starts, in one line naming the flag, the estimate and the ceiling. See the book,
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Estimate the empirical Rademacher complexity of the toy model's policy-tree classes.
+    /// Estimate the empirical Rademacher complexity of M_C's policy-tree classes, per factorisation and horizon, on the toy, Rock Sample, a --model table or a .pomdp file.
     #[command(after_help = LIMITS_HELP)]
     Estimate(estimate::EstimateArgs),
     /// Run a figure's experiment (analysis/NAME.json) and draw figures/NAME.png and .svg.
     #[command(after_help = LIMITS_HELP)]
     Figure(figure::FigureArgs),
-    /// Plan with POMCP, OO-POMCP, DESPOT or OO-DESPOT on Tiger, Rock Sample, Joint Rock Sample, CDAP or MOS.
+    /// Plan with POMCP, OO-POMCP, DESPOT (AR-DESPOT), OO-DESPOT or FV-POMCP on Tiger, Rock Sample, Joint Rock Sample, CDAP, MOS, a --model table or a .pomdp file.
     #[command(after_help = LIMITS_HELP)]
     Plan(plan::PlanArgs),
     /// Generate a toy instance from a seed and write it as JSON.

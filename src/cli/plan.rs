@@ -29,6 +29,26 @@ pub enum PlannerArg {
     FvPomcp,
 }
 
+/// The planners whose root estimates `validate --planner` checks against Q*: the UCT ones
+/// (DESPOT's root holds bounds, not estimates; FV-POMCP is `--fv-factors`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CheckedPlannerArg {
+    /// Particle beliefs in the tree.
+    Pomcp,
+    /// A factored exact belief, tracked apart from the search.
+    OoPomcp,
+}
+
+impl CheckedPlannerArg {
+    /// The library's planner.
+    pub fn kind(self) -> PlannerKind {
+        match self {
+            CheckedPlannerArg::Pomcp => PlannerKind::Pomcp,
+            CheckedPlannerArg::OoPomcp => PlannerKind::OoPomcp,
+        }
+    }
+}
+
 impl PlannerArg {
     /// The library's planner.
     pub fn kind(self) -> PlannerKind {

@@ -44,9 +44,10 @@ pub struct ValidateArgs {
     #[arg(long, value_name = "FILE")]
     pub export_samples: Option<PathBuf>,
     /// Check a planner's real error instead: max_a |Q_hat - Q*| of its root estimates against
-    /// n simulations (repeat or list for several planners).
+    /// n simulations (repeat or list for several planners). POMCP and OO-POMCP only: DESPOT's
+    /// root holds bounds rather than estimates, and FV-POMCP is --fv-factors.
     #[arg(long, value_enum, value_delimiter = ',')]
-    pub planner: Vec<super::plan::PlannerArg>,
+    pub planner: Vec<super::plan::CheckedPlannerArg>,
     /// Check FV-POMCP's real error too (or alone): a line per factor count |C|
     /// (comma-separated), over the canonical partition into |C| factors (each its own reward,
     /// unit weights). FV-POMCP is listed here, not in --planner.

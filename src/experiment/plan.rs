@@ -428,6 +428,26 @@ impl Experiment for PlanRun {
                 ),
             ));
         }
+        rec.check_consistent()
+            .map_err(|e| Error::invalid("--resume record", e))?;
+        // A kept trial's returns must be ones the model can give in its steps.
+        if let Some((lo, hi)) =
+            with_plan_model!(&self.model, |m| crate::model::SearchHints::reward_range(m))
+        {
+            let big = lo.abs().max(hi.abs());
+            for t in &rec.trials {
+                let most = big * t.steps as f64 * (1.0 + 1e-9);
+                if t.undiscounted_return.abs() > most || t.discounted_return.abs() > most {
+                    return Err(Error::invalid(
+                        "--resume record",
+                        format!(
+                            "trial {} returns {} ({} discounted) in {} steps: allowed at most {} in size (the rewards lie in [{lo}, {hi}])",
+                            t.trial, t.undiscounted_return, t.discounted_return, t.steps, most
+                        ),
+                    ));
+                }
+            }
+        }
         let complete = rec.complete && rec.params.trials == self.params.trials;
         Ok((rec.shard, complete, rec.trials.clone()))
     }
@@ -463,9 +483,71 @@ pub fn run(
     runner::run(&PlanRun::new(params, seed)?, opts)
 }
 
-/// Read a plan record, checking its kind and schema version.
+/// Read a plan record, checking its kind and schema version, and that it holds together
+/// ([`PlanRecord::check_consistent`]).
 pub fn load_record(path: &std::path::Path) -> Result<PlanRecord> {
     let header = crate::io::read_header(path)?;
     header.expect(path, "plan", SCHEMA_VERSION)?;
-    crate::io::read_json_strict(path, "a plan record")
+    let rec: PlanRecord = crate::io::read_json_strict(path, "a plan record")?;
+    rec.check_consistent()
+        .map_err(|e| Error::invalid(format!("plan record {}", path.display()), e))?;
+    Ok(rec)
+}
+
+impl PlanRecord {
+    /// What the runner always writes, checked: the trials are distinct, in order and inside
+    /// the run (and its shard), none longer than `steps`; `units_done` counts them,
+    /// `complete` says whether they are all the run's, and the summary is the one they give.
+    /// A record edited by hand, or cut and patched, fails here with the first thing wrong.
+    pub fn check_consistent(&self) -> std::result::Result<(), String> {
+        let p = &self.params;
+        let mine = (0..p.trials)
+            .filter(|&t| self.shard.is_none_or(|s| s.holds(t)))
+            .count();
+        if self.units_total != mine {
+            return Err(format!(
+                "units_total = {}: allowed {mine}, the trials of its run{}",
+                self.units_total,
+                self.shard
+                    .map_or(String::new(), |s| format!(" in shard {s}"))
+            ));
+        }
+        if self.units_done != self.trials.len() {
+            return Err(format!(
+                "units_done = {} but it holds {} trials",
+                self.units_done,
+                self.trials.len()
+            ));
+        }
+        if self.complete != (self.units_done == self.units_total) {
+            return Err(format!(
+                "complete = {} with {} of {} trials: allowed complete exactly when every trial is held",
+                self.complete, self.units_done, self.units_total
+            ));
+        }
+        for (k, t) in self.trials.iter().enumerate() {
+            let ordered = k == 0 || self.trials[k - 1].trial < t.trial;
+            let inside = t.trial < p.trials && self.shard.is_none_or(|s| s.holds(t.trial));
+            if !ordered || !inside {
+                return Err(format!(
+                    "trial {} is repeated, out of order or outside its run (trials 0..{}{})",
+                    t.trial,
+                    p.trials,
+                    self.shard.map_or(String::new(), |s| format!(", shard {s}"))
+                ));
+            }
+            if t.steps > p.steps {
+                return Err(format!(
+                    "trial {} has {} steps: allowed 0..={} (its steps)",
+                    t.trial, t.steps, p.steps
+                ));
+            }
+        }
+        let want = serde_json::to_value(summarize(&self.trials)).map_err(|e| e.to_string())?;
+        let have = serde_json::to_value(&self.summary).map_err(|e| e.to_string())?;
+        if want != have {
+            return Err("its summary is not the one its trials give".into());
+        }
+        Ok(())
+    }
 }

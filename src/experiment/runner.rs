@@ -242,7 +242,9 @@ pub fn run<E: Experiment>(exp: &E, opts: &RunOptions<'_, E::Record>) -> Result<E
     // Every check before any write: a shard with nothing to do, or an output that cannot be
     // written, is refused before the first unit runs.
     if let Some(s) = opts.shard {
-        if mine.is_empty() {
+        // N above the unit count leaves some shard empty, and such a split can never be
+        // merged: refused for every I, not only for the empty shards.
+        if mine.is_empty() || s.count > exp.units() {
             return Err(Error::range(
                 "--shard",
                 s,
@@ -454,6 +456,20 @@ pub fn merge<E: Experiment>(exp: &E, shards: &[(String, E::Record)]) -> Result<E
     let mut slots: Vec<Option<E::Unit>> = vec![None; exp.units()];
     for (name, rec) in shards {
         let (shard, complete, units) = exp.open(rec, name)?;
+        // Shards of another version of the crate may have computed their units otherwise.
+        let version = serde_json::to_value(rec)
+            .ok()
+            .and_then(|v| v["crate_version"].as_str().map(str::to_string))
+            .unwrap_or_default();
+        if version != crate::CRATE_VERSION {
+            return Err(Error::invalid(
+                name.as_str(),
+                format!(
+                    "was written by rademacher {version}: allowed shards of this version, {}, only",
+                    crate::CRATE_VERSION
+                ),
+            ));
+        }
         let shard = shard.ok_or_else(|| {
             Error::invalid(
                 name.as_str(),

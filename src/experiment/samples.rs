@@ -147,8 +147,26 @@ pub fn joint_rows_from<D: ObjectDomain>(
 ) -> Result<Vec<JointRow>> {
     let seed = file.header.seed;
     let h = file.horizon;
+    if file.groups.is_empty() {
+        return Err(Error::invalid(
+            what,
+            "holds no groups of samples: allowed at least one",
+        ));
+    }
     let mut rows = Vec::new();
     for (gi, g) in file.groups.iter().enumerate() {
+        if let Some(first) = file.groups[..gi]
+            .iter()
+            .position(|e| e.partition == g.partition)
+        {
+            return Err(Error::invalid(
+                what,
+                format!(
+                    "group {gi} repeats group {first}'s partition {}: allowed each partition once",
+                    g.partition
+                ),
+            ));
+        }
         let at = |detail: String| {
             Error::invalid(what, format!("group {gi} ({}): {detail}", g.partition))
         };

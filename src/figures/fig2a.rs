@@ -103,9 +103,9 @@ pub(crate) fn estimate_at(
     } else {
         None
     };
-    let same = prev
-        .as_ref()
-        .filter(|r| r.params == *params && r.header.seed == seed);
+    let same = prev.as_ref().filter(|r| {
+        r.params == *params && r.header.seed == seed && crate::io::is_current(path, *r)
+    });
     if let Some(r) = same.filter(|r| r.complete && !ctx.force) {
         return Ok(r.clone());
     }

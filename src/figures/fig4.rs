@@ -47,7 +47,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
         let file = format!("{}.json", point_file(&def, s, x));
         let trials = trials_of(&def, s, ctx.quick);
         let params = point_params(&def, s, x, trials)?;
-        let rec = load_point(&dir.join(&file), &params, def.seed);
+        let rec = load_point(&dir.join(&file), &params, def.seed)?;
         let Some((rec, sum)) = rec.and_then(|r| r.summary.clone().map(|s| (r, s))) else {
             complete = false;
             continue;

@@ -52,7 +52,7 @@ pub fn redraw(name: &str, ctx: &Context) -> Result<(PathBuf, PathBuf)> {
             for (mi, map) in maps.iter().enumerate() {
                 let params = point_params(&def, c, n, map, ctx.quick)?;
                 let file = dir.join(format!("{}.json", point_file(c, n, map)));
-                let Some(rec) = load_point(&file, &params, def.seed) else {
+                let Some(rec) = load_point(&file, &params, def.seed)? else {
                     complete = false;
                     continue;
                 };

@@ -130,7 +130,8 @@ pub fn heatmap_record(name: &str, ctx: &Context) -> Result<HeatmapRecord> {
     let path = ctx.results().join(format!("{name}.json"));
     if !ctx.force && path.exists() {
         if let Ok(r) = read_json::<HeatmapRecord>(&path, "a heatmap record") {
-            if r.definition == def && r.quick == ctx.quick && r.scale_summary.is_some() {
+            let same = r.definition == def && r.quick == ctx.quick && r.scale_summary.is_some();
+            if same && crate::io::is_current(&path, &r) {
                 return Ok(r);
             }
         }

@@ -330,7 +330,8 @@ impl Figure for BoundRecordFigure {
     fn redraw_from(&self, from: &[PathBuf], ctx: &Context) -> Result<Drawn> {
         let p = one("bound", from)?;
         crate::io::read_header(p)?.expect(p, "bound", BOUND_SCHEMA)?;
-        let record = read_json(p, "a bound record")?;
+        let record: crate::experiment::bound::BoundRecord = read_json(p, "a bound record")?;
+        record.check_consistent()?;
         render(&BoundFigure { record: &record }, &ctx.figure_stem("bound"))
     }
 }

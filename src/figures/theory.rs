@@ -87,7 +87,8 @@ pub fn planner_error_record(ctx: &Context, name: &str) -> Result<PlannerErrorRec
     let path = ctx.results().join(format!("{name}.json"));
     if !ctx.force && path.exists() {
         if let Ok(r) = read_json::<PlannerErrorRecord>(&path, "a planner-error record") {
-            if r.params == params && r.header.seed == def.seed && r.instance == inst {
+            let same = r.params == params && r.header.seed == def.seed && r.instance == inst;
+            if same && crate::io::is_current(&path, &r) {
                 return Ok(r);
             }
         }
@@ -185,8 +186,12 @@ pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
     } else {
         None
     };
-    let same =
-        prev.filter(|r| r.params == params && r.header.seed == def.seed && r.instance == inst);
+    let same = prev.filter(|r| {
+        r.params == params
+            && r.header.seed == def.seed
+            && r.instance == inst
+            && crate::io::is_current(&path, r)
+    });
     if let Some(r) = same.as_ref().filter(|r| r.complete && !ctx.force) {
         return Ok(r.clone());
     }

@@ -106,12 +106,34 @@ pub fn check_finite<T: Serialize + DeserializeOwned>(value: &T, what: &str) -> R
 
 /// A snapshot of a run in progress: compact JSON, renamed into place but not synced. A rename
 /// is atomic, so an interrupted process never leaves a torn file; only a power cut could lose
-/// the last snapshot, and the final record is always written with [`write_json_atomic`].
+/// the last snapshot, and the final record is always written with [`write_json_atomic`]. A
+/// device, FIFO or socket gets no snapshots, only the final record, once: a reader of a pipe
+/// sees one whole document.
 pub fn write_json_snapshot<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
+    if matches!(write::destination(path)?, write::Destination::InPlace(_)) {
+        return Ok(());
+    }
     let mut text =
         serde_json::to_vec(value).map_err(|e| Error::invalid("JSON output", e.to_string()))?;
     text.push(b'\n');
     write::write_bytes(path, &text, false)
+}
+
+/// Whether `record`, read from `path`, is what this crate would write for it: the file's JSON
+/// equals the record written back. A record from an older build that lacks a field the code
+/// now writes (serde filled it with its default) is not current, so a figure recomputes it
+/// rather than calling it up to date.
+pub fn is_current<T: Serialize>(path: &Path, record: &T) -> bool {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return false;
+    };
+    match (
+        serde_json::from_str::<serde_json::Value>(&text),
+        serde_json::to_value(record),
+    ) {
+        (Ok(file), Ok(back)) => file == back,
+        _ => false,
+    }
 }
 
 /// Read `path` as JSON of type `T`; `what` names the expected content in errors.

@@ -8,7 +8,7 @@
 //! | `-` | standard output, after the same checks as a file |
 //! | nothing yet, or a regular file | written to a temporary file in the same folder, synced, then renamed over it: a reader never sees a half-written file and a failure leaves the old file as it was |
 //! | a symlink | followed (a chain too, up to 40 links); its final target is written as above, in the target's folder, so the link stays a link |
-//! | a character or block device, a FIFO or a socket (`/dev/null`, `/dev/stdout`, a named pipe) | opened and written in place; never renamed over, never created |
+//! | a character or block device, a FIFO or a socket (`/dev/null`, `/dev/stdout`, a named pipe) | opened and written in place; never renamed over, never created; a run writes it once, its final record, and no snapshots |
 //! | a directory, or a path ending in `/` | refused before any work |
 //!
 //! Every error path removes its temporary file (a guard does it on drop). A temporary file

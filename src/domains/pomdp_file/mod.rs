@@ -24,7 +24,8 @@ mod resolve;
 mod write;
 
 pub use model::{FileBelief, FileModel};
-pub use parse::{parse, MAX_COUNT, MAX_ENTRIES, ROW_TOLERANCE};
+pub use parse::{parse, MAX_COUNT, MAX_ENTRIES};
+pub use resolve::ROW_TOLERANCE;
 pub use write::write;
 
 use crate::error::{Error, Result};

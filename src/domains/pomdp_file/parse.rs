@@ -3,7 +3,7 @@
 //! [`Entry`]s that `resolve` turns into tables. Reading is linear in the file's length: tokens
 //! borrow the text, names are looked up by hash, and no entry is expanded here.
 
-use super::resolve::{self, Block, Entry, Table};
+use super::resolve::{self, Block, Entry, Pick, Table};
 use super::PomdpTables;
 use crate::error::{Error, Result};
 use std::collections::HashMap;
@@ -13,11 +13,6 @@ use std::collections::HashMap;
 pub const MAX_ENTRIES: u128 = 1 << 27;
 /// The most states, actions or observations (a state is one object's value, a `u16`).
 pub const MAX_COUNT: usize = 65_536;
-/// How far a probability row may be from summing to 1: 1e-5, the tolerance of pomdp-solve's
-/// and SARSOP's readers (`EPSILON` in their `pomdp_spec.y`). A row within it is then divided by
-/// its sum, so that every row the crate uses sums to 1 to rounding.
-pub const ROW_TOLERANCE: f64 = 1e-5;
-
 /// A token and where it starts (1-based line and column).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Tok<'a> {
@@ -82,28 +77,6 @@ const KEYWORDS: [&str; 9] = [
 
 fn is_keyword(t: &Tok) -> bool {
     KEYWORDS.contains(&t.text)
-}
-
-/// One index, or `*` for all.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Pick {
-    One(usize),
-    All,
-}
-
-impl Pick {
-    pub(super) fn range(self, n: usize) -> std::ops::Range<usize> {
-        match self {
-            Pick::One(i) => i..i + 1,
-            Pick::All => 0..n,
-        }
-    }
-    pub(super) fn len(self, n: usize) -> usize {
-        match self {
-            Pick::One(_) => 1,
-            Pick::All => n,
-        }
-    }
 }
 
 /// A list of names (`"0"`, `"1"`, ... when the file gives a count), looked up by hash.
@@ -288,7 +261,7 @@ impl<'a> Parser<'a> {
 }
 
 /// Parse a `.pomdp` file's text (`file` names it in errors), then check it: every transition
-/// and observation row and the start vector sum to 1 within [`ROW_TOLERANCE`] (and are then
+/// and observation row and the start vector sum to 1 within [`super::ROW_TOLERANCE`] (and are then
 /// divided by their sums). The memory the tables need and the work their entries ask for are
 /// checked against the ceilings in force before either is spent.
 pub fn parse(text: &str, file: &str) -> Result<PomdpTables> {

@@ -8,10 +8,36 @@
 //! Rewards are kept per `(a, s)`: a constant row as its value, any other row as an `|S| x |O|`
 //! block only until its expectation `sum_{s', o} T O R` is taken.
 
-use super::parse::{Pick, ROW_TOLERANCE};
 use super::PomdpTables;
 use crate::error::{Error, Result};
 use crate::limits::{Limits, SPEED_MARGIN};
+
+/// How far a probability row may be from summing to 1: 1e-5, the tolerance of pomdp-solve's
+/// and SARSOP's readers (`EPSILON` in their `pomdp_spec.y`). A row within it is then divided by
+/// its sum, so that every row the crate uses sums to 1 to rounding.
+pub const ROW_TOLERANCE: f64 = 1e-5;
+
+/// One index, or `*` for all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Pick {
+    One(usize),
+    All,
+}
+
+impl Pick {
+    pub(super) fn range(self, n: usize) -> std::ops::Range<usize> {
+        match self {
+            Pick::One(i) => i..i + 1,
+            Pick::All => 0..n,
+        }
+    }
+    pub(super) fn len(self, n: usize) -> usize {
+        match self {
+            Pick::One(_) => 1,
+            Pick::All => n,
+        }
+    }
+}
 
 /// Which table an entry writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -80,8 +80,11 @@ fn bad_entries_and_shapes_are_refused_in_one_line() {
     s.observation[0][1][0] = vec![1.0];
     assert!(err(&s).contains("observation[0][1, 0, :]"), "{}", err(&s));
     let mut s = small();
-    s.discount = 1.0;
+    s.discount = 1.5;
     assert!(err(&s).contains("discount"), "{}", err(&s));
+    // Discount 1 is a finite-horizon problem's, and legitimate.
+    s.discount = 1.0;
+    assert!(Tabular::new(s.clone()).is_ok());
     let mut s = small();
     s.prior.clear();
     assert!(err(&s).contains("prior"), "{}", err(&s));

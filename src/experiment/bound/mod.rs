@@ -331,4 +331,27 @@ impl BoundRecord {
             rows,
         }
     }
+
+    /// Refuse a record read back whose rows are not what a run writes: none, or one row
+    /// (partition, horizon, n) given twice.
+    pub fn check_consistent(&self) -> Result<()> {
+        if self.rows.is_empty() {
+            return Err(Error::invalid("bound record", "holds no rows"));
+        }
+        let key = |r: &BoundRow| (r.partition.clone(), r.factors, r.horizon, r.n);
+        for (i, r) in self.rows.iter().enumerate() {
+            if self.rows[..i].iter().any(|q| key(q) == key(r)) {
+                return Err(Error::invalid(
+                    "bound record",
+                    format!(
+                        "row {i} (|C| = {}, H = {}, n = {}) is given twice: allowed each row once",
+                        r.factors.map_or("-".into(), |c| c.to_string()),
+                        r.horizon.map_or("-".into(), |h| h.to_string()),
+                        r.n
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
 }

@@ -165,6 +165,23 @@ impl ParamGuard for PlannerErrorParams {
         if self.fv_factors.contains(&0) {
             return Err(Error::range("fv_factors", 0, "1..=the number of objects"));
         }
+        // One line per factor count: a count given twice would be two identical lines.
+        for (i, c) in self.fv_factors.iter().enumerate() {
+            if self.fv_factors[..i].contains(c) {
+                return Err(Error::invalid(
+                    "fv_factors",
+                    format!("|C| = {c} is given twice: allowed each at most once"),
+                ));
+            }
+        }
+        for (i, p) in self.planners.iter().enumerate() {
+            if self.planners[..i].contains(p) {
+                return Err(Error::invalid(
+                    "planners",
+                    format!("{} is given twice: allowed each at most once", p.name()),
+                ));
+            }
+        }
         Ok(())
     }
 }

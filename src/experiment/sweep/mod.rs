@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::experiment::runner::Shard;
 use crate::io::read_json;
 use crate::model::partition::Partition;
-use crate::planner::despot::DespotParams;
+use crate::planner::despot::{DespotLower, DespotParams};
 use crate::planner::fv::{FvBackup, FvParams};
 use crate::planner::{Deprivation, Filter, PlannerKind, SearchParams};
 use serde::de::DeserializeOwned;
@@ -109,8 +109,13 @@ impl LineSearch {
         search.filter = self.filter.unwrap_or_default();
         // A line that names DESPOT's parameters for another planner is refused by the run
         // (`PlannerKind::check_params`).
+        // Every committed DESPOT point ran the rollout lower bound (ours), the default then; a
+        // line opts in to the reference's trivial bound with "despot": {..., "lower": "trivial"}.
         search.despot = match (planner.is_despot(), self.despot) {
-            (true, d) => Some(d.unwrap_or_default()),
+            (true, d) => Some(d.unwrap_or(DespotParams {
+                lower: DespotLower::Rollout,
+                ..DespotParams::default()
+            })),
             (false, d) => d,
         };
         search.fv = match (planner, self.fv, objects) {
@@ -182,6 +187,9 @@ impl LineSearch {
         }
         if d.lambda != base.lambda {
             out += &format!("-l{}", d.lambda);
+        }
+        if d.lower == DespotLower::Trivial {
+            out += "-trivial";
         }
         out
     }

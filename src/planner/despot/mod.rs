@@ -84,6 +84,9 @@ impl DespotLower {
     fn legacy() -> Self {
         DespotLower::Rollout
     }
+    fn is_legacy(&self) -> bool {
+        *self == DespotLower::Rollout
+    }
 }
 
 /// DESPOT's own parameters (the depth is the search's, [`SearchParams::depth_limit`]).
@@ -105,9 +108,13 @@ pub struct DespotParams {
     /// The regularisation `lambda >= 0` per policy node: 0 is DESPOT, above 0 AR-DESPOT (the
     /// reference's `pruning_constant`, 0 by default).
     pub lambda: f64,
-    /// The lower bound where the domain has none of its own (a record without the field ran
-    /// [`DespotLower::Rollout`]).
-    #[serde(default = "DespotLower::legacy")]
+    /// The lower bound where the domain has none of its own. A record without the field ran
+    /// [`DespotLower::Rollout`], so that one is not written: every record made before the
+    /// field stays byte for byte what the code writes.
+    #[serde(
+        default = "DespotLower::legacy",
+        skip_serializing_if = "DespotLower::is_legacy"
+    )]
     pub lower: DespotLower,
 }
 

@@ -179,11 +179,14 @@ pub(crate) fn load_point(
     path: &std::path::Path,
     params: &PlanParams,
     seed: u64,
-) -> Option<PlanRecord> {
-    path.exists()
-        .then(|| plan::load_record(path).ok())
-        .flatten()
-        .filter(|r| r.params == *params && r.header.seed == seed && r.shard.is_none())
+) -> Result<Option<PlanRecord>> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    // A record that cannot be read, or does not hold together, is an error naming it: a
+    // figure never shows a damaged point as missing, nor a tampered summary as a result.
+    let r = plan::load_record(path)?;
+    Ok((r.params == *params && r.header.seed == seed && r.shard.is_none()).then_some(r))
 }
 
 /// Write a sweep's summary record `results/NAME.json` (atomically) and its markdown table

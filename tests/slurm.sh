@@ -1,0 +1,166 @@
+#!/usr/bin/env bash
+# The cluster recipes of docs/src/clusters.md, run as written on a real Slurm: a one-node
+# cluster on this machine (munged, slurmctld -D, slurmd -D, all in a temporary folder), the
+# book's sbatch scripts submitted as job arrays over --shard $SLURM_ARRAY_TASK_ID/N, the
+# dependent merge-and-draw job, and each merged record compared byte for byte with the
+# unsharded run's record, which the repository commits. It installs Debian's slurm-wlm and
+# munge where they are missing, stops every daemon it started by PID, and leaves nothing
+# running. Without root it cannot start a cluster: it says so and exits 0 as SKIPPED, never
+# as a pass.
+#
+#   tests/slurm.sh [RECIPE...]     (default: every recipe the book marks, in its order)
+#
+# A recipe is a set of the book's code blocks, each after a marker line:
+#   <!-- slurm-test: NAME file F -->      a file the recipe writes (F, such as fig2a.sbatch);
+#   <!-- slurm-test: NAME submit -->      the commands, run from a copy of the repository's
+#                                          layout (analysis/ and target/release/rademacher);
+#   <!-- slurm-test: NAME compare F... --> (no block) the records the merged run must equal.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+book="$root/docs/src/clusters.md"
+bin="${CARGO_TARGET_DIR:-$root/target}/release/rademacher"
+say() { printf 'slurm test: %s\n' "$*"; }
+
+if [ "$(id -u)" != 0 ]; then
+  say "SKIPPED: a one-node cluster needs root (SlurmUser=root, munged); not run, not passed"
+  exit 0
+fi
+[ -x "$bin" ] || { say "FAILED: no release binary at $bin (cargo build --release first)"; exit 1; }
+if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
+  say "installing slurm-wlm and munge"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq >/dev/null
+  apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null
+fi
+
+tmp=$(mktemp -d /tmp/rademacher-slurm.XXXXXX)
+chmod 755 "$tmp"
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do
+    for _ in $(seq 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+    kill -9 "$p" 2>/dev/null || true
+  done
+  left=$(pgrep -f "$tmp/" || true)
+  if [ -n "$left" ]; then
+    say "FAILED: processes left running: $left"
+    kill -9 $left 2>/dev/null || true
+    exit 1
+  fi
+  rm -rf "$tmp"
+}
+trap cleanup EXIT
+
+# munge: a key of our own, a socket in the folder.
+mkdir -p "$tmp/munge" "$tmp/state" "$tmp/spool" "$tmp/log"
+chmod 700 "$tmp/munge"
+head -c 1024 /dev/urandom > "$tmp/munge/key"
+chmod 400 "$tmp/munge/key"
+munged -F -f --key-file="$tmp/munge/key" --socket="$tmp/munge/sock" \
+  --pid-file="$tmp/munge/pid" --log-file="$tmp/log/munged.log" \
+  --seed-file="$tmp/munge/seed" >"$tmp/log/munged.out" 2>&1 &
+pids+=($!)
+for _ in $(seq 50); do [ -S "$tmp/munge/sock" ] && break; sleep 0.1; done
+[ -S "$tmp/munge/sock" ] || { say "FAILED: munged did not start"; cat "$tmp/log/munged.out"; exit 1; }
+
+# One node: this machine's CPUs and memory, as slurmd reports them.
+node=$(slurmd -C | head -n 1)
+host=$(hostname -s)
+cat > "$tmp/slurm.conf" <<EOF
+ClusterName=rademacher-test
+SlurmctldHost=$host
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+AuthInfo=socket=$tmp/munge/sock
+CredType=cred/munge
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+SchedulerParameters=defer_batch=0
+StateSaveLocation=$tmp/state
+SlurmdSpoolDir=$tmp/spool
+SlurmctldPidFile=$tmp/slurmctld.pid
+SlurmdPidFile=$tmp/slurmd.pid
+SlurmctldLogFile=$tmp/log/slurmctld.log
+SlurmdLogFile=$tmp/log/slurmd.log
+SlurmctldPort=$((36000 + RANDOM % 1000))
+SlurmdPort=$((37000 + RANDOM % 1000))
+ReturnToService=2
+MinJobAge=3600
+MpiDefault=none
+$node State=UNKNOWN
+PartitionName=test Nodes=ALL Default=YES MaxTime=INFINITE State=UP
+EOF
+export SLURM_CONF="$tmp/slurm.conf"
+slurmctld -D -f "$SLURM_CONF" >"$tmp/log/slurmctld.out" 2>&1 &
+pids+=($!)
+slurmd -D -f "$SLURM_CONF" >"$tmp/log/slurmd.out" 2>&1 &
+pids+=($!)
+for _ in $(seq 100); do
+  sinfo -h -o %T 2>/dev/null | grep -qx idle && break
+  sleep 0.2
+done
+if ! sinfo -h -o %T 2>/dev/null | grep -qx idle; then
+  say "FAILED: the one-node cluster did not come up"
+  tail -n 20 "$tmp"/log/*.out "$tmp"/log/*.log 2>/dev/null || true
+  exit 1
+fi
+say "cluster up: $node"
+
+# The book's blocks: the text between the marker and the closing fence of the next block.
+block() {
+  awk -v mark="<!-- slurm-test: $1 -->" '
+    index($0, mark) == 1 { found = 1; next }
+    found && /^```/ { if (inside) exit; inside = 1; next }
+    inside { print }' "$book"
+}
+recipes=("$@")
+if [ ${#recipes[@]} -eq 0 ]; then
+  mapfile -t recipes < <(sed -n 's/^<!-- slurm-test: \([^ ]*\) submit -->$/\1/p' "$book")
+fi
+[ ${#recipes[@]} -gt 0 ] || { say "FAILED: the book marks no recipe"; exit 1; }
+
+status=0
+for name in "${recipes[@]}"; do
+  started=$(date +%s)
+  work="$tmp/work-$name"
+  mkdir -p "$work/target/release" "$work/analysis/results"
+  ln -s "$bin" "$work/target/release/rademacher"
+  cp "$root"/analysis/*.json "$work/analysis/"
+  files=$(sed -n "s/^<!-- slurm-test: $name file \(.*\) -->$/\1/p" "$book")
+  for f in $files; do block "$name file $f" > "$work/$f"; done
+  compare=$(sed -n "s/^<!-- slurm-test: $name compare \(.*\) -->$/\1/p" "$book")
+  [ -n "$compare" ] || { say "FAILED: recipe $name names no record to compare"; status=1; continue; }
+  (cd "$work" && bash -euo pipefail -c "$(block "$name submit")") > "$tmp/log/$name.submit" 2>&1 || {
+    say "FAILED: recipe $name: its submit block failed"; cat "$tmp/log/$name.submit"; status=1; continue; }
+  # Wait for every job of the recipe: the array and the dependent job.
+  for _ in $(seq 3600); do
+    [ -z "$(squeue -h -o %i)" ] && break
+    sleep 1
+  done
+  if [ -n "$(squeue -h -o %i)" ]; then
+    say "FAILED: recipe $name: jobs still queued after an hour"; squeue; status=1; continue
+  fi
+  bad=$(scontrol show job 2>/dev/null | grep -o 'JobState=[A-Z_]*' | grep -v COMPLETED || true)
+  if [ -n "$bad" ]; then
+    say "FAILED: recipe $name: a job did not complete ($bad)"
+    tail -n 20 "$work"/logs/* 2>/dev/null || true
+    status=1; continue
+  fi
+  for f in $compare; do
+    if cmp -s "$work/$f" "$root/$f"; then
+      say "recipe $name: $f equals the unsharded record ($(sha256sum < "$work/$f" | cut -c1-16))"
+    else
+      say "FAILED: recipe $name: $f differs from the unsharded record"; status=1
+    fi
+  done
+  say "recipe $name: $(( $(date +%s) - started )) s"
+  scontrol show job 2>/dev/null | grep -o '^JobId=[0-9]*' | cut -d= -f2 | xargs -r scancel 2>/dev/null || true
+done
+[ "$status" = 0 ] && say "passed"
+exit "$status"
