@@ -152,9 +152,21 @@ for name in "${recipes[@]}"; do
     tail -n 20 "$work"/logs/* 2>/dev/null || true
     status=1; continue
   fi
+  # Every sweep's shards 0..N-1 are there: each array task ran its own shard.
+  shards=$(find "$work/analysis/results" -name '*.shard-*-of-*.json' | sort)
+  arrays=$(scontrol show job 2>/dev/null | grep -c 'ArrayTaskId=' || true)
+  gaps=$(printf '%s\n' "$shards" | sed -n 's/^\(.*\)\.shard-\([0-9]*\)-of-\([0-9]*\)\.json$/\1 \2 \3/p' |
+    awk '{ have[$1" "$3] = have[$1" "$3] + 1 } END { for (k in have) { split(k, p, " "); if (have[k] != p[2]) print k } }')
+  say "recipe $name: $arrays array tasks ran, $(printf '%s\n' "$shards" | grep -c shard) shard records"
+  if [ "$arrays" = 0 ] || [ -z "$shards" ] || [ -n "$gaps" ]; then
+    say "FAILED: recipe $name: the array did not write every shard 0..N-1 (${gaps:-none written})"
+    status=1; continue
+  fi
   for f in $compare; do
-    if cmp -s "$work/$f" "$root/$f"; then
-      say "recipe $name: $f equals the unsharded record ($(sha256sum < "$work/$f" | cut -c1-16))"
+    merged=$(sha256sum < "$work/$f" | cut -d' ' -f1)
+    unsharded=$(sha256sum < "$root/$f" | cut -d' ' -f1)
+    if [ "$merged" = "$unsharded" ]; then
+      say "recipe $name: $f merged sha256 $merged = the unsharded record's"
     else
       say "FAILED: recipe $name: $f differs from the unsharded record"; status=1
     fi
