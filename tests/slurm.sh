@@ -14,7 +14,13 @@
 #   <!-- slurm-test: NAME file F -->      a file the recipe writes (F, such as fig2a.sbatch);
 #   <!-- slurm-test: NAME submit -->      the commands, run from a copy of the repository's
 #                                          layout (analysis/ and target/release/rademacher);
-#   <!-- slurm-test: NAME compare F... --> (no block) the records the merged run must equal.
+#   <!-- slurm-test: NAME compare F... --> (no block) the records the merged run must equal,
+#                                          byte for byte (the repository commits them);
+#   <!-- slurm-test: NAME env V=X... -->  (no block) the environment the submit block runs in;
+#   <!-- slurm-test: NAME unsharded CMD --> (no block) `rademacher CMD`, run unsharded in a
+#                                          fresh copy of the layout, gives the reference;
+#   <!-- slurm-test: NAME compare-points DIR --> (no block) every plan record in DIR must equal
+#                                          the unsharded run's, wall-clock fields aside.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 book="$root/docs/src/clusters.md"
@@ -135,8 +141,19 @@ for name in "${recipes[@]}"; do
   files=$(sed -n "s/^<!-- slurm-test: $name file \(.*\) -->$/\1/p" "$book")
   for f in $files; do block "$name file $f" > "$work/$f"; done
   compare=$(sed -n "s/^<!-- slurm-test: $name compare \(.*\) -->$/\1/p" "$book")
-  [ -n "$compare" ] || { say "FAILED: recipe $name names no record to compare"; status=1; continue; }
-  (cd "$work" && bash -euo pipefail -c "$(block "$name submit")") > "$tmp/log/$name.submit" 2>&1 || {
+  points=$(sed -n "s/^<!-- slurm-test: $name compare-points \(.*\) -->$/\1/p" "$book")
+  unsharded=$(sed -n "s/^<!-- slurm-test: $name unsharded \(.*\) -->$/\1/p" "$book")
+  env=$(sed -n "s/^<!-- slurm-test: $name env \(.*\) -->$/\1/p" "$book")
+  [ -n "$compare$points" ] || { say "FAILED: recipe $name names no record to compare"; status=1; continue; }
+  if [ -n "$unsharded" ]; then
+    ref="$tmp/ref-$name"
+    mkdir -p "$ref/analysis"
+    cp "$root"/analysis/*.json "$ref/analysis/"
+    (cd "$ref" && "$bin" $unsharded) > "$tmp/log/$name.unsharded" 2>&1 || {
+      say "FAILED: recipe $name: the unsharded run failed"; cat "$tmp/log/$name.unsharded"; status=1; continue; }
+  fi
+  before=$(scontrol show job 2>/dev/null | grep -o '^JobId=[0-9]*' | cut -d= -f2 | sort -n | tail -n 1 || true)
+  (cd "$work" && env $env bash -euo pipefail -c "$(block "$name submit")") > "$tmp/log/$name.submit" 2>&1 || {
     say "FAILED: recipe $name: its submit block failed"; cat "$tmp/log/$name.submit"; status=1; continue; }
   # Wait for every job of the recipe: the array and the dependent job.
   for _ in $(seq 3600); do
@@ -154,7 +171,8 @@ for name in "${recipes[@]}"; do
   fi
   # Every sweep's shards 0..N-1 are there: each array task ran its own shard.
   shards=$(find "$work/analysis/results" -name '*.shard-*-of-*.json' | sort)
-  arrays=$(scontrol show job 2>/dev/null | grep -c 'ArrayTaskId=' || true)
+  arrays=$(scontrol show job 2>/dev/null |
+    awk -v after="${before:-0}" '/^JobId=/ { split($1, j, "="); id = j[2] + 0 } /ArrayTaskId=/ && id > after { n++ } END { print n + 0 }')
   gaps=$(printf '%s\n' "$shards" | sed -n 's/^\(.*\)\.shard-\([0-9]*\)-of-\([0-9]*\)\.json$/\1 \2 \3/p' |
     awk '{ have[$1" "$3] = have[$1" "$3] + 1 } END { for (k in have) { split(k, p, " "); if (have[k] != p[2]) print k } }')
   say "recipe $name: $arrays array tasks ran, $(printf '%s\n' "$shards" | grep -c shard) shard records"
@@ -162,6 +180,33 @@ for name in "${recipes[@]}"; do
     say "FAILED: recipe $name: the array did not write every shard 0..N-1 (${gaps:-none written})"
     status=1; continue
   fi
+  for d in $points; do
+    if python3 - "$work/$d" "$ref/$d" <<'PY'
+import json, pathlib, sys
+clock = ("planning_seconds", "seconds_per_step", "sims_per_second", "update_seconds")
+def load(folder):
+    out = {}
+    for f in sorted(pathlib.Path(folder).glob("*.json")):
+        if ".shard-" in f.name:
+            continue
+        v = json.loads(f.read_text())
+        for t in v["trials"]:
+            for k in clock:
+                t.pop(k, None)
+        v["summary"] = {k: x for k, x in v["summary"].items() if "seconds" not in k and "sims_per_second" not in k}
+        out[f.name] = v
+    return out
+merged, ref = load(sys.argv[1]), load(sys.argv[2])
+bad = [k for k in ref if merged.get(k) != ref[k]] + [k for k in merged if k not in ref]
+print(f"{len(merged)} merged point records, {len(ref)} unsharded; differing: {bad[:3]}")
+sys.exit(1 if bad or not ref else 0)
+PY
+    then
+      say "recipe $name: every point record in $d equals the unsharded run's (wall-clock fields aside)"
+    else
+      say "FAILED: recipe $name: point records in $d differ from the unsharded run's"; status=1
+    fi
+  done
   for f in $compare; do
     merged=$(sha256sum < "$work/$f" | cut -d' ' -f1)
     unsharded=$(sha256sum < "$root/$f" | cut -d' ' -f1)

@@ -39,17 +39,29 @@ pub struct FigureArgs {
     /// present, running nothing.
     #[arg(long)]
     pub no_run: bool,
-    /// Run only shard I of N of the figure's sweeps (fig2a, fig2a-equal, validate; `all` means
-    /// those three), into `NAME.shard-I-of-N.json`, and draw nothing; join the shards with
-    /// `rademacher merge`, then run `figure` unsharded to draw.
+    /// Run only shard I of N of the figure's sweeps, and draw nothing. Every sweep shards: fig2a,
+    /// fig2a-equal and validate by their units, and each Figure 4 definition, equal-time
+    /// panel, scaling study and UCB scan by its points' trials, numbered across the points so
+    /// that the shards are balanced by cost (`all`: every sweep of the paper). The records go
+    /// beside the results as `NAME.shard-I-of-N.json`; `rademacher merge --figure NAME
+    /// --shards N` joins them all, then `figure NAME` draws without running (the book,
+    /// "Long runs: resume, shards and a cluster").
     #[arg(long, value_name = "I/N", value_parser = super::args::shard, allow_hyphen_values = true)]
     pub shard: Option<crate::experiment::runner::Shard>,
+    /// With --shard: print the shard's units (each point's trials) and their estimated cost in
+    /// one core's hours (measured where a record of the point holds trials, else modelled),
+    /// and run nothing.
+    #[arg(long, requires = "shard")]
+    pub dry_run: bool,
 }
 
 /// Run `rademacher figure`.
 pub fn run(a: FigureArgs) -> Result<()> {
     let all = a.name == "all";
-    let figures: Vec<&dyn Figure> = if all {
+    let figures: Vec<&dyn Figure> = if all && a.shard.is_some() {
+        // Under --shard, `all` is every sweep of the paper, the long ones too.
+        ALL.iter().copied().filter(|f| f.shards()).collect()
+    } else if all {
         ALL.iter().copied().filter(|f| !f.long()).collect()
     } else {
         vec![find(&a.name).map_err(|_| {
@@ -73,9 +85,22 @@ pub fn run(a: FigureArgs) -> Result<()> {
         shard: a.shard,
         allow_partial: a.allow_partial,
     };
-    if a.shard.is_some() {
+    if let Some(shard) = a.shard {
         if !a.from.is_empty() {
             bail!("--shard runs a sweep; --from only redraws: give one of them");
+        }
+        if a.dry_run {
+            for f in &figures {
+                let lines = f.shard_plan(&ctx, shard)?;
+                for (k, line) in lines.iter().enumerate() {
+                    if k == 0 {
+                        out!("{}: {line}", f.name());
+                    } else {
+                        out!("{line}");
+                    }
+                }
+            }
+            return Ok(());
         }
         for f in figures.iter().filter(|f| !all || f.shards()) {
             for file in f.run_shard(&ctx)? {
@@ -86,7 +111,7 @@ pub fn run(a: FigureArgs) -> Result<()> {
     }
     // Every drawing's place checked before any figure runs: a folder that cannot take them is
     // refused in one line, not after the work.
-    let long = all.then(|| names(|f| f.long())).unwrap_or_default();
+    let long = if all { names(|f| f.long()) } else { Vec::new() };
     for name in figures.iter().map(|f| f.name()).chain(long) {
         let stem = ctx.figure_stem(name);
         for ext in ["png", "svg"] {

@@ -1,95 +1,89 @@
-//! `rademacher merge`: join the shard records of one run into the unsharded run's record.
+//! `rademacher merge`: join the shard records of one run into the unsharded run's record, or
+//! (`--figure NAME --shards N`) every record of a figure's sharded sweeps at once.
 
-use crate::error::Error;
-use crate::experiment::estimate::{self, EstimateRun};
-use crate::experiment::plan::{self, PlanRun};
-use crate::experiment::runner::{merge, Experiment};
-use crate::experiment::validate::{self, ValidateRun};
-use crate::io::{read_header, write_json_atomic};
+use crate::experiment::merge::merge_files;
+use crate::figures::{find, Context, ALL};
 use anyhow::{bail, Result};
 use clap::Args;
-use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `rademacher merge`.
 #[derive(Debug, Args)]
 pub struct MergeArgs {
-    /// The shard records, every shard 0..N of one run (estimate, validate or plan), in any order.
-    #[arg(required = true, value_name = "FILE")]
+    /// The shard records, every shard 0..N of one run (estimate, validate or plan), in any
+    /// order.
+    #[arg(
+        value_name = "FILE",
+        required_unless_present = "figure",
+        conflicts_with = "figure"
+    )]
     pub files: Vec<PathBuf>,
     /// Write the merged record to FILE (`-` for stdout).
-    #[arg(long, value_name = "FILE")]
-    pub json: PathBuf,
-}
-
-fn load_all<R>(
-    files: &[PathBuf],
-    load: impl Fn(&Path) -> crate::error::Result<R>,
-) -> Result<Vec<(String, R)>> {
-    files
-        .iter()
-        .map(|p| Ok((p.display().to_string(), load(p)?)))
-        .collect()
-}
-
-fn join<E: Experiment>(
-    files: &[PathBuf],
-    load: impl Fn(&Path) -> crate::error::Result<E::Record>,
-    of_record: impl Fn(&E::Record) -> crate::error::Result<E>,
-) -> Result<E::Record>
-where
-    E::Record: Serialize,
-{
-    let recs = load_all(files, load)?;
-    let exp = of_record(&recs[0].1)?;
-    Ok(merge(&exp, &recs)?)
-}
-
-fn write<T: Serialize + serde::de::DeserializeOwned>(path: &Path, rec: &T) -> Result<()> {
-    if path.as_os_str() == "-" {
-        crate::io::print_json(rec)?;
-    } else {
-        write_json_atomic(path, rec)?;
-        eprintln!("wrote {}", path.display());
-    }
-    Ok(())
+    #[arg(long, value_name = "FILE", required_unless_present = "figure")]
+    pub json: Option<PathBuf>,
+    /// Join every shard record of figure NAME's sweeps (`all`: every sharded figure's), as
+    /// `figure NAME --shard I/N` wrote them for I = 0..N-1, into the records the unsharded run
+    /// writes, beside them; then `figure NAME` draws without running.
+    #[arg(
+        long,
+        value_name = "NAME",
+        requires = "shards",
+        conflicts_with = "json"
+    )]
+    pub figure: Option<String>,
+    /// With --figure: the N of the shards.
+    #[arg(long, value_name = "N", value_parser = super::args::count)]
+    pub shards: Option<usize>,
+    /// With --figure: the reduced scale's records (`figure --quick`).
+    #[arg(long, requires = "figure")]
+    pub quick: bool,
+    /// With --figure: the folder of the definitions and results.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "analysis",
+        requires = "figure"
+    )]
+    pub analysis: PathBuf,
 }
 
 /// Run `rademacher merge`.
 pub fn run(a: MergeArgs) -> Result<()> {
-    crate::io::check_output(&a.json)?;
-    let first = &a.files[0];
-    let kind = read_header(first)?.kind;
-    match kind.as_str() {
-        "estimate" => write(
-            &a.json,
-            &join(&a.files, estimate::load_record, EstimateRun::of_record)?,
-        ),
-        "validate" => write(
-            &a.json,
-            &join(&a.files, validate::load_record, ValidateRun::of_record)?,
-        ),
-        "plan" => {
-            // A `.pomdp` path is as the run was given it, relative to the folder it ran in:
-            // where that is not this folder, it is looked for beside the first shard record.
-            // The file's digest still decides, and the merged record keeps the path as given.
-            let beside = first.parent().map(Path::to_path_buf).unwrap_or_default();
-            let of_record = |rec: &plan::PlanRecord| {
-                let mut domain = rec.params.domain.clone();
-                if let crate::domains::spec::PlanDomain::Pomdp(spec) = &mut domain {
-                    let given = Path::new(&spec.file);
-                    if given.is_relative() && !given.exists() && beside.join(given).exists() {
-                        spec.file = beside.join(given).display().to_string();
-                    }
-                }
-                let model = domain.build(rec.params.gamma, rec.header.seed)?;
-                PlanRun::with_model(&rec.params, rec.header.seed, model)
-            };
-            write(&a.json, &join(&a.files, plan::load_record, of_record)?)
+    let (Some(name), Some(n)) = (&a.figure, a.shards) else {
+        let out = a
+            .json
+            .as_deref()
+            .expect("clap requires --json without --figure");
+        merge_files(&a.files, out)?;
+        if out.as_os_str() != "-" {
+            eprintln!("wrote {}", out.display());
         }
-        other => bail!(Error::invalid(
-            format!("file {}", first.display()),
-            format!("holds a '{other}' record: allowed estimate, validate or plan shards")
-        )),
+        return Ok(());
+    };
+    if n == 0 {
+        bail!("--shards = 0 is out of range: allowed at least 1");
     }
+    let ctx = Context {
+        analysis: a.analysis.clone(),
+        figures: PathBuf::from("figures"),
+        quick: a.quick,
+        force: false,
+        quiet: true,
+        shard: None,
+        allow_partial: false,
+    };
+    let figures: Vec<_> = if name == "all" {
+        ALL.iter().copied().filter(|f| f.shards()).collect()
+    } else {
+        vec![find(name)?]
+    };
+    for f in figures {
+        let written = f.merge_shards(&ctx, n)?;
+        eprintln!(
+            "{}: merged {} record(s) from {n} shards",
+            f.name(),
+            written.len()
+        );
+    }
+    Ok(())
 }

@@ -7,6 +7,7 @@
 
 pub mod bound;
 pub mod estimate;
+pub mod merge;
 pub mod normalise;
 pub mod plan;
 pub mod planner_error;

@@ -321,16 +321,18 @@ impl PlanRun {
         )?;
         let tree = limits::tree_bytes_per_sim(m.num_actions());
         let depth = s.depth_limit(m.discount()) as f64;
-        let per_step = match s.budget {
-            Budget::Sims(n) => {
-                l.memory(what, "--sims", n as f64 * tree * threads)?;
-                n as f64 * depth * limits::SECONDS_PER_SEARCH_STEP
-            }
-            Budget::Time(d) => d.as_secs_f64(),
-        };
-        let transforms = s.transform_count() as f64
-            * s.transform_attempts() as f64
-            * limits::SECONDS_PER_SEARCH_STEP;
+        if let (Budget::Sims(n), None) = (s.budget, s.despot) {
+            l.memory(what, "--sims", n as f64 * tree * threads)?;
+        }
+        if let Some(d) = s.despot {
+            // The scenarios, and the tree's copies of them along a trial's path.
+            l.memory(
+                what,
+                "--scenarios",
+                d.scenarios as f64 * particle * threads * (1.0 + depth.min(90.0)),
+            )?;
+        }
+        let (per_step, transforms) = self.step_seconds(m);
         let seconds = trials * p.steps as f64 * (per_step + transforms) / threads
             + limits::snapshot_seconds(trials, limits::BYTES_PER_RECORD_UNIT);
         // Name the factor that puts the run out of reach.
@@ -342,12 +344,50 @@ impl PlanRun {
             "--transforms"
         } else if matches!(s.budget, Budget::Time(_)) && per_step > 1e4 {
             "--time-ms"
+        } else if per_step > 1e4 && s.despot.is_some() {
+            "--sims x --scenarios"
         } else if per_step > 1e4 {
             "--sims"
         } else {
             "--trials"
         };
         l.time(what, param, seconds)
+    }
+
+    /// The modelled seconds of one real step's search and of its transforms, divided by the
+    /// speed margin (`crate::limits`). POMCP: simulations times depth. DESPOT: each trial
+    /// expands up to every action of the `K` scenarios, and each new node's lower bound rolls
+    /// every scenario out to the depth under `--despot-lower rollout`; under a time budget,
+    /// the budget plus the root's bounds.
+    fn step_seconds<M: Generative>(&self, m: &M) -> (f64, f64) {
+        use crate::limits::SECONDS_PER_SEARCH_STEP as STEP;
+        let s = &*self.search;
+        let depth = s.depth_limit(m.discount()) as f64;
+        let per_step = match (s.budget, s.despot) {
+            (Budget::Sims(n), None) => n as f64 * depth * STEP,
+            (Budget::Time(d), None) => d.as_secs_f64(),
+            (budget, Some(d)) => {
+                let k = d.scenarios as f64;
+                let bound = match d.lower {
+                    crate::planner::despot::DespotLower::Rollout => 1.0 + depth,
+                    crate::planner::despot::DespotLower::Trivial => 1.0,
+                };
+                let root = k * bound * STEP;
+                match budget {
+                    Budget::Sims(n) => root + n as f64 * m.num_actions() as f64 * k * bound * STEP,
+                    Budget::Time(t) => root + t.as_secs_f64(),
+                }
+            }
+        };
+        let transforms = s.transform_count() as f64 * s.transform_attempts() as f64 * STEP;
+        (per_step, transforms)
+    }
+
+    /// The modelled cost of one trial on the reference machine, in seconds: its steps' search
+    /// and transforms ([`Self::step_seconds`], times the speed margin).
+    pub fn trial_seconds(&self) -> f64 {
+        let (per_step, transforms) = with_plan_model!(&self.model, |m| self.step_seconds(m));
+        self.params.steps as f64 * (per_step + transforms) * crate::limits::SPEED_MARGIN
     }
 
     /// The run a record was written by.

@@ -251,3 +251,18 @@ fn draw_columns(
         .collect::<Result<Vec<_>>>()?;
     render(&Fig2a { columns }, stem)
 }
+
+/// The units of `name`'s two sweeps at the scale in use, `[sampled, exact]`: instances x
+/// factorisations x horizons each.
+pub fn fig2a_units(name: &str, ctx: &Context) -> Result<[usize; 2]> {
+    let def: Fig2aDef = ctx.definition(name)?;
+    check_name(name, &def.figure)?;
+    let units = |p: EstimateParams| p.instances * p.partitions.len() * p.horizons.len();
+    let exact = SupMode::Exact {
+        max_nodes: def.max_nodes,
+    };
+    Ok([
+        units(fig2a_params(&def, SAMPLED, ctx.quick)?),
+        units(fig2a_params(&def, exact, ctx.quick)?),
+    ])
+}

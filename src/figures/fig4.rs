@@ -3,6 +3,7 @@
 
 pub use crate::experiment::sweep::fig4::*;
 
+use super::sweep::SweepPoint;
 use super::Context;
 use crate::error::Result;
 use crate::experiment::sweep::paired::PointTrials;
@@ -10,10 +11,8 @@ use crate::io::Header;
 use crate::plot::{render, Fig4Figure, ScalingFigure, ScalingPoint};
 use std::path::PathBuf;
 
-/// Run (or resume, or reuse) every point of sweep `name`, cheapest first, rewriting the
-/// summary, the table and the figure after each; returns the figure's files, or under
-/// `--shard` the shard records written (and draws nothing).
-pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
+/// The points of sweep `name`, cheapest first, at the scale in use.
+pub fn sweep_points(name: &str, ctx: &Context) -> Result<(u64, Vec<SweepPoint>)> {
     let def: Fig4Def = ctx.definition(name)?;
     check_def(name, &def)?;
     let dir = ctx.results().join(name);
@@ -21,14 +20,17 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
     let points = (order.iter())
         .map(|&(i, x)| {
             let s = &def.series[i];
-            let file = point_record_name(&point_file(&def, s, x), ctx);
             let peds = x.1.map_or(String::new(), |n| format!(", {n} pedestrians"));
             let what = format!("{name}: {}{peds} at {} simulations", s.label(), x.0);
             let trials = trials_of(&def, s, ctx.quick);
-            Ok((point_params(&def, s, x, trials)?, dir.join(file), what))
+            Ok(SweepPoint {
+                params: point_params(&def, s, x, trials)?,
+                stem: dir.join(point_file(&def, s, x)),
+                what,
+            })
         })
         .collect::<Result<_>>()?;
-    super::run_sweep(name, ctx, def.seed, points, redraw)
+    Ok((def.seed, points))
 }
 
 /// Rewrite sweep `name`'s summary, table and figure from the point records present (nothing

@@ -3,18 +3,18 @@
 
 pub use crate::experiment::sweep::mos::*;
 
+use super::sweep::SweepPoint;
 use super::Context;
 use crate::error::Result;
-use crate::experiment::sweep::fig4::{load_point, point_record_name, write_summary};
+use crate::experiment::sweep::fig4::{load_point, write_summary};
 use crate::experiment::sweep::paired::PointTrials;
 use crate::io::Header;
 use crate::plot::{render, MosFigure, ScalingFigure, ScalingPoint};
 use crate::stats::mean_se;
 use std::path::PathBuf;
 
-/// Run (or resume, or reuse) every point, fewest objects first, rewriting the summary, table
-/// and figure after each; returns the figure's files, or under `--shard` the shard records.
-pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
+/// The points of sweep `name`, fewest objects first, at the scale in use.
+pub fn sweep_points(name: &str, ctx: &Context) -> Result<(u64, Vec<SweepPoint>)> {
     let def: MosDef = ctx.definition(name)?;
     check_def(name, &def)?;
     let dir = ctx.results().join(name);
@@ -23,17 +23,15 @@ pub fn make(name: &str, ctx: &Context) -> Result<Vec<PathBuf>> {
     for &n in objects {
         for c in &def.conditions {
             for map in maps {
-                let file = point_record_name(&point_file(c, n, map), ctx);
-                let what = format!("{name}: {} with {n} objects on {map}", c.label);
-                points.push((
-                    point_params(&def, c, n, map, ctx.quick)?,
-                    dir.join(file),
-                    what,
-                ));
+                points.push(SweepPoint {
+                    params: point_params(&def, c, n, map, ctx.quick)?,
+                    stem: dir.join(point_file(c, n, map)),
+                    what: format!("{name}: {} with {n} objects on {map}", c.label),
+                });
             }
         }
     }
-    super::run_sweep(name, ctx, def.seed, points, redraw)
+    Ok((def.seed, points))
 }
 
 /// Rewrite the summary, table and figure from the point records present (nothing is run).

@@ -42,6 +42,7 @@ use std::path::{Path, PathBuf};
 
 mod fig2a;
 mod heatmap_figure;
+pub mod sweep;
 mod theory;
 
 pub use fig2a::*;
@@ -100,14 +101,31 @@ pub trait Figure: Sync {
     /// Run one shard (`ctx.shard`) of its sweep, drawing nothing; returns the result files
     /// written, for `rademacher merge`. Default: it has no sweep to shard.
     fn run_shard(&self, _ctx: &Context) -> Result<Vec<PathBuf>> {
-        Err(Error::invalid(
+        Err(self.no_shards())
+    }
+
+    /// Join the shard records of its sweeps that `--shard I/N` wrote for `I = 0..n-1` into the
+    /// unsharded run's records; returns them. Default: it has no sweep to shard.
+    fn merge_shards(&self, _ctx: &Context, _n: usize) -> Result<Vec<PathBuf>> {
+        Err(self.no_shards())
+    }
+
+    /// What shard `s` of its sweeps would run, and what it would cost, as lines to print
+    /// (`--dry-run`). Default: it has no sweep to shard.
+    fn shard_plan(&self, _ctx: &Context, _s: runner::Shard) -> Result<Vec<String>> {
+        Err(self.no_shards())
+    }
+
+    /// The refusal of a figure without sweeps to shard.
+    fn no_shards(&self) -> Error {
+        Error::invalid(
             "--shard",
             format!(
                 "figure {} has no sweep to shard: allowed {} (merge their shards, then run the rest unsharded)",
                 self.name(),
                 names(|f| f.shards()).join(", "),
             ),
-        ))
+        )
     }
 }
 
@@ -122,36 +140,47 @@ pub static ALL: [&dyn Figure; 18] = [
     &ValidateRecordFigure,
     &PlannerErrorRecordFigure("planner-error"),
     &PlannerErrorRecordFigure("planner-error-fv"),
-    &Sweep::new(fig4::NAME, fig4::make, fig4::redraw),
-    &Sweep::new(fig4::CDAP, fig4::make, fig4::redraw),
-    &Sweep::new(fig4::CDAP_TIME, fig4::make, fig4::redraw),
-    &Sweep::new(fig4::RS_TIME, fig4::make, fig4::redraw),
-    &Sweep::new(fig4_mos::TIME, fig4_mos::make, fig4_mos::redraw),
-    &Sweep::new(fig4::SCALING, fig4::make, fig4::redraw),
-    &Sweep::new(fig4_mos::NAME, fig4_mos::make, fig4_mos::redraw),
-    &Sweep::new(fig4_mos::SCALING, fig4_mos::make, fig4_mos::redraw),
-    &Sweep::new(fig4_mos::UCB_SCAN, fig4_mos::make, fig4_mos::redraw),
-    &Sweep::new(fig4_mos::UCB_SCAN_POMCP, fig4_mos::make, fig4_mos::redraw),
+    &Sweep::new(fig4::NAME, fig4::sweep_points, fig4::redraw),
+    &Sweep::new(fig4::CDAP, fig4::sweep_points, fig4::redraw),
+    &Sweep::new(fig4::CDAP_TIME, fig4::sweep_points, fig4::redraw),
+    &Sweep::new(fig4::RS_TIME, fig4::sweep_points, fig4::redraw),
+    &Sweep::new(fig4_mos::TIME, fig4_mos::sweep_points, fig4_mos::redraw),
+    &Sweep::new(fig4::SCALING, fig4::sweep_points, fig4::redraw),
+    &Sweep::new(fig4_mos::NAME, fig4_mos::sweep_points, fig4_mos::redraw),
+    &Sweep::new(fig4_mos::SCALING, fig4_mos::sweep_points, fig4_mos::redraw),
+    &Sweep::new(fig4_mos::UCB_SCAN, fig4_mos::sweep_points, fig4_mos::redraw),
+    &Sweep::new(
+        fig4_mos::UCB_SCAN_POMCP,
+        fig4_mos::sweep_points,
+        fig4_mos::redraw,
+    ),
 ];
 
+/// The points of a sweep, and the seed they run at.
+type Points = fn(&str, &Context) -> Result<(u64, Vec<sweep::SweepPoint>)>;
+
 /// A sweep of plan runs as a figure (Figure 4 and its MOS, CDAP and scaling studies): hours
-/// at full scale, so `figure all` only redraws it; it shards, and `--no-run` redraws it from
-/// the point records present.
+/// at full scale, so `figure all` only redraws it; it shards ([`sweep`]), and `--no-run`
+/// redraws it from the point records present.
 #[derive(Debug)]
 pub struct Sweep {
     name: &'static str,
-    make: fn(&str, &Context) -> Result<Vec<PathBuf>>,
+    points: Points,
     redraw: fn(&str, &Context) -> Result<Drawn>,
 }
 
 impl Sweep {
-    /// The sweep `name`, run point by point by `make` and drawn by `redraw`.
+    /// The sweep `name` of the points `points` gives, drawn by `redraw`.
     pub const fn new(
         name: &'static str,
-        make: fn(&str, &Context) -> Result<Vec<PathBuf>>,
+        points: Points,
         redraw: fn(&str, &Context) -> Result<Drawn>,
     ) -> Self {
-        Self { name, make, redraw }
+        Self {
+            name,
+            points,
+            redraw,
+        }
     }
 }
 
@@ -163,7 +192,8 @@ impl Figure for Sweep {
         true
     }
     fn make(&self, ctx: &Context) -> Result<Drawn> {
-        let files = (self.make)(self.name, ctx)?;
+        let (seed, points) = (self.points)(self.name, ctx)?;
+        let files = sweep::run_sweep(self.name, ctx, seed, &points, self.redraw)?;
         Ok((files[0].clone(), files[1].clone()))
     }
     fn redraw(&self, ctx: &Context) -> Result<Drawn> {
@@ -173,34 +203,55 @@ impl Figure for Sweep {
         true
     }
     fn run_shard(&self, ctx: &Context) -> Result<Vec<PathBuf>> {
-        (self.make)(self.name, ctx)
+        let (seed, points) = (self.points)(self.name, ctx)?;
+        sweep::run_sweep(self.name, ctx, seed, &points, self.redraw)
+    }
+    fn merge_shards(&self, ctx: &Context, n: usize) -> Result<Vec<PathBuf>> {
+        sweep::merge_shards(&(self.points)(self.name, ctx)?.1, n)
+    }
+    fn shard_plan(&self, ctx: &Context, s: runner::Shard) -> Result<Vec<String>> {
+        let (seed, points) = (self.points)(self.name, ctx)?;
+        sweep::shard_plan(&points, s, seed)
     }
 }
 
-/// Run (or resume, or reuse) a sweep's points in order, each `(params, record file, what)`,
-/// redrawing the figure with `redraw` after each; returns the figure's files, or under
-/// `--shard` the shard records written (and draws nothing).
-fn run_sweep(
-    name: &str,
-    ctx: &Context,
-    seed: u64,
-    points: Vec<(crate::experiment::plan::PlanParams, PathBuf, String)>,
-    redraw: fn(&str, &Context) -> Result<Drawn>,
-) -> Result<Vec<PathBuf>> {
-    let mut written = Vec::new();
-    for (params, file, what) in points {
-        written.push(crate::experiment::sweep::fig4::run_point(
-            &params, seed, &file, ctx, &what,
-        )?);
-        if ctx.shard.is_none() {
-            redraw(name, ctx)?;
+/// Join a runner sweep's shards `0..n` (`STEM.shard-I-of-n.json` in the results folder) into
+/// `STEM.json`, for each of `stems`; a missing shard is refused before anything is written.
+fn merge_runner_shards(ctx: &Context, stems: &[String], n: usize) -> Result<Vec<PathBuf>> {
+    let mut plan = Vec::new();
+    for stem in stems {
+        let files: Vec<PathBuf> = (0..n)
+            .map(|i| ctx.results().join(format!("{stem}.shard-{i}-of-{n}.json")))
+            .collect();
+        if let Some(m) = files.iter().find(|f| !f.exists()) {
+            return Err(Error::invalid(
+                format!("merge of {stem}"),
+                format!(
+                    "{} is missing: every shard 0..{n} must have run",
+                    m.display()
+                ),
+            ));
         }
+        plan.push((files, ctx.results().join(format!("{stem}.json"))));
     }
-    if ctx.shard.is_some() {
-        return Ok(written);
+    let mut out = Vec::new();
+    for (files, to) in plan {
+        crate::experiment::merge::merge_files(&files, &to)?;
+        out.push(to);
     }
-    let (png, svg) = redraw(name, ctx)?;
-    Ok(vec![png, svg])
+    Ok(out)
+}
+
+/// A runner sweep's shard: its units of each stem's run, `(stem, held, total)`.
+fn runner_shard_plan(held: &[(String, usize, usize)], s: runner::Shard) -> Vec<String> {
+    let mut lines = vec![format!(
+        "shard {s}: {} units in all; their cost is not modelled here (these sweeps take minutes on 2 cores)",
+        held.iter().map(|h| h.1).sum::<usize>()
+    )];
+    for (stem, mine, total) in held {
+        lines.push(format!("  {stem}: {mine} of {total} units"));
+    }
+    lines
 }
 
 /// The names of the figures that `keep` keeps, in [`ALL`]'s order.
@@ -297,6 +348,26 @@ impl Figure for Fig2aFigure {
             ctx.sweep_result(&format!("{name}-exact")),
         ])
     }
+    fn merge_shards(&self, ctx: &Context, n: usize) -> Result<Vec<PathBuf>> {
+        let name = self.0;
+        merge_runner_shards(
+            ctx,
+            &[format!("{name}-sampled"), format!("{name}-exact")],
+            n,
+        )
+    }
+    fn shard_plan(&self, ctx: &Context, s: runner::Shard) -> Result<Vec<String>> {
+        let name = self.0;
+        let [sampled, exact] = fig2a_units(name, ctx)?;
+        let held = |u: usize| (0..u).filter(|&k| s.holds(k)).count();
+        Ok(runner_shard_plan(
+            &[
+                (format!("{name}-sampled"), held(sampled), sampled),
+                (format!("{name}-exact"), held(exact), exact),
+            ],
+            s,
+        ))
+    }
 }
 
 /// Figures 2b and 2c: the heatmaps.
@@ -359,6 +430,14 @@ impl Figure for ValidateRecordFigure {
     fn run_shard(&self, ctx: &Context) -> Result<Vec<PathBuf>> {
         validate_record(ctx)?;
         Ok(vec![ctx.sweep_result("validate")])
+    }
+    fn merge_shards(&self, ctx: &Context, n: usize) -> Result<Vec<PathBuf>> {
+        merge_runner_shards(ctx, &["validate".to_string()], n)
+    }
+    fn shard_plan(&self, ctx: &Context, s: runner::Shard) -> Result<Vec<String>> {
+        let units = validate_units(ctx)?;
+        let held = (0..units).filter(|&k| s.holds(k)).count();
+        Ok(runner_shard_plan(&[("validate".into(), held, units)], s))
     }
 }
 

@@ -162,6 +162,18 @@ pub fn bound_record(ctx: &Context) -> Result<BoundRecord> {
     Ok(record)
 }
 
+/// The units of the validation sweep at the scale in use: factorisations x n.
+pub fn validate_units(ctx: &Context) -> Result<usize> {
+    let def: ValidateDef = ctx.definition("validate")?;
+    check_name("validate", &def.figure)?;
+    let ns = if ctx.quick {
+        &def.quick_ns
+    } else {
+        &def.params.ns
+    };
+    Ok(def.params.partitions.len() * ns.len())
+}
+
 /// Compute (or reuse, or resume) the validation record.
 pub fn validate_record(ctx: &Context) -> Result<ValidateRecord> {
     let def: ValidateDef = ctx.definition("validate")?;

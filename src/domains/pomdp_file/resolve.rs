@@ -350,7 +350,7 @@ fn rewards(m: &PomdpTables, r: &Rows, live: &[(usize, &Entry)], sign: f64) -> Ve
 /// Every probability row sums to 1 within [`ROW_TOLERANCE`] and none is negative; one that
 /// is off by more than rounding (1e-12) is then divided by its sum.
 fn check_rows(m: &mut PomdpTables, file: &str) -> Result<()> {
-    let (ns, na, no) = m.sizes();
+    let (ns, _, no) = m.sizes();
     let check = |what: &dyn Fn() -> String, row: &mut [f64]| -> Result<()> {
         if let Some(x) = row.iter().find(|x| **x < 0.0) {
             return Err(Error::invalid(
@@ -379,14 +379,14 @@ fn check_rows(m: &mut PomdpTables, file: &str) -> Result<()> {
     };
     check(&|| "the start distribution".into(), &mut m.start)?;
     let (actions, states) = (&m.actions, &m.states);
-    for a in 0..na {
-        for s in 0..ns {
+    for (a, an) in actions.iter().enumerate() {
+        for (s, sn) in states.iter().enumerate() {
             check(
-                &|| format!("T: {} : {}", actions[a], states[s]),
+                &|| format!("T: {an} : {sn}"),
                 &mut m.t[(a * ns + s) * ns..(a * ns + s + 1) * ns],
             )?;
             check(
-                &|| format!("O: {} : {}", actions[a], states[s]),
+                &|| format!("O: {an} : {sn}"),
                 &mut m.o[(a * ns + s) * no..(a * ns + s + 1) * no],
             )?;
         }

@@ -129,30 +129,23 @@ pub fn point_file(def: &Fig4Def, s: &Series, (sims, peds): At) -> String {
     }
 }
 
-/// A point record's file name: `STEM.json`, or `STEM.shard-I-of-N.json` under `--shard`.
-pub(crate) fn point_record_name(stem: &str, ctx: &Context) -> String {
-    match ctx.shard {
-        Some(sh) => format!("{stem}.shard-{}-of-{}.json", sh.index, sh.count),
-        None => format!("{stem}.json"),
-    }
-}
-
-/// Run (or resume, or reuse) one point's plan record at `path`: a finished record made from
-/// `params` and `seed` (and this shard) is kept, an unfinished one resumed, one with fewer
-/// trials but otherwise the same grown (so raising a definition's `trials` keeps the trials
-/// done), anything else rerun (always under `--force`). `what` is said before a run unless
-/// quiet.
+/// Run (or resume, or reuse) one point's plan record at `path`, of its run's `shard` (none:
+/// the whole run): a finished record made from `params` and `seed` (and this shard) is kept,
+/// an unfinished one resumed, one with fewer trials but otherwise the same grown (so raising a
+/// definition's `trials` keeps the trials done), anything else rerun (always under `--force`).
+/// `what` is said before a run unless quiet.
 pub(crate) fn run_point(
     params: &PlanParams,
     seed: u64,
     path: &std::path::Path,
     ctx: &Context,
+    shard: Option<crate::experiment::runner::Shard>,
     what: &str,
 ) -> Result<PathBuf> {
     let previous = if !ctx.force && path.exists() {
         plan::load_record(path)
             .ok()
-            .filter(|r| r.params.grows_to(params) && r.header.seed == seed && r.shard == ctx.shard)
+            .filter(|r| r.params.grows_to(params) && r.header.seed == seed && r.shard == shard)
     } else {
         None
     };
@@ -166,7 +159,7 @@ pub(crate) fn run_point(
             &RunOptions {
                 json: Some(path),
                 resume: previous.as_ref(),
-                shard: ctx.shard,
+                shard,
                 quiet: ctx.quiet,
             },
         )?;
