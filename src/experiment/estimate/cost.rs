@@ -14,6 +14,20 @@ use crate::model::Explicit;
 use crate::rademacher::exact::count_nodes;
 use crate::rademacher::training::TrainingSet;
 
+/// The actions a cost estimate probes among `n`: all of them up to [`PROBED_ACTIONS`], else that
+/// many spread evenly, with the factor that scales their cost to all `n`. A model with
+/// thousands of actions is estimated in the time of a few, before any work.
+pub(crate) fn probed_actions(n: usize) -> (Vec<usize>, f64) {
+    if n <= PROBED_ACTIONS {
+        return ((0..n).collect(), 1.0);
+    }
+    let picked = (0..PROBED_ACTIONS).map(|k| k * n / PROBED_ACTIONS).collect();
+    (picked, n as f64 / PROBED_ACTIONS as f64)
+}
+
+/// The most actions a cost estimate probes one by one.
+pub(crate) const PROBED_ACTIONS: usize = 16;
+
 /// The estimated seconds of one training set's estimate (divided by the speed margin), after
 /// refusing a set whose memory or exact-supremum size is out of reach.
 pub(crate) fn set_seconds<M: Explicit>(
@@ -65,11 +79,15 @@ pub(crate) fn exact_seconds<M: Explicit>(
 ) -> Result<f64> {
     use crate::limits::SPEED_MARGIN;
     let (mut prev, mut from) = (1.0, h);
+    // A node costs its actions: the probe's cap is in node-actions, so that counting stays
+    // cheap whatever the model's action count.
+    let cap = (EXACT_PROBE_NODES as f64 * FITTED_ACTIONS / f.num_actions().max(1) as f64)
+        .clamp(1000.0, EXACT_PROBE_NODES as f64) as u64;
     for hh in 1..=h {
-        match count_nodes(f, ts, hh, EXACT_PROBE_NODES) {
+        match count_nodes(f, ts, hh, cap) {
             Ok(n) => prev = (n as f64).max(1.0),
             Err(_) => {
-                let n = EXACT_PROBE_NODES as f64;
+                let n = cap as f64;
                 prev = n * (n / prev).max(1.0).powf((h - hh) as f64);
                 from = hh - 1;
                 break;
@@ -92,11 +110,19 @@ pub(crate) fn exact_seconds<M: Explicit>(
         });
     }
     let nodes = prev.min(max_nodes as f64);
-    Ok(
-        nodes * (k / ts.len().max(1) as f64) * (signs + 1.0) * h as f64 * SECONDS_PER_EXACT_TERM
-            / SPEED_MARGIN,
-    )
+    // Each node maximises over the actions: the fitted constant is the toy's, of 6 actions.
+    let actions = (f.num_actions() as f64 / FITTED_ACTIONS).max(1.0);
+    Ok(nodes
+        * actions
+        * (k / ts.len().max(1) as f64)
+        * (signs + 1.0)
+        * h as f64
+        * SECONDS_PER_EXACT_TERM
+        / SPEED_MARGIN)
 }
+
+/// The actions of the toy (4 objects) on which [`SECONDS_PER_EXACT_TERM`] was fitted.
+const FITTED_ACTIONS: f64 = 6.0;
 
 /// Nodes the exact supremum's extrapolation probe may count per horizon.
 const EXACT_PROBE_NODES: u64 = 200_000;

@@ -272,12 +272,20 @@ fn check_estimate_on<D: ObjectDomain>(
     for p in &params.partitions {
         let model = Factorisation::new(domain.clone(), p, params.reward_scale)?;
         for f in model.factors() {
-            for a in 0..f.num_actions() {
+            let (probed, scale) = super::cost::probed_actions(f.num_actions());
+            for a in probed {
                 for &h in &params.horizons {
                     let c = coords(0, p, h, 0, a);
                     let ts = training_set_for(f, seed, params.samples.min(64), &c);
-                    seconds += params.instances as f64
+                    seconds += scale
+                        * params.instances as f64
                         * set_seconds(f, &ts, h, params, &l, what, threads)?;
+                    // The sum so far is a floor of the whole: past the ceiling, stop probing.
+                    l.time(
+                        what,
+                        "--trees, --samples, --horizon(s), --instances",
+                        seconds / threads,
+                    )?;
                 }
             }
         }

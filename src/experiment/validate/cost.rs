@@ -48,7 +48,9 @@ fn check_validate_on<D: ObjectDomain>(
     for p in &params.partitions {
         let model = Factorisation::new(domain.clone(), p, RewardScale::Split)?;
         for (i, f) in model.factors().iter().enumerate() {
-            for a in 0..f.num_actions() {
+            let (probed, scale) =
+                crate::experiment::estimate::probed_actions(f.num_actions());
+            for a in probed {
                 let ts = super::training(
                     f,
                     seed,
@@ -56,7 +58,8 @@ fn check_validate_on<D: ObjectDomain>(
                     &super::coords(p, n_max, R_HAT_TAG, i, a),
                 );
                 for &n in &params.ns {
-                    seconds += params.trials as f64
+                    seconds += scale
+                        * params.trials as f64
                         * exact_seconds(f, &ts, params.horizon, n as f64, s, params.max_nodes)?;
                 }
             }
