@@ -336,17 +336,19 @@ impl PlanRun {
         let seconds = trials * p.steps as f64 * (per_step + transforms) / threads
             + limits::snapshot_seconds(trials, limits::BYTES_PER_RECORD_UNIT);
         // Name the factor that puts the run out of reach.
+        // One trial (on the pool's share) already past the ceiling: a step's driver is at fault.
+        let step_bound = p.steps as f64 * (per_step + transforms) / threads > l.seconds;
         let param = if depth > 100_000.0 {
             "--max-depth"
         } else if p.steps > 100_000 {
             "--steps"
         } else if transforms > per_step {
             "--transforms"
-        } else if matches!(s.budget, Budget::Time(_)) && per_step > 1e4 {
+        } else if matches!(s.budget, Budget::Time(_)) && (per_step > 1e4 || step_bound) {
             "--time-ms"
-        } else if per_step > 1e4 && s.despot.is_some() {
+        } else if (per_step > 1e4 || step_bound) && s.despot.is_some() {
             "--sims x --scenarios"
-        } else if per_step > 1e4 {
+        } else if per_step > 1e4 || step_bound {
             "--sims"
         } else {
             "--trials"
