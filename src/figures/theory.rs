@@ -87,7 +87,12 @@ pub fn planner_error_record(ctx: &Context, name: &str) -> Result<PlannerErrorRec
     let path = ctx.results().join(format!("{name}.json"));
     if !ctx.force && path.exists() {
         if let Ok(r) = read_json::<PlannerErrorRecord>(&path, "a planner-error record") {
-            let same = r.params == params && r.header.seed == def.seed && r.instance == inst;
+            // A record of an older schema lacks what the code now computes (4: the optimal
+            // gap's `optimal_error`), even where reading it back fills the gap with nothing.
+            let same = r.params == params
+                && r.header.seed == def.seed
+                && r.instance == inst
+                && r.header.schema_version == planner_error::SCHEMA_VERSION;
             if same && crate::io::is_current(&path, &r) {
                 return Ok(r);
             }

@@ -60,7 +60,7 @@ pub use run::*;
 pub(crate) use trial::*;
 
 /// Schema version of planner-error records.
-pub const SCHEMA_VERSION: u32 = 3;
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// Default largest `n` at which the joint-class forms are computed (the same-sample `R_hat`
 /// costs about `n` times the work of one induction).
