@@ -137,7 +137,10 @@ fn every_input_counts_against_the_memory_ceiling() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("ulimit -v") && err.contains("--scenarios"), "{err}");
+    assert!(
+        err.contains("ulimit -v") && err.contains("--scenarios"),
+        "{err}"
+    );
     assert!(!d.join("p.json").exists());
 }
 
@@ -155,7 +158,9 @@ fn parsing_and_estimates_stay_within_their_ceilings() {
     let f = write(d, "r.pomdp", &text);
     let out = succeeds(
         d,
-        &format!("plan --pomdp {f} --planner pomcp --sims 10 --steps 3 --trials 1 --json - --quiet"),
+        &format!(
+            "plan --pomdp {f} --planner pomcp --sims 10 --steps 3 --trials 1 --json - --quiet"
+        ),
     );
     let rec: Value = serde_json::from_str(&out).unwrap();
     // Every step earns the last entry's 19999 mod 7 = 0... up to rounding: 0.
@@ -167,7 +172,10 @@ fn parsing_and_estimates_stay_within_their_ceilings() {
         "discount: 0.95\nvalues: reward\nstates: {n}\nactions: 1\nobservations: 1\nstart: uniform\nT: 0 {row}\nO: * uniform\n"
     );
     let f = write(d, "line.pomdp", &line);
-    succeeds(d, &format!("plan --pomdp {f} --planner pomcp --sims 5 --steps 2 --trials 1 --quiet"));
+    succeeds(
+        d,
+        &format!("plan --pomdp {f} --planner pomcp --sims 5 --steps 2 --trials 1 --quiet"),
+    );
     // 20,000 actions under the exact supremum: refused from the cost probe.
     let m = write(d, "acts.json", &table(1, 20_000).to_string());
     refused(
@@ -235,16 +243,30 @@ fn no_silent_wrong_outputs() {
         "figure scaling --quick --quiet --analysis analysis --figures figs",
     );
     let folder = a.join("results/quick/scaling");
-    let point = std::fs::read_dir(&folder).unwrap().flatten().next().unwrap().path();
+    let point = std::fs::read_dir(&folder)
+        .unwrap()
+        .flatten()
+        .next()
+        .unwrap()
+        .path();
     let mut rec: Value = serde_json::from_str(&std::fs::read_to_string(&point).unwrap()).unwrap();
     rec["summary"]["discounted_return_mean"] = json!(41.13);
     std::fs::write(&point, rec.to_string()).unwrap();
-    let out = run(d, &words("figure scaling --quick --no-run --quiet --analysis analysis --figures figs"));
+    let out = run(
+        d,
+        &words("figure scaling --quick --no-run --quiet --analysis analysis --figures figs"),
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("summary is not the one its trials give"), "{err}");
+    assert!(
+        err.contains("summary is not the one its trials give"),
+        "{err}"
+    );
     std::fs::write(&point, "{\"truncated\": ").unwrap();
-    let out = run(d, &words("figure scaling --quick --no-run --quiet --analysis analysis --figures figs"));
+    let out = run(
+        d,
+        &words("figure scaling --quick --no-run --quiet --analysis analysis --figures figs"),
+    );
     assert_eq!(out.status.code(), Some(1));
 }
 
@@ -264,7 +286,11 @@ fn valid_inputs_run() {
     succeeds(d, "merge run/p0.json run/p1.json --json merged.json");
     let good = std::fs::read_to_string(tiger()).unwrap();
     for g in ["0.99999", "1"] {
-        let f = write(d, &format!("t{g}.pomdp"), &good.replace("discount: 0.95", &format!("discount: {g}")));
+        let f = write(
+            d,
+            &format!("t{g}.pomdp"),
+            &good.replace("discount: 0.95", &format!("discount: {g}")),
+        );
         let out = succeeds(
             d,
             &format!("plan --pomdp {f} --planner pomcp --sims 50 --trials 2 --json - --quiet"),
@@ -275,7 +301,10 @@ fn valid_inputs_run() {
     }
     refused(
         d,
-        &format!("plan --pomdp {} --planner pomcp --accuracy 0.01 --trials 1 --json p.json", d.join("t1.pomdp").display()),
+        &format!(
+            "plan --pomdp {} --planner pomcp --accuracy 0.01 --trials 1 --json p.json",
+            d.join("t1.pomdp").display()
+        ),
         "--max-depth",
     );
 }
@@ -295,14 +324,21 @@ fn outputs_and_splits_are_checked_first() {
     }
     // A FIFO gets one whole record, once.
     let fifo = d.join("pipe");
-    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
     let reader = {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
     };
     succeeds(
         d,
-        &format!("plan --domain tiger --planner pomcp --sims 20 --steps 3 --trials 6 --quiet --json {}", fifo.display()),
+        &format!(
+            "plan --domain tiger --planner pomcp --sims 20 --steps 3 --trials 6 --quiet --json {}",
+            fifo.display()
+        ),
     );
     let text = reader.join().unwrap();
     let rec: Value = serde_json::from_str(&text).expect("one whole document");
@@ -335,7 +371,10 @@ fn malformed_records_are_refused() {
             &(|v: &mut Value| v["complete"] = json!(false)) as &dyn Fn(&mut Value),
             "complete = false",
         ),
-        (&|v: &mut Value| v["trials"][0]["steps"] = json!(99), "99 steps"),
+        (
+            &|v: &mut Value| v["trials"][0]["steps"] = json!(99),
+            "99 steps",
+        ),
         (
             &|v: &mut Value| v["summary"]["discounted_return_std_err"] = json!(-1.0),
             "summary",
@@ -358,7 +397,8 @@ fn malformed_records_are_refused() {
     for i in 0..2 {
         succeeds(d, &format!("{args} --shard {i}/2 --json s{i}.json"));
     }
-    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(d.join("s1.json")).unwrap()).unwrap();
+    let mut v: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("s1.json")).unwrap()).unwrap();
     v["crate_version"] = json!("0.0.1");
     std::fs::write(d.join("s1.json"), v.to_string()).unwrap();
     refused(d, "merge s0.json s1.json --json m.json", "0.0.1");
@@ -367,10 +407,15 @@ fn malformed_records_are_refused() {
         d,
         "validate --factors 1 --n 5 --trials 1 --sigma-draws 10 --horizon 1 --quiet --json v.json --export-samples js.json",
     );
-    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(d.join("js.json")).unwrap()).unwrap();
+    let mut v: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("js.json")).unwrap()).unwrap();
     v["groups"] = json!([]);
     std::fs::write(d.join("js.json"), v.to_string()).unwrap();
-    refused(d, "bound --joint --samples js.json --json b.json", "no groups");
+    refused(
+        d,
+        "bound --joint --samples js.json --json b.json",
+        "no groups",
+    );
     refused(d, "validate --fv-factors 1,1 --json w.json", "given twice");
 }
 
@@ -381,10 +426,16 @@ fn files_the_reference_parsers_accept_are_read() {
     let d = dir.path();
     let good = std::fs::read_to_string(tiger()).unwrap();
     let off = good.replace("0.85 0.15\n0.15 0.85", "0.85 0.149991\n0.15 0.85");
-    let reset = good.replace("T: open-left uniform", "T: open-left : tiger-left reset\nT: open-left : tiger-right reset");
+    let reset = good.replace(
+        "T: open-left uniform",
+        "T: open-left : tiger-left reset\nT: open-left : tiger-right reset",
+    );
     for text in [off, reset, good.replace("discount: 0.95", "discount: 1")] {
         let f = write(d, "f.pomdp", &text);
-        succeeds(d, &format!("plan --pomdp {f} --planner pomcp --sims 20 --steps 3 --trials 2 --quiet"));
+        succeeds(
+            d,
+            &format!("plan --pomdp {f} --planner pomcp --sims 20 --steps 3 --trials 2 --quiet"),
+        );
     }
     let bad = good.replace("0.85 0.15\n0.15 0.85", "0.85 0.1499\n0.15 0.85");
     let f = write(d, "f.pomdp", &bad);

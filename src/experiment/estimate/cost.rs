@@ -21,7 +21,9 @@ pub(crate) fn probed_actions(n: usize) -> (Vec<usize>, f64) {
     if n <= PROBED_ACTIONS {
         return ((0..n).collect(), 1.0);
     }
-    let picked = (0..PROBED_ACTIONS).map(|k| k * n / PROBED_ACTIONS).collect();
+    let picked = (0..PROBED_ACTIONS)
+        .map(|k| k * n / PROBED_ACTIONS)
+        .collect();
     (picked, n as f64 / PROBED_ACTIONS as f64)
 }
 

@@ -48,8 +48,7 @@ fn check_validate_on<D: ObjectDomain>(
     for p in &params.partitions {
         let model = Factorisation::new(domain.clone(), p, RewardScale::Split)?;
         for (i, f) in model.factors().iter().enumerate() {
-            let (probed, scale) =
-                crate::experiment::estimate::probed_actions(f.num_actions());
+            let (probed, scale) = crate::experiment::estimate::probed_actions(f.num_actions());
             for a in probed {
                 let ts = super::training(
                     f,
