@@ -208,6 +208,40 @@ fn despot_plans_the_tiger_file_well() {
     assert!(rec["params"]["search"]["despot"].get("lower").is_some());
 }
 
+/// Item 13: POMCP at its defaults on Tiger's `.pomdp` file comes within 2 SE of the optimum at
+/// the start belief, 19.37 (pomdp-solve 19.3714; SARSOP's bounds 19.3711 to 19.3721); 100
+/// episodes put the SE near 3. Checked once to fail (13.2 +- 1.7 at this seed) under the reference's settings for a
+/// domain, `--ucb 110 --exact-belief off`.
+#[test]
+fn pomcp_defaults_on_the_tiger_file_reach_the_optimum() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = succeeds(
+        dir.path(),
+        &format!(
+            "plan --pomdp {} --planner pomcp --trials 100 --seed 7 --json - --quiet",
+            tiger()
+        ),
+    );
+    let rec: Value = serde_json::from_str(&out).unwrap();
+    let s = &rec["summary"];
+    let (mean, se) = (
+        s["discounted_return_mean"].as_f64().unwrap(),
+        s["discounted_return_std_err"].as_f64().unwrap(),
+    );
+    assert!((mean - 19.37).abs() <= 2.0 * se, "{mean} +- {se}");
+    // The defaults it ran are in the record: 1000 simulations, QMDP's spread as c, the exact
+    // belief, the QMDP rollout.
+    let q = &rec["params"]["search"];
+    assert_eq!(q["budget"]["sims"], 1000);
+    assert_eq!(q["exact_belief"], true);
+    assert_eq!(q["rollout"], "smart");
+    assert!(
+        (q["ucb"].as_f64().unwrap() - 44.14).abs() < 0.1,
+        "{}",
+        q["ucb"]
+    );
+}
+
 /// 5. A start line with more than a start, and a tampered point summary.
 #[test]
 fn no_silent_wrong_outputs() {

@@ -1,5 +1,5 @@
-"""Quickstart: an estimate, a bound and 10 episodes of POMCP and OO-POMCP, on Tiger (the
-shipped .pomdp file) and on a tabular model of your own (two light bulbs, from numpy arrays).
+"""Quickstart: an estimate, a bound and 10 episodes of POMCP and OO-POMCP at their defaults,
+on Tiger (the shipped .pomdp file) and on a tabular model of your own (two light bulbs, from numpy arrays).
 
     pip install ./python      # from a clone of the repository
     python python/examples/quickstart.py
@@ -54,11 +54,17 @@ def main():
         b = timed("bound", rad.bound, model=model, joint=True, n=[1000], horizon=2, sigma_draws=100)
         print(f"    {len(b['rows'])} bound row(s) at n = 1000")
         for planner in ("pomcp", "oo-pomcp"):
+            # Every planner setting at its default for the model (a .pomdp file's defaults are
+            # stated by `rademacher plan --help` and in the record's params).
             p = timed(f"10 episodes of {planner}", rad.plan, model=model, planner=planner,
-                      trials=10, sims=1000, steps=30, quiet=True)
-            s = p["summary"]
+                      trials=10, quiet=True)
+            s, q = p["summary"], p["params"]["search"]
             print(f"    discounted return {s['discounted_return_mean']:.2f} ± {s['discounted_return_std_err']:.2f}, {s['sims_per_second_mean']:,.0f} sims/s")
-
+            print(f"    defaults: {q['budget']['sims']} simulations, {p['params']['steps']} steps, "
+                  f"UCB c {q['ucb']:.4g}, rollout {q['rollout']}, exact belief "
+                  f"{'on' if q.get('exact_belief') else 'off'}")
+            if name == "Tiger":
+                print("    (the optimum at Tiger's start belief is 19.37: pomdp-solve, SARSOP)")
 
 if __name__ == "__main__":
     main()

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import time
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional, Sequence, Union
@@ -215,10 +216,29 @@ def to_json(record: Any) -> Any:
     return record
 
 
+_FLAG = re.compile(r"--([a-z][a-z0-9-]*)(?: <[^>]*>)?")
+_MODEL_FLAGS = {"pomdp", "model", "model-json"}
+
+
+def _keyword(m: "re.Match[str]") -> str:
+    name = m.group(1)
+    return "model" if name in _MODEL_FLAGS else name.replace("-", "_")
+
+
+def _call(argv: list) -> str:
+    """The CLI run on ``argv``; a refusal's message names the keyword arguments (``sims``),
+    not the flags they became (``--sims``)."""
+    try:
+        return _native.run_cli(argv)
+    except (TypeError, ValueError) as e:
+        msg = _FLAG.sub(_keyword, str(e)).replace("unexpected argument", "unexpected keyword")
+        raise type(e)(msg) from None
+
+
 def run(command: str, model: Optional[ModelLike] = None, **kwargs: Any) -> dict:
     """Run any subcommand that writes a record with ``--json -`` and return that record."""
     argv = _argv(command, model, kwargs) + ["--json", "-"]
-    return _arrays(json.loads(_native.run_cli(argv)))
+    return _arrays(json.loads(_call(argv)))
 
 
 def estimate(model: Optional[ModelLike] = None, **kwargs: Any) -> dict:
@@ -254,9 +274,9 @@ def instance(**kwargs: Any) -> dict:
     """``rademacher instance``: one Appendix B toy instance (its tables), from ``seed`` and
     ``index``. ``pomdp_out=PATH`` writes it in the ``.pomdp`` format instead and returns ``{}``."""
     if kwargs.get("pomdp_out") is not None:
-        _native.run_cli(_argv("instance", None, kwargs))
+        _call(_argv("instance", None, kwargs))
         return {}
-    return _arrays(json.loads(_native.run_cli(_argv("instance", None, kwargs) + ["--out", "-"])))
+    return _arrays(json.loads(_call(_argv("instance", None, kwargs) + ["--out", "-"])))
 
 
 def figure(
@@ -274,7 +294,7 @@ def figure(
     argv = _argv("figure", None, dict(quick=quick, analysis=analysis, figures=figures, **kwargs))
     argv.insert(1, name)
     start = time.time()
-    _native.run_cli(argv)
+    _call(argv)
     sub = "quick" if quick else ""
     res_dir = Path(analysis) / "results" / sub
     fig_dir = Path(figures) / sub

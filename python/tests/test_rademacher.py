@@ -204,7 +204,7 @@ def test_a_bad_table_raises_the_clis_message(tmp_path, edit, fragment):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(spec))
     if fragment != "reward[1][3, 0]":  # JSON has no NaN: the CLI cannot be given one
-        assert str(e.value) == cli_error("estimate", "--model", str(bad), "--horizons", "1")
+        assert str(e.value) == keywords(cli_error("estimate", "--model", str(bad), "--horizons", "1"))
 
 
 @pytest.mark.parametrize(
@@ -220,15 +220,30 @@ def test_a_bad_table_raises_the_clis_message(tmp_path, edit, fragment):
 def test_bad_input_raises_value_error_with_the_clis_message(command, kwargs, argv):
     with pytest.raises(ValueError) as e:
         getattr(rad, command)(**kwargs)
-    assert str(e.value) == cli_error(command, *argv)
+    assert str(e.value) == keywords(cli_error(command, *argv))
+
+
+def keywords(message):
+    """The CLI's message as the package words it: flags named by their keywords."""
+    return rad._FLAG.sub(rad._keyword, message).replace("unexpected argument", "unexpected keyword")
 
 
 def test_an_unknown_flag_is_a_type_error():
     with pytest.raises(TypeError) as e:
         rad.estimate(no_such_flag=3)
-    assert "--no-such-flag" in str(e.value)
+    assert "'no_such_flag'" in str(e.value) and "--" not in str(e.value)
+    with pytest.raises(TypeError) as e:
+        rad.plan(domain="tiger", planner="pomcp", simz=10)
+    assert "'simz'" in str(e.value) and "--simz" not in str(e.value)
     with pytest.raises(TypeError):
         rad.estimate(model=42)
+
+
+def test_zero_and_negative_counts_name_one_range():
+    for sims in (0, -5):
+        with pytest.raises(ValueError) as e:
+            rad.plan(domain="tiger", planner="pomcp", sims=sims, trials=1)
+        assert "'sims'" in str(e.value) and "allowed a whole number >= 1" in str(e.value), e.value
 
 
 def test_ctrl_c_interrupts_a_long_call():

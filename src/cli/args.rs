@@ -21,6 +21,20 @@ pub fn count(s: &str) -> std::result::Result<usize, String> {
         .map_err(|_| format!("'{t}' is not a count: allowed a whole number >= 0"))
 }
 
+/// Parse a count that must be at least 1 (simulations, trials, steps, particles, depth):
+/// 0 and a negative number get the same range in their message.
+pub fn positive(s: &str) -> std::result::Result<usize, String> {
+    let t = s.trim();
+    if t.starts_with('-') {
+        return Err(format!("{t} is negative: allowed a whole number >= 1"));
+    }
+    match t.parse::<usize>() {
+        Ok(0) => Err("0 is out of range: allowed a whole number >= 1".to_string()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("'{t}' is not a count: allowed a whole number >= 1")),
+    }
+}
+
 /// Parse a 64-bit seed.
 pub fn seed(s: &str) -> std::result::Result<u64, String> {
     s.trim().parse::<u64>().map_err(|_| {
@@ -346,6 +360,12 @@ where
     clap::builder::PossibleValuesParser::new(names).map(|s| {
         serde_json::from_value(serde_json::Value::String(s)).expect("a listed name is the enum's")
     })
+}
+
+/// A clap parser for a switch spelt `on` or `off`.
+pub fn on_off() -> impl clap::builder::TypedValueParser<Value = bool> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(["on", "off"]).map(|s| s == "on")
 }
 
 /// The names of the library enums the CLI takes.

@@ -1,7 +1,7 @@
 //! `rademacher plan`: POMCP or OO-POMCP (or a baseline) on Tiger, Rock Sample, Joint Rock
 //! Sample, CDAP or MOS.
 
-use super::args::{count, number, seed};
+use super::args::{count, number, positive, seed};
 use crate::domains::pomdp_file::PomdpSpec;
 use crate::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
 use crate::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
@@ -116,10 +116,10 @@ pub struct PlanArgs {
     #[arg(long, value_parser = super::args::named::<Baseline>(super::args::BASELINES))]
     pub baseline: Option<Baseline>,
     /// Simulations per step (DESPOT: trials per step) [default: 1000].
-    #[arg(long, value_parser = count, allow_negative_numbers = true, conflicts_with = "time_ms")]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true, conflicts_with = "time_ms")]
     pub sims: Option<usize>,
     /// DESPOT's scenarios K [default: 500, the reference's].
-    #[arg(long, value_parser = count, allow_negative_numbers = true)]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true)]
     pub scenarios: Option<usize>,
     /// DESPOT's target gap ratio xi, in (0, 1] [default: 0.95, the reference's].
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
@@ -146,7 +146,7 @@ pub struct PlanArgs {
     #[arg(long, value_enum, default_value_t = FvBackupArg::Factor)]
     pub fv_backup: FvBackupArg,
     /// Planning time per step in milliseconds (instead of --sims).
-    #[arg(long, value_parser = count, allow_negative_numbers = true)]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true)]
     pub time_ms: Option<usize>,
     /// The horizon: simulations (tree and rollout) stop at depth ceil(ln(accuracy)/ln(gamma)),
     /// 90 at gamma = 0.95 and the default 0.01. Without this flag and --max-depth the depth is
@@ -156,7 +156,7 @@ pub struct PlanArgs {
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub accuracy: Option<f64>,
     /// Largest simulation depth, in place of the horizon by --accuracy.
-    #[arg(long, value_parser = count, allow_negative_numbers = true)]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true)]
     pub max_depth: Option<usize>,
     /// Tree knowledge: pure (every action), legal, or smart (legal, preferred actions get a
     /// prior of --smart-visits visits at --smart-value).
@@ -168,8 +168,12 @@ pub struct PlanArgs {
     /// Smart tree knowledge: the prior value of a preferred action.
     #[arg(long, default_value_t = 1.0, value_parser = number, allow_negative_numbers = true)]
     pub smart_value: f64,
-    /// UCB1 exploration constant [default: the domain's reward range; Rock Sample: 20, the
-    /// reference's, which leaves out the -100 that pure knowledge can meet].
+    /// UCB1 exploration constant [default: the domain's reward range (Silver's rule); Rock
+    /// Sample: 20, the reference's, which leaves out the -100 that pure knowledge can meet; on a
+    /// .pomdp file of at most 1024 states, ours: the spread max_a Q(b0, a) - min_a Q(b0, a) of
+    /// QMDP's action values at the start belief (44 on Tiger, where the reward range, 110,
+    /// explores the -100 door so often that every node's mean is far below its value), or the
+    /// reward range where that spread is 0].
     #[arg(long, value_parser = number, allow_negative_numbers = true)]
     pub ucb: Option<f64>,
     /// Rollout knowledge: pure, legal, smart (preferred actions from the history summary), or
@@ -187,7 +191,7 @@ pub struct PlanArgs {
     #[arg(long)]
     pub no_reuse: bool,
     /// POMCP's particles [default: as many as --sims, the reference's; 1000 with --time-ms].
-    #[arg(long, value_parser = count, allow_negative_numbers = true)]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true)]
     pub particles: Option<usize>,
     /// POMCP's transforms (perturbed states added after each real step) [default: particles/16,
     /// at least 1, the reference's].
@@ -218,11 +222,18 @@ pub struct PlanArgs {
     /// sampling, then perturbations, in place of the reference's fixed transforms.
     #[arg(long, value_name = "N", value_parser = count, allow_negative_numbers = true, conflicts_with = "transforms")]
     pub fill_to: Option<usize>,
+    /// POMCP and OO-POMCP, ours: where the model tracks the exact belief (a .pomdp file's
+    /// tables), start every simulation from a state drawn from it, in place of the particles,
+    /// and credit each simulated step its expected reward sum_s b(s) R(s, a), in place of the
+    /// sampled state's (the same expectation, less noise); `off` is the reference's particles
+    /// and sampled rewards [default: on for a .pomdp file of at most 1024 states, else off].
+    #[arg(long, value_name = "on|off", value_parser = super::args::on_off())]
+    pub exact_belief: Option<bool>,
     /// Most real steps per episode [default: the horizon's depth].
-    #[arg(long, value_parser = count, allow_negative_numbers = true)]
+    #[arg(long, value_parser = positive, allow_negative_numbers = true)]
     pub steps: Option<usize>,
     /// Episodes.
-    #[arg(long, default_value_t = 100, value_parser = count, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 100, value_parser = positive, allow_negative_numbers = true)]
     pub trials: usize,
     /// Master seed (also the random Rock Sample layout's).
     #[arg(long, default_value_t = 1, value_parser = seed)]
@@ -362,7 +373,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     // Built once, here: its reward range is the UCB constant's default, and the run takes it.
     let (model, gamma) = domain.build_at(a.gamma, a.seed)?;
     let mut search = SearchParams::new(budget);
-    search.ucb = a.ucb.unwrap_or_else(|| model.default_ucb());
+
     search.accuracy = a.accuracy.unwrap_or(search.accuracy);
     search.max_depth = match (a.max_depth, a.accuracy) {
         (Some(d), _) => Some(d),
@@ -375,20 +386,33 @@ pub fn run(a: PlanArgs) -> Result<()> {
             .then_some(DEFAULT_DEPTH_CAP),
     };
     search.tree = a.tree;
-    search.rollout = a.rollout.unwrap_or(match &model {
-        crate::domains::spec::PlanModel::Pomdp(m)
-            if crate::model::object::ObjectDomain::object_domain(m.domain(), 0)
-                <= SMART_FILE_STATES =>
-        {
-            Rollout::Smart
-        }
-        _ => Rollout::Legal,
+    // A .pomdp file small enough for the exact belief gets our defaults for tables.
+    let small_file = matches!(&model, crate::domains::spec::PlanModel::Pomdp(m)
+        if crate::model::object::ObjectDomain::object_domain(m.domain(), 0) <= SMART_FILE_STATES);
+    let spread = match &model {
+        crate::domains::spec::PlanModel::Pomdp(m) if small_file => m.domain().qmdp_spread(),
+        _ => None,
+    };
+    search.ucb = a.ucb.or(spread).unwrap_or_else(|| model.default_ucb());
+    search.rollout = a.rollout.unwrap_or(if small_file {
+        Rollout::Smart
+    } else {
+        Rollout::Legal
     });
     search.smart_visits = a.smart_visits as u64;
     search.smart_value = a.smart_value;
     search.particles = a.particles;
     search.transforms = a.transforms;
     search.fill_to = a.fill_to;
+    // A POMCP search credits rewards; DESPOT and FV-POMCP have their own backups.
+    let credits = matches!(kind, PlannerKind::Pomcp | PlannerKind::OoPomcp);
+    if a.exact_belief.is_some() && !credits {
+        bail!(
+            "--exact-belief applies to --planner pomcp and oo-pomcp ({} backs up its own values)",
+            kind.name()
+        );
+    }
+    search.exact_belief = a.exact_belief.unwrap_or(small_file && credits);
     search.on_deprivation = match a.on_deprivation {
         DeprivationArg::Reference => Deprivation::Reference,
         DeprivationArg::Rescue => Deprivation::Rescue,
@@ -515,20 +539,47 @@ fn print_summary(
         record.units_done
     );
     let (p, sp) = (&record.params, &record.params.search);
-    out!(
-        "settings: gamma {}, depth {}{}, at most {} steps, rollout {}, tree {}, UCB c {}",
-        p.gamma,
-        sp.depth_limit(p.gamma),
-        if a.max_depth.is_none() && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
-            " (the default horizon capped at 90, the AdaCompNUS DESPOT's)"
-        } else {
-            ""
-        },
-        p.steps,
-        flag_value(&sp.rollout),
-        flag_value(&sp.tree),
-        sp.ucb
-    );
+    if let Some(d) = &sp.despot {
+        out!(
+            "settings: gamma {}, depth {}{}, at most {} steps, {} scenarios, lambda {}, lower bound {}{}",
+            p.gamma,
+            sp.depth_limit(p.gamma),
+            if a.max_depth.is_none() && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
+                " (the default horizon capped at 90, the AdaCompNUS DESPOT's)"
+            } else {
+                ""
+            },
+            p.steps,
+            d.scenarios,
+            d.lambda,
+            flag_value(&d.lower),
+            if d.lower == DespotLower::Rollout {
+                format!(" (rollout {})", flag_value(&sp.rollout))
+            } else {
+                String::new()
+            }
+        );
+    } else {
+        out!(
+            "settings: gamma {}, depth {}{}, at most {} steps, rollout {}, tree {}, UCB c {}{}",
+            p.gamma,
+            sp.depth_limit(p.gamma),
+            if a.max_depth.is_none() && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
+                " (the default horizon capped at 90, the AdaCompNUS DESPOT's)"
+            } else {
+                ""
+            },
+            p.steps,
+            flag_value(&sp.rollout),
+            flag_value(&sp.tree),
+            (sp.ucb * 1e4).round() / 1e4,
+            if sp.exact_belief {
+                ", exact belief on (ours)"
+            } else {
+                ""
+            }
+        );
+    }
     out!(
         "steps {:.1}, planning {:.2} ms/step, {:.0} sims/s, deprivation events {} (fallbacks {})",
         s.steps_mean,

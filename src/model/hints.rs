@@ -100,6 +100,25 @@ pub trait SearchHints: Generative {
         false
     }
 
+    /// The expected one-step reward of `a` under the history summary `k` when the summary is
+    /// the exact belief, `sum_s b(s) R(s, a)` (a table model's), so that a search reads it in
+    /// place of the sampled state's reward (`SearchParams::exact_belief`, ours). Default:
+    /// none, and the search reads the sampled reward.
+    fn summary_reward(&self, _k: &Self::Summary, _a: ActionId) -> Option<f64> {
+        None
+    }
+
+    /// A state drawn from the history summary `k` when the summary is the exact belief, for a
+    /// search to start its simulations from (`SearchParams::exact_belief`, ours). Default:
+    /// none, and the search draws from its particles.
+    fn summary_state<R: Rng + ?Sized>(
+        &self,
+        _k: &Self::Summary,
+        _rng: &mut R,
+    ) -> Option<Self::State> {
+        None
+    }
+
     /// The range `(min, max)` of a one-step reward, when the model states it: DESPOT's
     /// uninformed upper bound `R_max (1 - gamma^(D - d)) / (1 - gamma)` reads it. Default:
     /// unknown (DESPOT then needs [`SearchHints::despot_upper_bound`]).
@@ -221,6 +240,20 @@ pub trait ObjectHints: ObjectDomain {
     }
     /// The least one-step reward of action `a` ([`SearchHints::reward_floor`]). Default: none.
     fn reward_floor(&self, _a: ActionId) -> Option<f64> {
+        None
+    }
+    /// The expected reward of `a` under the summary ([`SearchHints::summary_reward`]).
+    /// Default: none.
+    fn summary_reward(&self, _k: &Self::Summary, _a: ActionId) -> Option<f64> {
+        None
+    }
+    /// Every object's value drawn from the summary, with the known part they go with
+    /// ([`SearchHints::summary_state`]). Default: none.
+    fn summary_values<R: Rng + ?Sized>(
+        &self,
+        _k: &Self::Summary,
+        _rng: &mut R,
+    ) -> Option<(Self::Known, Vec<Value>)> {
         None
     }
     /// The part of the joint reading `o` after `a` that concerns `group`'s objects

@@ -55,13 +55,21 @@ impl<B, S: Clone, O: Copy + Eq + std::hash::Hash, K> Agent<B, S, O, K> {
             return super::fv::search(m, params, fv, root, &self.knowledge, rng);
         }
         let keep = belief.keeps_particles();
+        let knowledge = &self.knowledge;
+        // Ours, where the model tracks the exact belief: the simulations start from it.
+        let exact = params.exact_belief;
         search(
             m,
             &mut self.tree,
             params,
             keep,
-            |r| belief.sample(m, r),
-            &self.knowledge,
+            |r| {
+                exact
+                    .then(|| m.summary_state(knowledge, r))
+                    .flatten()
+                    .unwrap_or_else(|| belief.sample(m, r))
+            },
+            knowledge,
             rng,
         )
     }

@@ -432,6 +432,17 @@ pub struct SearchParams {
     /// FV-POMCP's factors, weights and backup, for FV-POMCP only ([`fv`]); written only for it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fv: Option<fv::FvParams>,
+    /// POMCP, ours (not the reference's): where the model's history summary is the exact
+    /// belief (a `.pomdp` table's), every simulation starts from a state drawn from it
+    /// ([`crate::model::SearchHints::summary_state`]) in place of the particles, and every
+    /// tree and rollout step is credited the belief's expected reward `sum_s b(s) R(s, a)`
+    /// ([`crate::model::SearchHints::summary_reward`]) in place of the sampled state's: the
+    /// same expectation, without the state's noise (a Rao-Blackwellised return). On Tiger's
+    /// file, at c = 44 and 1000 simulations, the rewards alone gave 17.7 +- 1.7 (300
+    /// episodes) and the roots drawn from the exact belief as well 19.7 +- 2.1 (200), against
+    /// the optimum 19.37. Written only when set.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub exact_belief: bool,
 }
 
 /// Tries per wanted transform before giving up (the reference's `TransformAttempts`).
@@ -466,6 +477,7 @@ impl SearchParams {
             transform_attempts: None,
             despot: None,
             fv: None,
+            exact_belief: false,
         }
     }
 
@@ -511,7 +523,7 @@ impl SearchParams {
 
     /// Whether the search needs the history summary (smart tree or rollout knowledge).
     pub fn uses_knowledge(&self) -> bool {
-        self.tree == Knowledge::Smart || self.rollout == Rollout::Smart
+        self.tree == Knowledge::Smart || self.rollout == Rollout::Smart || self.exact_belief
     }
 }
 

@@ -280,6 +280,17 @@ impl<M: SearchHints> Sim<'_, M> {
         }
     }
 
+    /// The reward a step of `a` is credited: the summary's expected reward under
+    /// `exact_belief` where the model has one (read before the step is learnt), else the
+    /// sampled `reward`.
+    fn credited(&self, a: ActionId, reward: f64) -> f64 {
+        if self.params.exact_belief {
+            self.m.summary_reward(&self.knowledge, a).unwrap_or(reward)
+        } else {
+            reward
+        }
+    }
+
     /// One step's effect on the history summary.
     fn learn(&mut self, a: ActionId, o: &M::Obs, next: &M::State) {
         if self.smart {
@@ -330,6 +341,7 @@ impl<M: SearchHints> Sim<'_, M> {
         let e = select(&tree.nodes[node], params.ucb, rng);
         let a = tree.nodes[node].edges[e].action;
         let step = m.step(&s, a, rng);
+        let reward = self.credited(a, step.reward);
         self.learn(a, &step.obs, &step.next);
         let child = match tree.nodes[node].edges[e].children.get(&step.obs) {
             Some(&c) => c,
@@ -340,7 +352,7 @@ impl<M: SearchHints> Sim<'_, M> {
                 c
             }
         };
-        let r = step.reward + m.discount() * self.simulate(tree, child, step.next, depth + 1, rng);
+        let r = reward + m.discount() * self.simulate(tree, child, step.next, depth + 1, rng);
         let n = &mut tree.nodes[node];
         n.visits += 1;
         let edge = &mut n.edges[e];
@@ -368,6 +380,7 @@ impl<M: SearchHints> Sim<'_, M> {
                 break;
             };
             let (obs, reward) = m.step_in_place(&mut s, a, rng);
+            let reward = self.credited(a, reward);
             self.learn(a, &obs, &s);
             total += disc * reward;
             disc *= gamma;

@@ -140,6 +140,30 @@ impl FileModel {
             .as_ref()
     }
 
+    /// The spread `max_a Q(b0, a) - min_a Q(b0, a)` of QMDP's action values at the start
+    /// belief `b0`, `Q(b0, a) = sum_s b0(s) Q_MDP(s, a)`: the scale on which the actions'
+    /// values differ at the start, the UCB constant `plan` gives a small file by default (ours;
+    /// `None` at discount 1, or where every action has the same value).
+    pub fn qmdp_spread(&self) -> Option<f64> {
+        let m = self.mdp()?;
+        let ns = self.tables.states.len();
+        let values = (0..self.tables.actions.len()).map(|a| {
+            let q = &m.q[a * ns..(a + 1) * ns];
+            self.tables
+                .start
+                .iter()
+                .zip(q)
+                .map(|(b, q)| b * q)
+                .sum::<f64>()
+        });
+        let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+        // A spread within rounding of the values is none.
+        let spread = hi - lo;
+        (spread.is_finite() && spread > 1e-9 * hi.abs().max(lo.abs()).max(1.0)).then_some(spread)
+    }
+
     /// The tables it was made from.
     pub fn tables(&self) -> &PomdpTables {
         &self.tables
@@ -355,6 +379,40 @@ impl ObjectHints for FileModel {
     ) -> Option<ActionId> {
         let a = self.mdp()?.greedy[values[0] as usize];
         legal.contains(&a).then_some(a)
+    }
+    /// `sum_s b(s) E[R | s, a]` on the exact belief.
+    fn summary_reward(&self, k: &FileBelief, a: ActionId) -> Option<f64> {
+        let ns = self.tables.states.len();
+        (k.p.len() == ns && self.mdp().is_some()).then(|| {
+            k.p.iter()
+                .zip(&self.reward[a * ns..(a + 1) * ns])
+                .map(|(b, r)| b * r)
+                .sum()
+        })
+    }
+    /// A state drawn from the exact belief (none before the belief is tracked).
+    fn summary_values<R: Rng + ?Sized>(
+        &self,
+        k: &FileBelief,
+        rng: &mut R,
+    ) -> Option<((), Vec<Value>)> {
+        if k.p.len() != self.tables.states.len() || self.mdp().is_none() {
+            return None;
+        }
+        let u: f64 = rng.random();
+        let mut acc = 0.0;
+        let mut last = None;
+        for (s, &w) in k.p.iter().enumerate() {
+            if w > 0.0 {
+                acc += w;
+                last = Some(s);
+                if u < acc {
+                    return Some(((), vec![s as Value]));
+                }
+            }
+        }
+        // Rounding left the sum below u: the last state in the support.
+        last.map(|s| ((), vec![s as Value]))
     }
     fn reward_floor(&self, a: ActionId) -> Option<f64> {
         let ns = self.tables.states.len();

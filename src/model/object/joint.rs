@@ -117,6 +117,13 @@ impl<D: ObjectHints> SearchHints for JointModel<D> {
     fn given_summary(&self, s: &Self::State, k: &mut D::Summary) {
         self.domain().given_summary(s.values(), k);
     }
+    fn summary_reward(&self, k: &D::Summary, a: ActionId) -> Option<f64> {
+        self.domain().summary_reward(k, a)
+    }
+    fn summary_state<R: Rng + ?Sized>(&self, k: &D::Summary, rng: &mut R) -> Option<Self::State> {
+        let (known, values) = self.domain().summary_values(k, rng)?;
+        Some(ObjState::new(known, &values))
+    }
     fn preferred_actions(
         &self,
         k: &D::Summary,
