@@ -21,7 +21,8 @@ fn returns(record: &serde_json::Value) -> (f64, f64) {
 /// and trials, the two means within 3 combined SE. The record names the file and its digest.
 #[test]
 fn pomcp_on_the_tiger_file_gives_tigers_returns() {
-    // The same rollout on both: the file's default is QMDP's, the built-in Tiger's the uniform one.
+    // The same settings on both: a small file's defaults are ours (QMDP's rollout, its spread
+    // as c, the exact belief), the built-in Tiger's the reference's.
     let common = [
         "--planner",
         "pomcp",
@@ -31,6 +32,10 @@ fn pomcp_on_the_tiger_file_gives_tigers_returns() {
         "100",
         "--rollout",
         "legal",
+        "--ucb",
+        "110",
+        "--exact-belief",
+        "off",
     ];
     let file: Vec<&str> = ["--pomdp", TIGER].iter().chain(&common).copied().collect();
     let built: Vec<&str> = ["--domain", "tiger"]

@@ -199,19 +199,90 @@ pub fn read_header(path: &Path) -> Result<Header> {
     read_json(path, "a rademacher JSON record (schema_version, kind, ...)")
 }
 
-/// A progress bar over `total` units, hidden when `quiet` or when stderr is not a terminal.
+/// A progress bar over `total` units: drawn on a terminal; where stderr is not one (a Slurm
+/// log, a pipe) a plain line every [`LOG_EVERY`] instead; nothing when `quiet`.
 pub fn progress_bar(total: u64, quiet: bool, label: &str) -> ProgressBar {
     let bar = ProgressBar::new(total);
-    if quiet || !std::io::stderr().is_terminal() {
+    if quiet {
         bar.set_draw_target(ProgressDrawTarget::hidden());
-    } else {
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} (eta {eta})",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        bar.set_prefix(label.to_string());
+        return bar;
     }
+    let template = if std::io::stderr().is_terminal() {
+        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} (eta {eta})"
+    } else {
+        bar.set_draw_target(ProgressDrawTarget::term_like_with_hz(
+            Box::new(LogLines::default()),
+            1,
+        ));
+        "progress: {prefix} {pos}/{len} units after {elapsed_precise} (eta {eta})"
+    };
+    bar.set_style(
+        ProgressStyle::with_template(template).unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_prefix(label.to_string());
     bar
+}
+
+/// How often a progress line is written where stderr is not a terminal.
+pub const LOG_EVERY: std::time::Duration = std::time::Duration::from_secs(30);
+
+/// A progress target for logs: each redraw is a line on stderr, at most one per
+/// [`LOG_EVERY`] (the first after one interval, so a short run prints none), with no cursor
+/// movement.
+#[derive(Debug)]
+struct LogLines {
+    last: std::sync::Mutex<std::time::Instant>,
+}
+
+impl Default for LogLines {
+    fn default() -> Self {
+        Self {
+            last: std::sync::Mutex::new(std::time::Instant::now()),
+        }
+    }
+}
+
+impl LogLines {
+    fn line(&self, s: &str) -> std::io::Result<()> {
+        let s = s.trim();
+        if s.is_empty() {
+            return Ok(());
+        }
+        let mut last = self.last.lock().unwrap_or_else(|e| e.into_inner());
+        if last.elapsed() >= LOG_EVERY {
+            *last = std::time::Instant::now();
+            eprintln!("{s}");
+        }
+        Ok(())
+    }
+}
+
+impl indicatif::TermLike for LogLines {
+    fn width(&self) -> u16 {
+        100
+    }
+    fn move_cursor_up(&self, _n: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_down(&self, _n: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_right(&self, _n: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_left(&self, _n: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn write_line(&self, s: &str) -> std::io::Result<()> {
+        self.line(s)
+    }
+    fn write_str(&self, s: &str) -> std::io::Result<()> {
+        self.line(s)
+    }
+    fn clear_line(&self) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn flush(&self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
