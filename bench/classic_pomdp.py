@@ -57,17 +57,20 @@ def atomic_write(path, text):
 
 
 def candidates(dirs):
-    """Distinct files by content: {sha256: [paths]}, in path order."""
+    """Distinct files by content: {sha256: [paths]}, the smallest first."""
     found = {}
+    paths = []
     for d in dirs:
         if not d.is_dir():
             fail(f"{d} is not a folder: pass the folders holding the .pomdp files")
-        for p in sorted(d.rglob("*")):
-            if p.is_file() and p.suffix.lower() == ".pomdp":
-                data = p.read_bytes()
-                if not data.strip():
-                    continue  # an empty file or a Git LFS placeholder fetched without its data
-                found.setdefault(hashlib.sha256(data).hexdigest(), []).append(str(p))
+        paths += [p for p in sorted(d.rglob("*")) if p.is_file()]
+    # The smallest first, so that an interrupted run has the most files.
+    for p in sorted(paths, key=lambda p: (p.stat().st_size, str(p))):
+        if p.suffix.lower() == ".pomdp":
+            data = p.read_bytes()
+            if not data.strip():
+                continue  # an empty file or a Git LFS placeholder fetched without its data
+            found.setdefault(hashlib.sha256(data).hexdigest(), []).append(str(p))
     return found
 
 
