@@ -539,17 +539,20 @@ fn print_summary(
         record.units_done
     );
     let (p, sp) = (&record.params, &record.params.search);
+    let horizon = format!(
+        "gamma {}, depth {}{}, at most {} steps",
+        p.gamma,
+        sp.depth_limit(p.gamma),
+        if a.max_depth.is_none() && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
+            " (the default horizon capped at 90, the AdaCompNUS DESPOT's)"
+        } else {
+            ""
+        },
+        p.steps
+    );
     if let Some(d) = &sp.despot {
         out!(
-            "settings: gamma {}, depth {}{}, at most {} steps, {} scenarios, lambda {}, lower bound {}{}",
-            p.gamma,
-            sp.depth_limit(p.gamma),
-            if a.max_depth.is_none() && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
-                " (the default horizon capped at 90, the AdaCompNUS DESPOT's)"
-            } else {
-                ""
-            },
-            p.steps,
+            "settings: {horizon}, {} scenarios, lambda {}, lower bound {}{}",
             d.scenarios,
             d.lambda,
             flag_value(&d.lower),
@@ -561,15 +564,7 @@ fn print_summary(
         );
     } else {
         out!(
-            "settings: gamma {}, depth {}{}, at most {} steps, rollout {}, tree {}, UCB c {}{}",
-            p.gamma,
-            sp.depth_limit(p.gamma),
-            if a.max_depth.is_none() && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
-                " (the default horizon capped at 90, the AdaCompNUS DESPOT's)"
-            } else {
-                ""
-            },
-            p.steps,
+            "settings: {horizon}, rollout {}, tree {}, UCB c {}{}",
             flag_value(&sp.rollout),
             flag_value(&sp.tree),
             (sp.ucb * 1e4).round() / 1e4,
