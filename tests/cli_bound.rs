@@ -318,7 +318,7 @@ fn plan_runs_and_rejects_bad_inputs() {
             "--sims",
             "0",
         ],
-        &["sims = 0"],
+        &["'0'", "--sims", "a whole number >= 1"],
     );
     rejects(
         &[
@@ -330,7 +330,7 @@ fn plan_runs_and_rejects_bad_inputs() {
             "--trials",
             "0",
         ],
-        &["trials = 0"],
+        &["'0'", "--trials", "a whole number >= 1"],
     );
     rejects(
         &[&base[..], &["--gamma", "1.2"]].concat(),

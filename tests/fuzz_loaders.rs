@@ -1,6 +1,8 @@
 //! The loaders survive a fuzz corpus: valid files (an instance, a record of every kind, shard
 //! records) mutated by truncation, flipped types, dropped or duplicated fields, and huge or
-//! non-finite numbers. Every input gets a one-line error or a correct result, never a panic,
+//! non-finite numbers; `.pomdp` files and `--model` tables mutated the same way and by lines and
+//! words, planned by POMCP and DESPOT and estimated. Every input gets a one-line error or a
+//! correct result, never a panic,
 //! and no command writes a record holding a non-finite number.
 //!
 //! The commands run as the built binary; a panic shows as Rust's panic exit code (101) or a
@@ -469,5 +471,113 @@ proptest! {
             Ok(Err(e)) => prop_assert!(!e.to_string().contains('\n'), "{}", e),
             Err(_) => panic!("Map::parse panicked on {text:?}"),
         }
+    }
+}
+
+/// One mutation of a `.pomdp` text, by lines and words: Cassandra's format is not JSON.
+#[derive(Debug, Clone)]
+enum TextMutation {
+    /// Cut the text at this fraction of its length.
+    Truncate(f64),
+    /// Drop line `k` (modulo the count).
+    DropLine(usize),
+    /// Repeat line `k`.
+    RepeatLine(usize),
+    /// Replace the `k`-th word with a hostile one.
+    Word(usize, u8),
+    /// Put a hostile line before line `k`.
+    Insert(usize, u8),
+}
+
+const WORDS: [&str; 12] = [
+    "nan", "inf", "-1", "1e309", "0", "2", "99999999", "*", ":", "reset", "uniform", "identity",
+];
+const LINES: [&str; 8] = [
+    "states: 70000",
+    "start: 0.5 0.5 0.7",
+    "T: * uniform",
+    "O: * : * : * 0.3",
+    "R: * : * : * : * nan",
+    "discount: 1",
+    "T: listen : tiger-left reset",
+    "values: rewards",
+];
+
+fn text_mutation() -> impl Strategy<Value = TextMutation> {
+    prop_oneof![
+        (0.0..1.0f64).prop_map(TextMutation::Truncate),
+        any::<usize>().prop_map(TextMutation::DropLine),
+        any::<usize>().prop_map(TextMutation::RepeatLine),
+        (any::<usize>(), 0u8..12).prop_map(|(k, w)| TextMutation::Word(k, w)),
+        (any::<usize>(), 0u8..8).prop_map(|(k, l)| TextMutation::Insert(k, l)),
+    ]
+}
+
+fn apply_text(text: &str, m: &TextMutation) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let n = lines.len().max(1);
+    match m {
+        TextMutation::Truncate(f) => return apply(text, &Mutation::Truncate(*f)),
+        TextMutation::DropLine(k) => {
+            lines.remove(k % n);
+        }
+        TextMutation::RepeatLine(k) => {
+            let l = lines[k % n].clone();
+            lines.insert(k % n, l);
+        }
+        TextMutation::Word(k, w) => {
+            let words: Vec<(usize, usize)> = (lines.iter().enumerate())
+                .flat_map(|(i, l)| (0..l.split_whitespace().count()).map(move |j| (i, j)))
+                .collect();
+            if let Some(&(i, j)) = words.get(k % words.len().max(1)) {
+                let mut ws: Vec<&str> = lines[i].split_whitespace().collect();
+                ws[j] = WORDS[*w as usize];
+                lines[i] = ws.join(" ");
+            }
+        }
+        TextMutation::Insert(k, l) => lines.insert(k % n, LINES[*l as usize].to_string()),
+    }
+    lines.join("\n") + "\n"
+}
+
+proptest! {
+    #![proptest_config(config(48))]
+
+    /// A mutated `.pomdp` file, as `plan` (POMCP and DESPOT) and `estimate` read it: a one-line
+    /// error or a readable record.
+    #[test]
+    fn pomdp_files(m in text_mutation(), planner in 0usize..2) {
+        let dir = tempfile::tempdir().unwrap();
+        let root = env!("CARGO_MANIFEST_DIR");
+        let text = read(Path::new(&format!("{root}/models/tiger.pomdp")));
+        let f = write(dir.path(), "f.pomdp", &apply_text(&text, &m));
+        let out = dir.path().join("out.json");
+        let o = out.to_str().unwrap();
+        let planner = ["pomcp", "despot"][planner];
+        judge(&["plan", "--pomdp", &f, "--planner", planner, "--sims", "10", "--trials", "1",
+            "--steps", "3", "--max-depth", "5", "--quiet", "--json", o], Some((&out, as_plan)));
+        let est = dir.path().join("est.json");
+        judge(&["estimate", "--pomdp", &f, "--horizons", "1", "--samples", "4",
+            "--sigma-draws", "4", "--quiet", "--json", est.to_str().unwrap()],
+            Some((&est, as_estimate)));
+    }
+
+    /// A mutated `--model` table (the shipped light bulbs), planned by POMCP and DESPOT and
+    /// estimated: a one-line error or a readable record.
+    #[test]
+    fn model_tables(m in mutation(), planner in 0usize..2) {
+        let dir = tempfile::tempdir().unwrap();
+        let root = env!("CARGO_MANIFEST_DIR");
+        let text = read(Path::new(&format!("{root}/models/light_bulbs.json")));
+        let f = write(dir.path(), "m.json", &apply(&text, &m));
+        let out = dir.path().join("out.json");
+        let planner = ["pomcp", "despot"][planner];
+        judge(&["plan", "--model", &f, "--planner", planner, "--sims", "10", "--trials", "1",
+            "--steps", "3", "--max-depth", "5", "--quiet", "--json", out.to_str().unwrap()],
+            Some((&out, as_plan)));
+        let est = dir.path().join("est.json");
+        judge(&["estimate", "--model", &f, "--horizons", "1", "--samples", "4",
+            "--sigma-draws", "4", "--quiet", "--json", est.to_str().unwrap()],
+            Some((&est, as_estimate)));
     }
 }
