@@ -203,7 +203,7 @@ fn bad_despot_input_is_refused_in_one_line() {
         (["--planner", "despot", "--xi", "0"], "xi"),
         (["--planner", "despot", "--xi", "1.5"], "xi"),
         (["--planner", "despot", "--lambda", "-1"], "lambda"),
-        (["--planner", "despot", "--max-depth", "0"], "max_depth"),
+        (["--planner", "despot", "--max-depth", "0"], "--max-depth"),
         (["--planner", "despot", "--tree", "smart"], "tree"),
         (
             ["--planner", "despot", "--rollout", "hidden-state"],

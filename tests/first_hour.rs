@@ -236,7 +236,7 @@ fn pomcp_defaults_on_the_tiger_file_reach_the_optimum() {
     assert_eq!(q["exact_belief"], true);
     assert_eq!(q["rollout"], "smart");
     assert!(
-        (q["ucb"].as_f64().unwrap() - 44.14).abs() < 0.1,
+        (q["ucb"].as_f64().unwrap() - 44.0).abs() < 0.01,
         "{}",
         q["ucb"]
     );

@@ -20,6 +20,7 @@ mod figure;
 mod instance;
 mod merge;
 pub(crate) mod plan;
+mod plan_summary;
 mod run_args;
 mod trees;
 mod validate;

@@ -4,7 +4,7 @@
 use super::args::{count, number, positive, seed};
 use crate::domains::pomdp_file::PomdpSpec;
 use crate::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
-use crate::experiment::plan::{load_record, PlanParams, PlanRecord, PlanRun};
+use crate::experiment::plan::{load_record, PlanParams, PlanRun};
 use crate::model::partition::Partition;
 use crate::planner::despot::{DespotLower, DespotParams};
 use crate::planner::episode::Baseline;
@@ -501,113 +501,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let record = a.run.run(load_record, |opts| {
         crate::experiment::runner::run(&PlanRun::with_model(&params, a.seed, model)?, opts)
     })?;
-    a.run
-        .finish(&record, |record| print_summary(&a, kind, size, record))
-}
-
-/// The readable lines of a plan run.
-fn print_summary(
-    a: &PlanArgs,
-    kind: PlannerKind,
-    size: Option<(usize, usize)>,
-    record: &PlanRecord,
-) -> Result<()> {
-    let Some(s) = &record.summary else {
-        bail!("no trial ran");
-    };
-    out!(
-        "{}{} on {}{}{}: discounted return {:.3} ± {:.3}, undiscounted {:.1}, over {} trials",
-        kind.name_with(record.params.search.despot),
-        a.baseline
-            .map_or(String::new(), |b| format!(" ({} baseline)", flag_value(&b))),
-        a.domain.map_or_else(
-            || a.pomdp
-                .as_ref()
-                .or(a.model.as_ref())
-                .map_or("the --model-json model".to_string(), |p| p
-                    .display()
-                    .to_string()),
-            |d| flag_value(&d),
-        ),
-        size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),
-        a.run
-            .shard
-            .map_or(String::new(), |s| format!(", shard {s}")),
-        s.discounted_return_mean,
-        s.discounted_return_std_err,
-        s.undiscounted_return_mean,
-        record.units_done
-    );
-    let (p, sp) = (&record.params, &record.params.search);
-    let horizon = format!(
-        "gamma {}, depth {}{}, at most {} steps",
-        p.gamma,
-        sp.depth_limit(p.gamma),
-        if a.max_depth.is_none() && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
-            " (the default horizon capped at 90, the AdaCompNUS DESPOT's)"
-        } else {
-            ""
-        },
-        p.steps
-    );
-    if let Some(d) = &sp.despot {
-        out!(
-            "settings: {horizon}, {} scenarios, lambda {}, lower bound {}{}",
-            d.scenarios,
-            d.lambda,
-            flag_value(&d.lower),
-            if d.lower == DespotLower::Rollout {
-                format!(" (rollout {})", flag_value(&sp.rollout))
-            } else {
-                String::new()
-            }
-        );
-    } else {
-        out!(
-            "settings: {horizon}, rollout {}, tree {}, UCB c {}{}",
-            flag_value(&sp.rollout),
-            flag_value(&sp.tree),
-            (sp.ucb * 1e4).round() / 1e4,
-            if sp.exact_belief {
-                ", exact belief on (ours)"
-            } else {
-                ""
-            }
-        );
-    }
-    out!(
-        "steps {:.1}, planning {:.2} ms/step, {:.0} sims/s, deprivation events {} (fallbacks {})",
-        s.steps_mean,
-        1e3 * s.seconds_per_step_mean,
-        s.sims_per_second_mean,
-        s.deprivations_total,
-        s.fallbacks_total
-    );
-    if let Some(d) = &s.despot {
-        out!(
-            "DESPOT: {:.1} trials/step, root gap {:.3}, {:.0} belief nodes/step, {:.1} expansions/step \
-             of {:.1} scenarios each, deepest trial {:.1}",
-            d.trials_per_step,
-            d.root_gap_mean,
-            d.nodes_per_step,
-            d.expansions_per_step,
-            d.particles_per_expansion,
-            d.longest_trial_mean
-        );
-    }
-    if s.rollout_steps_total > 0 {
-        out!(
-            "out of particles (the reference's rule): {} steps played by the rollout policy",
-            s.rollout_steps_total
-        );
-    }
-    Ok(())
-}
-
-/// A flag value as it is spelt on the command line (`oo-pomcp`, `joint-rocksample`).
-fn flag_value<T: serde::Serialize>(v: &T) -> String {
-    serde_json::to_value(v)
-        .ok()
-        .and_then(|x| x.as_str().map(str::to_string))
-        .unwrap_or_default()
+    a.run.finish(&record, |record| {
+        super::plan_summary::print_summary(&a, kind, size, record)
+    })
 }
