@@ -102,7 +102,7 @@ fn files_are_checked_before_anything_is_written() {
         ("plan --domain tiger --planner pomcp --filter weighted --ess-threshold nan --json p.json", "ess"),
         ("plan --domain tiger --planner pomcp --ess-threshold 0.5 --json p.json", "--filter weighted"),
         ("plan --domain tiger --planner oo-pomcp --filter weighted --json p.json", "--planner pomcp"),
-        ("plan --domain tiger --planner pomcp --time-ms 0 --json p.json", "time_ms"),
+        ("plan --domain tiger --planner pomcp --time-ms 0 --json p.json", "--time-ms"),
     ];
     for (args, needle) in cases {
         let args: Vec<&str> = args.split_whitespace().collect();
