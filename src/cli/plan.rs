@@ -273,10 +273,8 @@ pub(crate) fn parse_size(text: &str) -> Result<(usize, usize)> {
     }
 }
 
-/// The most depth (and so episode length) a run gets by default: AdaCompNUS DESPOT's
-/// `search_depth` and `sim_len` (`include/despot/config.h`), which the default accuracy
-/// gives at gamma = 0.95 too.
-pub const DEFAULT_DEPTH_CAP: usize = 90;
+use super::plan_summary::flag_value;
+pub use super::plan_summary::DEFAULT_DEPTH_CAP;
 
 /// The most states of a `.pomdp` file whose default rollout is QMDP's on the exact belief
 /// (each rollout step updates a belief over the states).
@@ -501,7 +499,23 @@ pub fn run(a: PlanArgs) -> Result<()> {
     let record = a.run.run(load_record, |opts| {
         crate::experiment::runner::run(&PlanRun::with_model(&params, a.seed, model)?, opts)
     })?;
+    let subject = format!(
+        "{} on {}{}{}",
+        a.baseline
+            .map_or(String::new(), |b| format!(" ({} baseline)", flag_value(&b))),
+        a.domain.map_or_else(
+            || (a.pomdp.as_ref().or(a.model.as_ref()))
+                .map_or("the --model-json model".to_string(), |p| p
+                    .display()
+                    .to_string()),
+            |d| flag_value(&d),
+        ),
+        size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),
+        a.run
+            .shard
+            .map_or(String::new(), |s| format!(", shard {s}")),
+    );
     a.run.finish(&record, |record| {
-        super::plan_summary::print_summary(&a, kind, size, record)
+        super::plan_summary::print_summary(&subject, a.max_depth.is_some(), kind, record)
     })
 }

@@ -1,40 +1,30 @@
 //! The readable lines `plan` prints after a run: the result, the settings that ran (a small
 //! `.pomdp` file's defaults are ours, so the line names them), and the search's counters.
 
-use super::plan::{PlanArgs, DEFAULT_DEPTH_CAP};
 use crate::experiment::plan::PlanRecord;
 use crate::planner::despot::DespotLower;
 use crate::planner::PlannerKind;
 use anyhow::{bail, Result};
 
-/// The readable lines of a plan run.
+/// The most depth (and so episode length) a run gets by default: AdaCompNUS DESPOT's
+/// `search_depth` and `sim_len` (`include/despot/config.h`), which the default accuracy
+/// gives at gamma = 0.95 too.
+pub const DEFAULT_DEPTH_CAP: usize = 90;
+
+/// The readable lines of a plan run: `subject` names the baseline, the model and the shard
+/// (`" on tiger"`), and `depth_given` whether the user set the depth.
 pub(super) fn print_summary(
-    a: &PlanArgs,
+    subject: &str,
+    depth_given: bool,
     kind: PlannerKind,
-    size: Option<(usize, usize)>,
     record: &PlanRecord,
 ) -> Result<()> {
     let Some(s) = &record.summary else {
         bail!("no trial ran");
     };
     out!(
-        "{}{} on {}{}{}: discounted return {:.3} ± {:.3}, undiscounted {:.1}, over {} trials",
+        "{}{subject}: discounted return {:.3} ± {:.3}, undiscounted {:.1}, over {} trials",
         kind.name_with(record.params.search.despot),
-        a.baseline
-            .map_or(String::new(), |b| format!(" ({} baseline)", flag_value(&b))),
-        a.domain.map_or_else(
-            || a.pomdp
-                .as_ref()
-                .or(a.model.as_ref())
-                .map_or("the --model-json model".to_string(), |p| p
-                    .display()
-                    .to_string()),
-            |d| flag_value(&d),
-        ),
-        size.map_or(String::new(), |(m, n)| format!(" ({m},{n})")),
-        a.run
-            .shard
-            .map_or(String::new(), |s| format!(", shard {s}")),
         s.discounted_return_mean,
         s.discounted_return_std_err,
         s.undiscounted_return_mean,
@@ -45,7 +35,7 @@ pub(super) fn print_summary(
         "gamma {}, depth {}{}, at most {} steps",
         p.gamma,
         sp.depth_limit(p.gamma),
-        if a.max_depth.is_none() && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
+        if !depth_given && sp.max_depth == Some(DEFAULT_DEPTH_CAP) {
             " (the default horizon capped at 90, the AdaCompNUS DESPOT's)"
         } else {
             ""
@@ -107,7 +97,7 @@ pub(super) fn print_summary(
 }
 
 /// A flag value as it is spelt on the command line (`oo-pomcp`, `joint-rocksample`).
-fn flag_value<T: serde::Serialize>(v: &T) -> String {
+pub(super) fn flag_value<T: serde::Serialize>(v: &T) -> String {
     serde_json::to_value(v)
         .ok()
         .and_then(|x| x.as_str().map(str::to_string))
