@@ -1,10 +1,14 @@
 //! Figure 4's planner sweeps: Rock Sample's discounted return against simulations or
 //! milliseconds per step (log2 axis),
-//! a panel per domain and size, with the reference runs as black triangles and their ± 1 SE
-//! bars and each panel's full-information ceiling dotted; CDAP's against pedestrians, a panel
-//! per budget. A line per series, ± 1 SE bars.
+//! a panel per domain and size, with the reference runs as hollow black triangles and their
+//! ± 1 SE bars beneath the lines and each panel's full-information ceiling dotted; CDAP's
+//! against pedestrians, a panel per budget. A line per series, ± 1 SE bars, in the look
+//! [`super::style`] gives its planner and settings in every Figure 4; the legend names each
+//! line once.
 
-use super::{axis, draw_err, font, legend_strip, series_color, Figure, LegendEntry};
+use super::style::{look, marked_legend_strip, marker, Look, REFERENCE};
+use super::{axis, draw_err, font, Figure, LegendEntry};
+use crate::experiment::sweep::fig4::Series;
 use crate::error::{Error, Result};
 use crate::experiment::sweep::fig4::{Fig4Point, Fig4Record};
 use plotters::coord::Shift;
@@ -21,6 +25,17 @@ const PANEL_W: u32 = 620;
 const LEGEND_ROW: u32 = 26;
 /// The ceiling's grey.
 const CEILING: RGBColor = RGBColor(110, 110, 110);
+
+/// A series' look: its planner's colour, its settings' marker, filled for the smart rollout,
+/// dashed without reuse.
+pub(super) fn series_look(s: &Series) -> Look {
+    look(
+        s.search.planner_name(s.planner),
+        &s.settings(),
+        s.rollout == crate::planner::Rollout::Smart,
+        s.reuse,
+    )
+}
 
 impl Fig4Figure<'_> {
     fn cdap(&self) -> bool {
@@ -60,8 +75,18 @@ impl Fig4Figure<'_> {
             None => (p.sims as f64).log2(),
         }
     }
+    /// Each line's name once, in the order of first appearance.
+    fn line_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = Vec::new();
+        for s in &self.record.definition.series {
+            if !v.contains(&s.line_name()) {
+                v.push(s.line_name());
+            }
+        }
+        v
+    }
     fn legend_h(&self) -> u32 {
-        let rows = self.record.definition.series.len().div_ceil(2) + 1;
+        let rows = (self.line_names().len() + 2).div_ceil(2);
         40 + LEGEND_ROW * rows as u32
     }
 }
@@ -136,13 +161,13 @@ impl Figure for Fig4Figure<'_> {
         axis("discounted return", (y_lo, y_hi), false)?;
         let cdap = self.cdap();
         let names = self.panels();
-        let mut entries: Vec<LegendEntry> = Vec::new();
-        for (pi, (area, name)) in panels
-            .split_evenly((1, names.len()))
-            .iter()
-            .zip(&names)
-            .enumerate()
-        {
+        let mut entries: Vec<(LegendEntry, Option<Look>)> = Vec::new();
+        for line in self.line_names() {
+            let s = def.series.iter().find(|s| s.line_name() == line);
+            let lk = series_look(s.expect("a line name comes from a series"));
+            entries.push(((line, lk.color, 2, lk.dashed), Some(lk)));
+        }
+        for (area, name) in panels.split_evenly((1, names.len())).iter().zip(&names) {
             let mut chart = ChartBuilder::on(area)
                 .caption(name, font(21.0))
                 .margin(14)
@@ -168,43 +193,6 @@ impl Figure for Fig4Figure<'_> {
                 .light_line_style(BLACK.mix(0.05))
                 .draw()
                 .map_err(draw_err)?;
-            let mine: Vec<usize> = (0..def.series.len())
-                .filter(|&i| cdap || def.series[i].panel() == *name)
-                .collect();
-            for (k, &i) in mine.iter().enumerate() {
-                let s = &def.series[i];
-                let color = series_color(k);
-                let dashed = !s.reuse;
-                let pts: Vec<(f64, f64, f64)> = (r.points.iter())
-                    .filter(|p| p.series == i && self.panel_of(p) == *name)
-                    .map(|p| (self.x(p), p.mean, p.se))
-                    .collect();
-                if dashed {
-                    chart
-                        .draw_series(DashedLineSeries::new(
-                            pts.iter().map(|p| (p.0, p.1)),
-                            8,
-                            5,
-                            color.stroke_width(2),
-                        ))
-                        .map_err(draw_err)?;
-                } else {
-                    chart
-                        .draw_series(LineSeries::new(
-                            pts.iter().map(|p| (p.0, p.1)),
-                            color.stroke_width(3),
-                        ))
-                        .map_err(draw_err)?;
-                }
-                chart
-                    .draw_series(pts.iter().map(|&(x, m, se)| {
-                        ErrorBar::new_vertical(x, m - se, m, m + se, color.stroke_width(2), 8)
-                    }))
-                    .map_err(draw_err)?;
-                if !cdap || pi == 0 {
-                    entries.push((s.label(), color, if dashed { 2 } else { 3 }, dashed));
-                }
-            }
             for c in r.ceilings.iter().filter(|c| c.panel == *name) {
                 chart
                     .draw_series(DashedLineSeries::new(
@@ -215,6 +203,7 @@ impl Figure for Fig4Figure<'_> {
                     ))
                     .map_err(draw_err)?;
             }
+            // The reference beneath the lines, hollow, so it hides none of them.
             let refs: Vec<_> = (def.reference.iter())
                 .filter(|q| {
                     def.series.iter().any(|s| {
@@ -230,34 +219,63 @@ impl Figure for Fig4Figure<'_> {
                         q.mean - q.se,
                         q.mean,
                         q.mean + q.se,
-                        BLACK.stroke_width(2),
+                        BLACK.stroke_width(1),
                         12,
                     )
                 }))
                 .map_err(draw_err)?;
             chart
-                .draw_series(
-                    refs.iter()
-                        .map(|q| TriangleMarker::new((rx(q), q.mean), 7, BLACK.filled())),
-                )
+                .draw_series(refs.iter().map(|q| marker((rx(q), q.mean), REFERENCE, 8)))
                 .map_err(draw_err)?;
+            let mine = (0..def.series.len()).filter(|&i| cdap || def.series[i].panel() == *name);
+            for i in mine {
+                let lk = series_look(&def.series[i]);
+                let pts: Vec<(f64, f64, f64)> = (r.points.iter())
+                    .filter(|p| p.series == i && self.panel_of(p) == *name)
+                    .map(|p| (self.x(p), p.mean, p.se))
+                    .collect();
+                let line = pts.iter().map(|p| (p.0, p.1));
+                if lk.dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(line, 8, 5, lk.color.stroke_width(2)))
+                        .map_err(draw_err)?;
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(line, lk.color.stroke_width(2)))
+                        .map_err(draw_err)?;
+                }
+                chart
+                    .draw_series(pts.iter().map(|&(x, m, se)| {
+                        ErrorBar::new_vertical(x, m - se, m, m + se, lk.color.stroke_width(1), 8)
+                    }))
+                    .map_err(draw_err)?;
+                chart
+                    .draw_series(pts.iter().map(|&(x, m, _)| marker((x, m), lk, 5)))
+                    .map_err(draw_err)?;
+            }
         }
         if !def.reference.is_empty() {
             entries.push((
-                "reference (Silver's POMCP, legal tree): triangles; smart = preferred".into(),
-                BLACK,
-                2,
-                false,
+                (
+                    "reference (Silver's POMCP, legal tree): triangles; smart = preferred".into(),
+                    BLACK,
+                    1,
+                    false,
+                ),
+                Some(REFERENCE),
             ));
         }
         if !r.ceilings.is_empty() {
             entries.push((
-                "full-information ceiling (exact; no policy beats it)".into(),
-                CEILING,
-                2,
-                true,
+                (
+                    "full-information ceiling (exact; no policy beats it)".into(),
+                    CEILING,
+                    2,
+                    true,
+                ),
+                None,
             ));
         }
-        legend_strip(&legend, &entries, 2)
+        marked_legend_strip(&legend, &entries, 2)
     }
 }

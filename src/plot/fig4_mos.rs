@@ -1,7 +1,10 @@
 //! Figure 4 on MOS: the undiscounted return against the number of objects, a line per
 //! condition (dashed for the baselines), ± 1 SE bars, every point pooled over the maps.
 
-use super::{axis, draw_err, font, legend_strip, series_color, Figure, LegendEntry};
+use super::style::{look, marked_legend_strip, marker, Look, Mark};
+use super::{axis, draw_err, font, series_color, Figure, LegendEntry};
+use crate::planner::episode::Baseline;
+use crate::planner::Rollout;
 use crate::error::{Error, Result};
 use crate::experiment::sweep::mos::MosRecord;
 use plotters::coord::Shift;
@@ -86,31 +89,51 @@ impl Figure for MosFigure<'_> {
             .light_line_style(BLACK.mix(0.05))
             .draw()
             .map_err(draw_err)?;
-        let mut entries: Vec<LegendEntry> = Vec::new();
+        // The UCB scans are lines of one planner told apart by colour; Figure 4's lines take
+        // their planner's look, the same in every Figure 4.
+        let scan = UCB_SCANS.contains(&def.figure.as_str());
+        let mut entries: Vec<(LegendEntry, Option<Look>)> = Vec::new();
         for (i, c) in def.conditions.iter().enumerate() {
-            let color = series_color(i);
+            let lk = if scan {
+                Look {
+                    color: series_color(i),
+                    mark: Mark::Circle,
+                    filled: true,
+                    dashed: false,
+                }
+            } else {
+                let name = match c.baseline {
+                    Some(Baseline::Known) => "Known",
+                    Some(Baseline::Random) => "Random",
+                    None => c.search.planner_name(c.planner),
+                };
+                let fresh = !c.reuse || c.planner.is_despot() || c.baseline.is_some();
+                look(name, &c.label, def.rollout == Rollout::Smart, !fresh)
+            };
             let pts: Vec<(f64, f64, f64)> = (r.points.iter())
                 .filter(|p| p.condition == i)
                 .map(|p| (p.objects as f64, p.mean, p.se))
                 .collect();
-            let dashed = c.baseline.is_some();
             let line = pts.iter().map(|p| (p.0, p.1));
-            if dashed {
+            if lk.dashed {
                 chart
-                    .draw_series(DashedLineSeries::new(line, 8, 5, color.stroke_width(2)))
+                    .draw_series(DashedLineSeries::new(line, 8, 5, lk.color.stroke_width(2)))
                     .map_err(draw_err)?;
             } else {
                 chart
-                    .draw_series(LineSeries::new(line, color.stroke_width(3)))
+                    .draw_series(LineSeries::new(line, lk.color.stroke_width(2)))
                     .map_err(draw_err)?;
             }
             chart
                 .draw_series(pts.iter().map(|&(x, m, se)| {
-                    ErrorBar::new_vertical(x, m - se, m, m + se, color.stroke_width(2), 8)
+                    ErrorBar::new_vertical(x, m - se, m, m + se, lk.color.stroke_width(1), 8)
                 }))
                 .map_err(draw_err)?;
-            entries.push((c.label.clone(), color, if dashed { 2 } else { 3 }, dashed));
+            chart
+                .draw_series(pts.iter().map(|&(x, m, _)| marker((x, m), lk, 5)))
+                .map_err(draw_err)?;
+            entries.push(((c.label.clone(), lk.color, 2, lk.dashed), Some(lk)));
         }
-        legend_strip(&legend, &entries, 2)
+        marked_legend_strip(&legend, &entries, 2)
     }
 }

@@ -27,6 +27,7 @@ mod fig4_mos;
 mod heatmap;
 mod planner_error;
 mod scaling;
+mod style;
 mod validate;
 
 pub use bound::BoundFigure;

@@ -117,9 +117,14 @@ impl Series {
 
     /// A label for legends and tables.
     pub fn label(&self) -> String {
+        format!("{} {}", self.panel(), self.line_name())
+    }
+
+    /// The line's planner and settings without its panel, e.g. `POMCP, smart rollout,
+    /// rescue`: what one line is called in every panel and every Figure 4.
+    pub fn line_name(&self) -> String {
         format!(
-            "{} {}, {}",
-            self.panel(),
+            "{}, {}",
             self.search.planner_name(self.planner),
             self.settings()
         )
