@@ -34,6 +34,7 @@ import hashlib
 import json
 import os
 import pathlib
+import re
 import subprocess
 import sys
 import tempfile
@@ -147,7 +148,8 @@ def markdown(record):
     for f in record["files"]:
         ps = {True: "yes", False: "no", None: "-"}.get(f["pomdp_solve"], f["pomdp_solve"])
         ours = "yes" if f["parse"]["read"] else f"no: {f['parse']['message']}"
-        rows.append(f"| {pathlib.Path(f['paths'][0]).name} | {f.get('states', '-')} | {ps} | "
+        first = pathlib.Path(f['paths'][0])
+        rows.append(f"| {first.parent.name}/{first.name} | {f.get('states', '-')} | {ps} | "
                     f"{ours} | {cell(f.get('pomcp'))} | {cell(f.get('despot'))} |")
     accepted = [f for f in record["files"] if f["pomdp_solve"] is True]
     read = [f for f in accepted if f["parse"]["read"]]
@@ -157,13 +159,14 @@ def markdown(record):
 
 
 def states_of(path):
-    """The `states:` line's count, or its names' number (for the table only)."""
-    for line in open(path, errors="replace"):
-        line = line.split("#")[0].strip()
-        if line.startswith("states:"):
-            words = line[len("states:"):].split()
-            return int(words[0]) if len(words) == 1 and words[0].isdigit() else len(words)
-    return None
+    """The `states:` entry's count, or its names' number, which may run on over the next
+    lines up to the next `keyword:` (for the table only)."""
+    text = " ".join(line.split("#")[0] for line in open(path, errors="replace"))
+    m = re.search(r"(?:^|\s)states\s*:(.*?)(?:\s\S+\s*:|$)", text, re.S)
+    if m is None:
+        return None
+    words = m.group(1).split()
+    return int(words[0]) if len(words) == 1 and words[0].isdigit() else len(words)
 
 
 def main():
@@ -200,6 +203,7 @@ def main():
         if digest in done:
             entry = done[digest]
             entry["paths"] = paths
+            entry["states"] = states_of(paths[0])
         else:
             path = paths[0]
             print(f"[{i + 1}/{len(files)}] {path}", file=sys.stderr, flush=True)
