@@ -1,7 +1,7 @@
 //! The loaders survive a fuzz corpus: valid files (an instance, a record of every kind, shard
 //! records) mutated by truncation, flipped types, dropped or duplicated fields, and huge or
 //! non-finite numbers; `.pomdp` files and `--model` tables mutated the same way and by lines and
-//! words, planned by POMCP and DESPOT and estimated. Every input gets a one-line error or a
+//! words, planned by POMCP and DESPOT and estimated; DESPOT's flags at hostile values on every kind of model. Every input gets a one-line error or a
 //! correct result, never a panic,
 //! and no command writes a record holding a non-finite number.
 //!
@@ -271,11 +271,19 @@ fn as_plan(p: &Path) -> Result<(), String> {
         .map_err(|e| e.to_string())
 }
 
-/// An error must be one line; a success must have written a record that reads back as its own
-/// type (so it holds no non-finite number).
+/// An error must be one line and leave the record as it was (absent, or a `--resume` file
+/// byte for byte); a success must have written a record that reads back as its own type (so it
+/// holds no non-finite number).
 fn judge(args: &[&str], out: Option<(&Path, Loader)>) {
+    let before = out.and_then(|(o, _)| std::fs::read(o).ok());
     match cli(args) {
-        Err(e) => assert_eq!(e.trim().lines().count(), 1, "{args:?}: not one line: {e}"),
+        Err(e) => {
+            assert_eq!(e.trim().lines().count(), 1, "{args:?}: not one line: {e}");
+            if let Some((o, _)) = out {
+                let after = std::fs::read(o).ok();
+                assert!(after == before, "{args:?} failed but changed {o:?}: {e}");
+            }
+        }
         Ok(()) => {
             if let Some((o, load)) = out {
                 assert!(o.exists(), "{args:?} succeeded without writing {o:?}");
@@ -579,5 +587,59 @@ proptest! {
         judge(&["estimate", "--model", &f, "--horizons", "1", "--samples", "4",
             "--sigma-draws", "4", "--quiet", "--json", est.to_str().unwrap()],
             Some((&est, as_estimate)));
+    }
+}
+
+/// DESPOT's flags at hostile values: zero, one, huge, non-finite, negative zero, tiny and
+/// non-numeric, on every kind of model DESPOT plans.
+const DESPOT_FLAGS: [(&str, &[&str]); 6] = [
+    ("--scenarios", &["0", "1", "2", "100000000", "-1", "1e3", "x", ""]),
+    ("--xi", &["0", "1e-300", "0.5", "1", "1.0000001", "NaN", "inf", "-0"]),
+    ("--lambda", &["0", "0.1", "1e308", "inf", "NaN", "-0", "-1e-300"]),
+    ("--despot-lower", &["trivial", "rollout", "bogus", ""]),
+    ("--sims", &["1", "3", "0"]),
+    ("--particles", &["1", "5", "0"]),
+];
+
+proptest! {
+    #![proptest_config(config(48))]
+
+    /// DESPOT and OO-DESPOT with a random choice of its flags at hostile values, on Tiger,
+    /// Rock Sample, MOS, Tiger's `.pomdp` file and the light bulbs' `--model` table: a one-line
+    /// error and no record, or a readable record.
+    #[test]
+    fn despot_flags(
+        picks in proptest::collection::vec((0usize..6, 0usize..8), 0..4),
+        model in 0usize..5,
+        oo in proptest::bool::ANY,
+    ) {
+        let dir = tempfile::tempdir().unwrap();
+        let root = env!("CARGO_MANIFEST_DIR");
+        let out = dir.path().join("out.json");
+        let pomdp = format!("{root}/models/tiger.pomdp");
+        let table = format!("{root}/models/light_bulbs.json");
+        let mut args: Vec<String> = match model {
+            0 => vec!["--domain".into(), "tiger".into()],
+            1 => vec!["--domain".into(), "rocksample".into(), "--size".into(), "3,2".into()],
+            2 => vec!["--domain".into(), "mos".into(), "--objects".into(), "1".into()],
+            3 => vec!["--pomdp".into(), pomdp],
+            _ => vec!["--model".into(), table],
+        };
+        args.splice(0..0, ["plan".to_string()]);
+        let planner = if oo { "oo-despot" } else { "despot" };
+        args.extend(["--planner", planner, "--trials", "1", "--steps", "3", "--max-depth", "5",
+            "--quiet"].map(String::from));
+        let mut sims = false;
+        for (f, v) in picks {
+            let (flag, values) = DESPOT_FLAGS[f];
+            sims |= flag == "--sims";
+            args.extend([flag.to_string(), values[v % values.len()].to_string()]);
+        }
+        if !sims {
+            args.extend(["--sims", "3"].map(String::from));
+        }
+        args.extend(["--json".to_string(), out.to_str().unwrap().to_string()]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        judge(&args, Some((&out, as_plan)));
     }
 }

@@ -314,9 +314,15 @@ impl PlanRun {
         l.memory(what, "--trials", trials * limits::BYTES_PER_RECORD_UNIT)?;
         // The belief: the particles, and the next step's as they are made, per worker.
         let particle = (std::mem::size_of::<M::State>() + 16) as f64;
+        // DESPOT's belief is its scenarios unless --particles is given: name the flag.
+        let belief_flag = if s.despot.is_some() && s.particles.is_none() {
+            "--scenarios"
+        } else {
+            "--particles (default: --sims)"
+        };
         l.memory(
             what,
-            "--particles (default: --sims)",
+            belief_flag,
             2.0 * s.particle_count() as f64 * particle * threads,
         )?;
         let tree = limits::tree_bytes_per_sim(m.num_actions());
