@@ -593,9 +593,18 @@ proptest! {
 /// DESPOT's flags at hostile values: zero, one, huge, non-finite, negative zero, tiny and
 /// non-numeric, on every kind of model DESPOT plans.
 const DESPOT_FLAGS: [(&str, &[&str]); 6] = [
-    ("--scenarios", &["0", "1", "2", "100000000", "-1", "1e3", "x", ""]),
-    ("--xi", &["0", "1e-300", "0.5", "1", "1.0000001", "NaN", "inf", "-0"]),
-    ("--lambda", &["0", "0.1", "1e308", "inf", "NaN", "-0", "-1e-300"]),
+    (
+        "--scenarios",
+        &["0", "1", "2", "100000000", "-1", "1e3", "x", ""],
+    ),
+    (
+        "--xi",
+        &["0", "1e-300", "0.5", "1", "1.0000001", "NaN", "inf", "-0"],
+    ),
+    (
+        "--lambda",
+        &["0", "0.1", "1e308", "inf", "NaN", "-0", "-1e-300"],
+    ),
     ("--despot-lower", &["trivial", "rollout", "bogus", ""]),
     ("--sims", &["1", "3", "0"]),
     ("--particles", &["1", "5", "0"]),

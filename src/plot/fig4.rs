@@ -8,8 +8,8 @@
 
 use super::style::{look, marked_legend_strip, marker, Look, REFERENCE};
 use super::{axis, draw_err, font, Figure, LegendEntry};
-use crate::experiment::sweep::fig4::Series;
 use crate::error::{Error, Result};
+use crate::experiment::sweep::fig4::Series;
 use crate::experiment::sweep::fig4::{Fig4Point, Fig4Record};
 use plotters::coord::Shift;
 use plotters::prelude::*;

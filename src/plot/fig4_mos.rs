@@ -3,10 +3,10 @@
 
 use super::style::{look, marked_legend_strip, marker, Look, Mark};
 use super::{axis, draw_err, font, series_color, Figure, LegendEntry};
-use crate::planner::episode::Baseline;
-use crate::planner::Rollout;
 use crate::error::{Error, Result};
 use crate::experiment::sweep::mos::MosRecord;
+use crate::planner::episode::Baseline;
+use crate::planner::Rollout;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

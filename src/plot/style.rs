@@ -29,8 +29,8 @@ use super::{draw_err, font, LegendEntry};
 use crate::error::Result;
 use plotters::coord::Shift;
 use plotters::element::{Drawable, PointCollection};
-use plotters_backend::{BackendCoord, DrawingErrorKind};
 use plotters::prelude::*;
+use plotters_backend::{BackendCoord, DrawingErrorKind};
 
 /// A marker's shape.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -217,7 +217,12 @@ mod tests {
     fn lines_of_a_panel_are_told_apart_and_a_line_looks_the_same_everywhere() {
         use crate::experiment::sweep::fig4::Fig4Def;
         let mut seen: std::collections::BTreeMap<String, String> = Default::default();
-        for name in ["fig4-rocksample", "fig4-rocksample-time", "fig4-cdap", "fig4-cdap-time"] {
+        for name in [
+            "fig4-rocksample",
+            "fig4-rocksample-time",
+            "fig4-cdap",
+            "fig4-cdap-time",
+        ] {
             let path = format!("{}/analysis/{name}.json", env!("CARGO_MANIFEST_DIR"));
             let def: Fig4Def =
                 serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
@@ -227,7 +232,10 @@ mod tests {
                 let key = format!("{:?}", super::super::fig4::series_look(s));
                 let line = s.line_name();
                 let was = seen.insert(line.clone(), key.clone());
-                assert!(was.is_none_or(|w| w == key), "{line} looks different in {name}");
+                assert!(
+                    was.is_none_or(|w| w == key),
+                    "{line} looks different in {name}"
+                );
                 panels.entry(s.panel()).or_default().push((line, key));
             }
             for (panel, lines) in panels {

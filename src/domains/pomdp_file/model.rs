@@ -146,16 +146,8 @@ impl FileModel {
     /// `None` at discount 1, or where every action has the same value).
     pub fn qmdp_spread(&self) -> Option<f64> {
         let m = self.mdp()?;
-        let ns = self.tables.states.len();
-        let values = (0..self.tables.actions.len()).map(|a| {
-            let q = &m.q[a * ns..(a + 1) * ns];
-            self.tables
-                .start
-                .iter()
-                .zip(q)
-                .map(|(b, q)| b * q)
-                .sum::<f64>()
-        });
+        let values =
+            (0..self.tables.actions.len()).map(|a| expect_under(&self.tables.start, &m.q, a));
         let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
         });
@@ -172,6 +164,16 @@ impl FileModel {
     fn at(&self, a: ActionId, s: Value) -> usize {
         a * self.tables.states.len() + s as usize
     }
+}
+
+/// `sum_s b(s) table[a][s]`: the expectation under belief `b` of action `a`'s row of an
+/// action-major table (QMDP's action value for `Q`, the expected step reward for `R`).
+fn expect_under(b: &[f64], table: &[f64], a: ActionId) -> f64 {
+    let ns = b.len();
+    b.iter()
+        .zip(&table[a * ns..(a + 1) * ns])
+        .map(|(b, v)| b * v)
+        .sum()
 }
 
 impl ObjectDomain for FileModel {
@@ -349,20 +351,12 @@ impl ObjectHints for FileModel {
         let (Some(m), false) = (self.mdp(), k.p.is_empty()) else {
             return;
         };
-        let ns = k.p.len();
-        let value = |a: ActionId| -> f64 {
-            k.p.iter()
-                .zip(&m.q[a * ns..(a + 1) * ns])
-                .map(|(b, q)| b * q)
-                .sum()
-        };
-        let best = legal.iter().copied().map(|a| (a, value(a))).fold(
-            None,
-            |b: Option<(ActionId, f64)>, (a, v)| match b {
+        let best = (legal.iter().copied())
+            .map(|a| (a, expect_under(&k.p, &m.q, a)))
+            .fold(None, |b: Option<(ActionId, f64)>, (a, v)| match b {
                 Some((_, bv)) if bv >= v => b,
                 _ => Some((a, v)),
-            },
-        );
+            });
         out.extend(best.map(|(a, _)| a));
     }
     fn despot_upper_bound(&self, _known: &(), values: &[Value]) -> Option<f64> {
@@ -383,12 +377,7 @@ impl ObjectHints for FileModel {
     /// `sum_s b(s) E[R | s, a]` on the exact belief.
     fn summary_reward(&self, k: &FileBelief, a: ActionId) -> Option<f64> {
         let ns = self.tables.states.len();
-        (k.p.len() == ns && self.mdp().is_some()).then(|| {
-            k.p.iter()
-                .zip(&self.reward[a * ns..(a + 1) * ns])
-                .map(|(b, r)| b * r)
-                .sum()
-        })
+        (k.p.len() == ns && self.mdp().is_some()).then(|| expect_under(&k.p, &self.reward, a))
     }
     /// A state drawn from the exact belief (none before the belief is tracked).
     fn summary_values<R: Rng + ?Sized>(
