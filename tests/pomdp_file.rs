@@ -143,3 +143,69 @@ fn bad_files_are_refused_in_one_line() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The exact belief of a table model, updated on its support alone, against Bayes' rule over
+/// every state on dense tables: random sparse tables (zeros in T, O and the start), random
+/// actions and readings, possible or not.
+#[test]
+fn the_table_belief_is_bayes_rule_over_every_state() {
+    use rademacher::domains::pomdp_file::PomdpTables;
+    use rademacher::model::ObjectHints;
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rademacher::rng::Rng64::seed_from_u64(11);
+    let (ns, na, no) = (7, 3, 4);
+    // A row of `n` probabilities, about half of them zero, one at least positive.
+    let row = |n: usize, rng: &mut rademacher::rng::Rng64| -> Vec<f64> {
+        let mut r: Vec<f64> = (0..n)
+            .map(|_| if rng.random::<f64>() < 0.5 { 0.0 } else { rng.random::<f64>() })
+            .collect();
+        r[rng.random_range(0..n)] += 0.5;
+        let sum: f64 = r.iter().sum();
+        r.iter().map(|x| x / sum).collect()
+    };
+    for case in 0..20 {
+        let names = |n: usize| (0..n).map(|i| i.to_string()).collect::<Vec<_>>();
+        let tables = PomdpTables {
+            discount: 0.9,
+            states: names(ns),
+            actions: names(na),
+            observations: names(no),
+            start: row(ns, &mut rng),
+            t: (0..na * ns).flat_map(|_| row(ns, &mut rng)).collect(),
+            o: (0..na * ns).flat_map(|_| row(no, &mut rng)).collect(),
+            reward: (0..na * ns).map(|_| rng.random::<f64>()).collect(),
+        };
+        let m = FileModel::new(tables.clone()).unwrap();
+        let mut k = m.initial_summary();
+        let mut dense = tables.start.clone();
+        for step in 0..12 {
+            let (a, o) = (rng.random_range(0..na), rng.random_range(0..no));
+            let mut next: Vec<f64> = (0..ns)
+                .map(|s2| {
+                    let pred: f64 = (0..ns).map(|s| dense[s] * tables.transition(a, s, s2)).sum();
+                    pred * tables.observation(a, s2, o)
+                })
+                .collect();
+            let sum: f64 = next.iter().sum();
+            if sum > 0.0 {
+                next.iter_mut().for_each(|x| *x /= sum);
+            }
+            dense = next;
+            m.update_summary(&mut k, a, &(o as u32), &());
+            let got = k.probabilities();
+            for s in 0..ns {
+                assert!(
+                    (got[s] - dense[s]).abs() < 1e-12,
+                    "case {case} step {step}: b({s}) = {} where Bayes gives {}",
+                    got[s],
+                    dense[s]
+                );
+            }
+            if sum == 0.0 {
+                // An impossible reading empties the belief; start again from the start.
+                k = m.initial_summary();
+                dense = tables.start.clone();
+            }
+        }
+    }
+}

@@ -33,6 +33,17 @@ struct Mdp {
 pub struct FileBelief {
     p: Vec<f64>,
     scratch: Vec<f64>,
+    /// The states of `p > 0`, ascending: the sums over the belief visit these alone (the
+    /// same terms in the same order as over every state, so the same numbers).
+    support: Vec<Value>,
+    /// The states the next prediction reaches (a buffer).
+    touched: Vec<Value>,
+}
+
+/// The states of `p > 0`, ascending, into `out`.
+fn support_of(p: &[f64], out: &mut Vec<Value>) {
+    out.clear();
+    out.extend((0..p.len()).filter(|&s| p[s] > 0.0).map(|s| s as Value));
 }
 
 /// The reading of no group (the one object reads everything).
@@ -176,6 +187,21 @@ fn expect_under(b: &[f64], table: &[f64], a: ActionId) -> f64 {
         .sum()
 }
 
+impl FileBelief {
+    /// The probability of each state (empty before the belief is tracked).
+    pub fn probabilities(&self) -> &[f64] {
+        &self.p
+    }
+
+    /// [`expect_under`] on this belief, over its support alone.
+    fn expect(&self, table: &[f64], a: ActionId) -> f64 {
+        let row = &table[a * self.p.len()..];
+        (self.support.iter())
+            .map(|&s| self.p[s as usize] * row[s as usize])
+            .sum()
+    }
+}
+
 impl ObjectDomain for FileModel {
     type Known = ();
     type Obs = u32;
@@ -305,9 +331,13 @@ impl ObjectDomain for FileModel {
 impl ObjectHints for FileModel {
     type Summary = FileBelief;
     fn initial_summary(&self) -> FileBelief {
+        let mut support = Vec::new();
+        support_of(&self.tables.start, &mut support);
         FileBelief {
             p: self.tables.start.clone(),
             scratch: vec![0.0; self.tables.start.len()],
+            support,
+            touched: Vec::new(),
         }
     }
     /// Bayes' rule on the tables: `b'(s') ~ O(o | s', a) sum_s T(s' | s, a) b(s)`. A reading
@@ -317,26 +347,44 @@ impl ObjectHints for FileModel {
         if k.p.is_empty() || self.mdp().is_none() {
             return;
         }
-        let FileBelief { p, scratch } = k;
-        scratch.iter_mut().for_each(|x| *x = 0.0);
-        for (s, &w) in p.iter().enumerate() {
-            if w > 0.0 {
-                for &(s2, t) in &self.next[self.at(a, s as Value)] {
-                    scratch[s2 as usize] += w * t;
+        let FileBelief {
+            p,
+            scratch,
+            support,
+            touched,
+        } = k;
+        // The prediction, on the states it reaches alone (`scratch` is zero elsewhere), then
+        // those states in ascending order, so that every sum below adds the same terms in
+        // the same order as a pass over every state.
+        touched.clear();
+        for &s in support.iter() {
+            let w = p[s as usize];
+            for &(s2, t) in &self.next[self.at(a, s)] {
+                let x = &mut scratch[s2 as usize];
+                if *x == 0.0 {
+                    touched.push(s2);
                 }
+                *x += w * t;
             }
         }
+        touched.sort_unstable();
+        touched.dedup();
         let mut sum = 0.0;
         if *o != NONE {
-            for (s2, x) in scratch.iter_mut().enumerate() {
-                *x *= self.tables.observation(a, s2, *o as usize);
+            for &s2 in touched.iter() {
+                let x = &mut scratch[s2 as usize];
+                *x *= self.tables.observation(a, s2 as usize, *o as usize);
                 sum += *x;
             }
         }
         if sum > 0.0 {
-            scratch.iter_mut().for_each(|x| *x /= sum);
+            touched.iter().for_each(|&s2| scratch[s2 as usize] /= sum);
         }
+        // The old belief becomes the zeroed scratch.
+        support.iter().for_each(|&s| p[s as usize] = 0.0);
         std::mem::swap(p, scratch);
+        support.clear();
+        support.extend(touched.iter().copied().filter(|&s2| p[s2 as usize] > 0.0));
     }
     /// QMDP's action at the belief, `argmax_a sum_s b(s) Q_MDP(s, a)` among `legal` (none at
     /// discount 1, where the relaxation has no values).
@@ -352,7 +400,7 @@ impl ObjectHints for FileModel {
             return;
         };
         let best = (legal.iter().copied())
-            .map(|a| (a, expect_under(&k.p, &m.q, a)))
+            .map(|a| (a, k.expect(&m.q, a)))
             .fold(None, |b: Option<(ActionId, f64)>, (a, v)| match b {
                 Some((_, bv)) if bv >= v => b,
                 _ => Some((a, v)),
@@ -377,7 +425,7 @@ impl ObjectHints for FileModel {
     /// `sum_s b(s) E[R | s, a]` on the exact belief.
     fn summary_reward(&self, k: &FileBelief, a: ActionId) -> Option<f64> {
         let ns = self.tables.states.len();
-        (k.p.len() == ns && self.mdp().is_some()).then(|| expect_under(&k.p, &self.reward, a))
+        (k.p.len() == ns && self.mdp().is_some()).then(|| k.expect(&self.reward, a))
     }
     /// A state drawn from the exact belief (none before the belief is tracked).
     fn summary_values<R: Rng + ?Sized>(
