@@ -27,7 +27,8 @@ Per distinct file, with the crate's defaults for a file (`rademacher plan --help
 A run refused by the crate's ceilings (`--max-hours`, here 1/12 h a run) or past `--timeout`
 (default 600 s) is recorded as such. The JSON is rewritten atomically after each file, and a
 rerun with the same settings skips the files it holds, so an interrupted run resumes. A
-Markdown table goes beside it (`.md`).
+Markdown table goes beside it (`.md`). `--retry-timeouts pomcp,despot` reruns those planners'
+runs recorded as past `--timeout` (after a speed-up of the crate), keeping the rest.
 """
 import argparse
 import hashlib
@@ -178,6 +179,9 @@ def main():
     ap.add_argument("--timeout", type=float, default=600.0)
     ap.add_argument("--rademacher", default=str(ROOT / "target/release/rademacher"))
     ap.add_argument("--out", type=pathlib.Path, default=ROOT / "bench/results/classic_pomdp.json")
+    ap.add_argument("--retry-timeouts", dest="retry", default="",
+                    help="pomcp, despot or pomcp,despot: rerun those planners' runs recorded as "
+                         "past --timeout (after a speed-up)")
     a = ap.parse_args()
     if a.trials < 1:
         fail(f"--trials = {a.trials}: allowed a whole number >= 1")
@@ -204,6 +208,17 @@ def main():
             entry = done[digest]
             entry["paths"] = paths
             entry["states"] = states_of(paths[0])
+            for planner, extra in (("pomcp", []), ("despot", ["--sims", "100"])):
+                if planner in a.retry.split(",") and \
+                        entry.get(planner, {}).get("status") == "timeout":
+                    print(f"[{i + 1}/{len(files)}] {paths[0]}: {planner} again", file=sys.stderr,
+                          flush=True)
+                    entry[planner] = crate_run(a.rademacher, paths[0], planner, extra, a.trials,
+                                               a.seed, a.timeout)
+                    record["files"].append(entry)
+                    atomic_write(a.out, json.dumps(record, indent=1) + "\n")
+                    atomic_write(a.out.with_suffix(".md"), markdown(record))
+                    record["files"].pop()
         else:
             path = paths[0]
             print(f"[{i + 1}/{len(files)}] {path}", file=sys.stderr, flush=True)

@@ -334,14 +334,13 @@ impl<'a, M: SearchHints> Despot<'a, M> {
             });
             self.v[v].children.push(qid);
             let (mut lower, mut upper) = (step_reward, step_reward);
-            let mut rest = &mut stepped[..];
-            while let Some(first) = rest.first() {
-                let o = first.0;
-                let n = rest.iter().take_while(|x| x.0 == o).count();
-                let (branch, tail) = rest.split_at_mut(n);
-                rest = tail;
-                let parts: Vec<Particle<M::State>> =
-                    branch.iter().map(|x| (x.1, x.2.clone())).collect();
+            // Each branch takes its scenarios' states by move, in order.
+            let mut rest = stepped.drain(..).peekable();
+            while let Some((o, i, s)) = rest.next() {
+                let mut parts: Vec<Particle<M::State>> = vec![(i, s)];
+                while let Some((_, i, s)) = rest.next_if(|x| x.0 == o) {
+                    parts.push((i, s));
+                }
                 let mut summary = self.v[v].summary.clone();
                 if self.smart {
                     self.m.update_summary(&mut summary, a, &o, &parts[0].1);
