@@ -157,7 +157,13 @@ fn the_table_belief_is_bayes_rule_over_every_state() {
     // A row of `n` probabilities, about half of them zero, one at least positive.
     let row = |n: usize, rng: &mut rademacher::rng::Rng64| -> Vec<f64> {
         let mut r: Vec<f64> = (0..n)
-            .map(|_| if rng.random::<f64>() < 0.5 { 0.0 } else { rng.random::<f64>() })
+            .map(|_| {
+                if rng.random::<f64>() < 0.5 {
+                    0.0
+                } else {
+                    rng.random::<f64>()
+                }
+            })
             .collect();
         r[rng.random_range(0..n)] += 0.5;
         let sum: f64 = r.iter().sum();
@@ -182,7 +188,9 @@ fn the_table_belief_is_bayes_rule_over_every_state() {
             let (a, o) = (rng.random_range(0..na), rng.random_range(0..no));
             let mut next: Vec<f64> = (0..ns)
                 .map(|s2| {
-                    let pred: f64 = (0..ns).map(|s| dense[s] * tables.transition(a, s, s2)).sum();
+                    let pred: f64 = (0..ns)
+                        .map(|s| dense[s] * tables.transition(a, s, s2))
+                        .sum();
                     pred * tables.observation(a, s2, o)
                 })
                 .collect();
