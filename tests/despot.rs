@@ -236,3 +236,52 @@ fn bad_despot_input_is_refused_in_one_line() {
     let args = [&base[..], &["--planner", "despot", "--rock-cells", "1,0"]].concat();
     common::rejects(&args, &["not tiger"], Some(&out));
 }
+
+/// `--clock cpu` is recorded with a time budget and refused without one, in one line and with
+/// no record.
+#[test]
+fn the_cpu_clock_is_recorded_and_needs_a_time_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.json");
+    for planner in ["despot", "pomcp"] {
+        let run = |extra: &[&str]| {
+            assert_cmd::Command::cargo_bin("rademacher")
+                .unwrap()
+                .args([
+                    "plan",
+                    "--domain",
+                    "rocksample",
+                    "--size",
+                    "4,4",
+                    "--planner",
+                    planner,
+                ])
+                .args(["--trials", "2", "--steps", "3", "--quiet", "--json"])
+                .arg(&out)
+                .args(extra)
+                .output()
+                .unwrap()
+        };
+        let ok = run(&["--clock", "cpu", "--time-ms", "10"]);
+        assert!(
+            ok.status.success(),
+            "{}",
+            String::from_utf8_lossy(&ok.stderr)
+        );
+        let rec: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        assert_eq!(rec["params"]["search"]["clock"], "cpu");
+        std::fs::remove_file(&out).unwrap();
+        let bad = run(&["--clock", "cpu"]);
+        let err = String::from_utf8_lossy(&bad.stderr);
+        assert!(
+            !bad.status.success() && err.trim().lines().count() == 1,
+            "{err}"
+        );
+        assert!(
+            err.contains("--clock cpu") && err.contains("--time-ms"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+}

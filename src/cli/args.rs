@@ -376,6 +376,8 @@ pub const BASELINES: &[&str] = &["known", "random"];
 pub const KNOWLEDGE: &[&str] = &["pure", "legal", "smart"];
 /// [`crate::planner::Rollout`]'s names.
 pub const ROLLOUTS: &[&str] = &["pure", "legal", "smart", "hidden-state"];
+/// [`crate::planner::clock::Clock`]'s names.
+pub const CLOCKS: &[&str] = &["wall", "cpu"];
 /// [`crate::domains::spec::DomainName`]'s names.
 pub const PLAN_DOMAINS: &[&str] = &["tiger", "rocksample", "joint-rocksample", "cdap", "mos"];
 
@@ -421,6 +423,13 @@ mod named_tests {
                 Rollout::Legal,
                 Rollout::Smart,
                 Rollout::HiddenState,
+            ],
+        );
+        check(
+            CLOCKS,
+            &[
+                crate::planner::clock::Clock::Wall,
+                crate::planner::clock::Clock::Cpu,
             ],
         );
         check(

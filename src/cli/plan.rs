@@ -6,6 +6,7 @@ use crate::domains::pomdp_file::PomdpSpec;
 use crate::domains::spec::{CdapSpec, DomainName, MosSpec, PlanDomain};
 use crate::experiment::plan::{load_record, PlanParams, PlanRun};
 use crate::model::partition::Partition;
+use crate::planner::clock::Clock;
 use crate::planner::despot::{DespotLower, DespotParams};
 use crate::planner::episode::Baseline;
 use crate::planner::fv::{FvBackup, FvParams};
@@ -148,6 +149,11 @@ pub struct PlanArgs {
     /// Planning time per step in milliseconds (instead of --sims).
     #[arg(long, value_parser = positive, allow_negative_numbers = true)]
     pub time_ms: Option<usize>,
+    /// What --time-ms counts: wall (ours: wall time from the start of each search, waits for
+    /// a core included) or cpu (the search thread's CPU time; DESPOT counts its trials and
+    /// backups only, as the AdaCompNUS DESPOT's clock() spans do) [default: wall].
+    #[arg(long, value_parser = super::args::named::<Clock>(super::args::CLOCKS))]
+    pub clock: Option<Clock>,
     /// The horizon: simulations (tree and rollout) stop at depth ceil(ln(accuracy)/ln(gamma)),
     /// 90 at gamma = 0.95 and the default 0.01. Without this flag and --max-depth the depth is
     /// at most 90, the AdaCompNUS DESPOT's search depth and episode length, so that a discount
@@ -353,6 +359,10 @@ pub fn run(a: PlanArgs) -> Result<()> {
         (_, Some(t)) => Budget::Time(Duration::from_millis(t as u64)),
         (s, None) => Budget::Sims(s.unwrap_or(1000) as u64),
     };
+    if let (Some(c), None) = (a.clock, a.time_ms) {
+        let name = if c == Clock::Cpu { "cpu" } else { "wall" };
+        bail!("--clock {name}: it applies to a --time-ms budget only (a --sims budget counts simulations)");
+    }
     let kind = a.planner.kind();
     let tabular = super::args::read_tabular(a.model.as_deref(), a.model_json.as_deref())?
         .map(|(spec, _)| spec);
@@ -411,6 +421,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         );
     }
     search.exact_belief = a.exact_belief.unwrap_or(small_file && credits);
+    search.clock = a.clock.unwrap_or_default();
     search.on_deprivation = match a.on_deprivation {
         DeprivationArg::Reference => Deprivation::Reference,
         DeprivationArg::Rescue => Deprivation::Rescue,

@@ -21,6 +21,7 @@
 
 pub mod agent;
 pub mod belief;
+pub mod clock;
 pub mod despot;
 pub mod episode;
 pub mod fv;
@@ -443,6 +444,10 @@ pub struct SearchParams {
     /// the optimum 19.37. Written only when set.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub exact_belief: bool,
+    /// What a time budget counts ([`clock`]): wall time (ours, the default) or the search
+    /// thread's CPU time (the reference DESPOT's). Written only when `cpu`.
+    #[serde(default, skip_serializing_if = "clock::Clock::is_wall")]
+    pub clock: clock::Clock,
 }
 
 /// Tries per wanted transform before giving up (the reference's `TransformAttempts`).
@@ -478,6 +483,7 @@ impl SearchParams {
             despot: None,
             fv: None,
             exact_belief: false,
+            clock: clock::Clock::Wall,
         }
     }
 

@@ -9,7 +9,6 @@ use crate::model::{ActionId, SearchHints};
 use crate::params::Checked;
 use rand::{Rng, RngExt};
 use rustc_hash::FxHashMap as HashMap;
-use std::time::Instant;
 
 /// An action edge.
 #[derive(Debug, Clone)]
@@ -208,13 +207,14 @@ where
 }
 
 /// When a simulation search stops: after `n` simulations, or under a time budget when the
-/// clock passes it (read every 16 simulations; a read costs about as much as a step) or the
+/// clock (the search's [`super::clock::Clock`], from now) passes it (read every 16
+/// simulations; a read costs about as much as a step) or the
 /// tree reaches the node ceiling that keeps every worker's trees within half the memory limit
 /// (`crate::limits`).
 pub(crate) struct SimBudget {
     budget: Budget,
     ceiling: u64,
-    started: Instant,
+    started: super::clock::Stopwatch,
 }
 
 impl SimBudget {
@@ -230,7 +230,7 @@ impl SimBudget {
         Self {
             budget: params.budget,
             ceiling,
-            started: Instant::now(),
+            started: super::clock::Stopwatch::start(params.clock),
         }
     }
 

@@ -59,7 +59,7 @@ use crate::model::SearchHints;
 use crate::params::Checked;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
-use std::time::Instant;
+
 use tree::Despot;
 
 /// The lower bound of a new node where the domain has no
@@ -191,7 +191,11 @@ where
     B: Belief<M>,
     R: Rng + ?Sized,
 {
-    let started = Instant::now();
+    let mut clock = super::clock::Stopwatch::start(params.clock);
+    if params.clock == super::clock::Clock::Cpu {
+        // The reference's clock counts trials and backups only.
+        clock.pause();
+    }
     let key: u64 = rng.random();
     let scenarios: Vec<(u32, M::State)> = (0u32..)
         .zip(belief.scenarios(m, dp.scenarios, rng))
@@ -210,15 +214,19 @@ where
             Budget::Sims(n) => trials >= n,
             // The reference's rule: stop when one more trial of the mean length would not fit.
             Budget::Time(d) => {
-                let used = started.elapsed().as_secs_f64();
+                let used = clock.elapsed().as_secs_f64();
                 trials > 0 && used * (trials as f64 + 1.0) / trials as f64 >= d.as_secs_f64()
             }
         };
         if done || tree.root_gap() <= 1e-6 || tree.particles() >= ceiling {
             break;
         }
+        clock.resume();
         let leaf = tree.trial();
         tree.backup(leaf);
+        if params.clock == super::clock::Clock::Cpu {
+            clock.pause();
+        }
         trials += 1;
     }
     let action = tree.optimal_action();
