@@ -315,16 +315,12 @@ impl PlanRun {
         // The belief: the particles, and the next step's as they are made, per worker.
         let particle = (std::mem::size_of::<M::State>() + 16) as f64;
         // DESPOT's belief is its scenarios unless --particles is given: name the flag.
-        let belief_flag = if s.despot.is_some() && s.particles.is_none() {
-            "--scenarios"
-        } else {
-            "--particles (default: --sims)"
+        let flag = match (s.despot, s.particles) {
+            (Some(_), None) => "--scenarios",
+            _ => "--particles (default: --sims)",
         };
-        l.memory(
-            what,
-            belief_flag,
-            2.0 * s.particle_count() as f64 * particle * threads,
-        )?;
+        let belief = 2.0 * s.particle_count() as f64 * particle * threads;
+        l.memory(what, flag, belief)?;
         let tree = limits::tree_bytes_per_sim(m.num_actions());
         let depth = s.depth_limit(m.discount()) as f64;
         if let (Budget::Sims(n), None) = (s.budget, s.despot) {
