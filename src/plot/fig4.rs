@@ -6,7 +6,7 @@
 //! [`super::style`] gives its planner and settings in every Figure 4; the legend names each
 //! line once.
 
-use super::style::{look, marked_legend_strip, marker, Look, REFERENCE};
+use super::style::{draw_line, look, marked_legend_strip, marker, Look, REFERENCE};
 use super::{axis, draw_err, font, Figure, LegendEntry};
 use crate::error::{Error, Result};
 use crate::experiment::sweep::fig4::Series;
@@ -234,24 +234,7 @@ impl Figure for Fig4Figure<'_> {
                     .filter(|p| p.series == i && self.panel_of(p) == *name)
                     .map(|p| (self.x(p), p.mean, p.se))
                     .collect();
-                let line = pts.iter().map(|p| (p.0, p.1));
-                if lk.dashed {
-                    chart
-                        .draw_series(DashedLineSeries::new(line, 8, 5, lk.color.stroke_width(2)))
-                        .map_err(draw_err)?;
-                } else {
-                    chart
-                        .draw_series(LineSeries::new(line, lk.color.stroke_width(2)))
-                        .map_err(draw_err)?;
-                }
-                chart
-                    .draw_series(pts.iter().map(|&(x, m, se)| {
-                        ErrorBar::new_vertical(x, m - se, m, m + se, lk.color.stroke_width(1), 8)
-                    }))
-                    .map_err(draw_err)?;
-                chart
-                    .draw_series(pts.iter().map(|&(x, m, _)| marker((x, m), lk, 5)))
-                    .map_err(draw_err)?;
+                draw_line(&mut chart, &pts, lk)?;
             }
         }
         if !def.reference.is_empty() {

@@ -1,7 +1,7 @@
 //! Figure 4 on MOS: the undiscounted return against the number of objects, a line per
 //! condition (dashed for the baselines), ± 1 SE bars, every point pooled over the maps.
 
-use super::style::{look, marked_legend_strip, marker, Look, Mark};
+use super::style::{draw_line, look, marked_legend_strip, Look, Mark};
 use super::{axis, draw_err, font, series_color, Figure, LegendEntry};
 use crate::error::{Error, Result};
 use crate::experiment::sweep::mos::MosRecord;
@@ -114,24 +114,7 @@ impl Figure for MosFigure<'_> {
                 .filter(|p| p.condition == i)
                 .map(|p| (p.objects as f64, p.mean, p.se))
                 .collect();
-            let line = pts.iter().map(|p| (p.0, p.1));
-            if lk.dashed {
-                chart
-                    .draw_series(DashedLineSeries::new(line, 8, 5, lk.color.stroke_width(2)))
-                    .map_err(draw_err)?;
-            } else {
-                chart
-                    .draw_series(LineSeries::new(line, lk.color.stroke_width(2)))
-                    .map_err(draw_err)?;
-            }
-            chart
-                .draw_series(pts.iter().map(|&(x, m, se)| {
-                    ErrorBar::new_vertical(x, m - se, m, m + se, lk.color.stroke_width(1), 8)
-                }))
-                .map_err(draw_err)?;
-            chart
-                .draw_series(pts.iter().map(|&(x, m, _)| marker((x, m), lk, 5)))
-                .map_err(draw_err)?;
+            draw_line(&mut chart, &pts, lk)?;
             entries.push(((c.label.clone(), lk.color, 2, lk.dashed), Some(lk)));
         }
         marked_legend_strip(&legend, &entries, 2)

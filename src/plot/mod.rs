@@ -145,28 +145,9 @@ pub(crate) fn legend_strip<DB: DrawingBackend>(
     entries: &[LegendEntry],
     columns: usize,
 ) -> Result<()> {
-    let (w, _) = area.dim_in_pixel();
-    let col_w = (w as i32 - 40) / columns.max(1) as i32;
-    for (i, (label, color, width, dashed)) in entries.iter().enumerate() {
-        let x = 30 + (i % columns) as i32 * col_w;
-        let y = 18 + (i / columns) as i32 * 26;
-        let style = color.stroke_width(*width);
-        if *dashed {
-            for k in 0..4 {
-                area.draw(&PathElement::new(
-                    vec![(x + 10 * k, y), (x + 10 * k + 6, y)],
-                    style,
-                ))
-                .map_err(draw_err)?;
-            }
-        } else {
-            area.draw(&PathElement::new(vec![(x, y), (x + 36, y)], style))
-                .map_err(draw_err)?;
-        }
-        area.draw(&Text::new(label.clone(), (x + 46, y - 9), font(16.0)))
-            .map_err(draw_err)?;
-    }
-    Ok(())
+    let plain: Vec<(LegendEntry, Option<style::Look>)> =
+        entries.iter().map(|e| (e.clone(), None)).collect();
+    style::marked_legend_strip(area, &plain, columns)
 }
 
 /// Largest magnitude an axis end may have: a result beyond it is not a plausible number (its

@@ -27,6 +27,7 @@
 
 use super::{draw_err, font, LegendEntry};
 use crate::error::Result;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;
@@ -169,6 +170,31 @@ impl<C, DB: DrawingBackend> Drawable<DB> for Marker<C> {
         closed.push(shape[0]);
         backend.draw_path(at(&closed), &stroke)
     }
+}
+
+/// One line of `(x, mean, se)` points in `look`: the line, its ± 1 SE bars and its markers.
+pub(crate) fn draw_line<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    pts: &[(f64, f64, f64)],
+    look: Look,
+) -> Result<()> {
+    let line = pts.iter().map(|p| (p.0, p.1));
+    let stroke = look.color.stroke_width(2);
+    if look.dashed {
+        chart.draw_series(DashedLineSeries::new(line, 8, 5, stroke))
+    } else {
+        chart.draw_series(LineSeries::new(line, stroke))
+    }
+    .map_err(draw_err)?;
+    chart
+        .draw_series(pts.iter().map(|&(x, m, se)| {
+            ErrorBar::new_vertical(x, m - se, m, m + se, look.color.stroke_width(1), 8)
+        }))
+        .map_err(draw_err)?;
+    chart
+        .draw_series(pts.iter().map(|&(x, m, _)| marker((x, m), look, 5)))
+        .map_err(draw_err)?;
+    Ok(())
 }
 
 /// A legend in its own strip, entries in `columns` columns, each a line sample with its
