@@ -7,8 +7,10 @@ Usage:
 
 SRC is a source tree of AdaCompNUS/despot (a folder holding src/solver/despot.cpp and
 examples/cpp_models/rock_sample). The script ships none of its code: it copies SRC into a
-temporary folder and builds it there with its own Makefiles (g++ and make), then the crate with
-`cargo build --release`.
+temporary folder and builds it there with its own Makefiles (g++ and make) and `CXX="g++
+-march=x86-64-v2"` on x86-64, the instruction set `.cargo/config.toml` builds the crate for
+(recorded as `setup.reference_cxx`; records made before 2026-12-25 built the reference for the
+baseline x86-64), then the crate with `cargo build --release`.
 
 Workload (issue 24): Rock Sample RS(m, n), K = 500 scenarios, depth 90, gamma 0.95, xi 0.95,
 lambda 0 (the reference's defaults; `--lambda L` gives AR-DESPOT, the reference's `-p L`), its
@@ -61,6 +63,10 @@ def fail(msg):
     sys.exit(2)
 
 
+MARCH = ["-march=x86-64-v2"] if platform.machine() in ("x86_64", "AMD64") else []
+REFERENCE_CXX = " ".join(["g++"] + MARCH)
+
+
 def build_reference(src, work):
     if not (src / "src" / "solver" / "despot.cpp").is_file():
         fail(f"reference source '{src}' has no src/solver/despot.cpp: allowed a source tree of AdaCompNUS/despot")
@@ -70,7 +76,10 @@ def build_reference(src, work):
     tree = work / "despot"
     shutil.copytree(src, tree, ignore=shutil.ignore_patterns("build", ".git"))
     ex = tree / "examples" / "cpp_models" / "rock_sample"
-    r = subprocess.run(["make", "RS_BIN"], cwd=ex, capture_output=True, text=True)
+    # The same instruction set as the crate's build (.cargo/config.toml): CXX on make's command
+    # line reaches the library's Makefile too, so every object and the link get -march.
+    r = subprocess.run(["make", "RS_BIN", f"CXX={REFERENCE_CXX}"], cwd=ex, capture_output=True,
+                       text=True)
     if r.returncode != 0:
         first = next((l for l in r.stderr.splitlines() if "error" in l), r.stderr.strip()[:200])
         fail(f"reference source '{src}' does not build with make: {first.strip()}")
@@ -286,7 +295,8 @@ def main():
     lam_stem = f"-l{a.lam:g}" if a.lam > 0 else ""
     out = a.out or ROOT / "bench" / "results" / f"reference_despot-{size}-{rocks}-{a.ms}ms{lam_stem}.json"
     per = a.episodes // a.rounds
-    setup = {"size": size, "rocks": rocks, "ms": a.ms, "episodes_per_round": per}
+    setup = {"size": size, "rocks": rocks, "ms": a.ms, "episodes_per_round": per,
+             "reference_cxx": REFERENCE_CXX}
     if a.lam > 0:
         setup["lambda"] = a.lam
     record = Record(out, setup)
