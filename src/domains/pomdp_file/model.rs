@@ -157,8 +157,8 @@ impl FileModel {
     /// `None` at discount 1, or where every action has the same value).
     pub fn qmdp_spread(&self) -> Option<f64> {
         let m = self.mdp()?;
-        let values =
-            (0..self.tables.actions.len()).map(|a| expect_under(&self.tables.start, &m.q, a));
+        let b0 = self.initial_summary();
+        let values = (0..self.tables.actions.len()).map(|a| b0.expect(&m.q, a));
         let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
         });
@@ -177,23 +177,14 @@ impl FileModel {
     }
 }
 
-/// `sum_s b(s) table[a][s]`: the expectation under belief `b` of action `a`'s row of an
-/// action-major table (QMDP's action value for `Q`, the expected step reward for `R`).
-fn expect_under(b: &[f64], table: &[f64], a: ActionId) -> f64 {
-    let ns = b.len();
-    b.iter()
-        .zip(&table[a * ns..(a + 1) * ns])
-        .map(|(b, v)| b * v)
-        .sum()
-}
-
 impl FileBelief {
     /// The probability of each state (empty before the belief is tracked).
     pub fn probabilities(&self) -> &[f64] {
         &self.p
     }
 
-    /// [`expect_under`] on this belief, over its support alone.
+    /// `sum_s b(s) table[a][s]`, the expectation of action `a`'s row of an action-major table
+    /// (QMDP's action value for `Q`, the expected step reward for `R`), over the support alone.
     fn expect(&self, table: &[f64], a: ActionId) -> f64 {
         let row = &table[a * self.p.len()..];
         (self.support.iter())

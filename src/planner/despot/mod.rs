@@ -191,11 +191,10 @@ where
     B: Belief<M>,
     R: Rng + ?Sized,
 {
+    // On the cpu clock only trials and backups count, as the reference's (a wall clock does
+    // not pause).
     let mut clock = super::clock::Stopwatch::start(params.clock);
-    if params.clock == super::clock::Clock::Cpu {
-        // The reference's clock counts trials and backups only.
-        clock.pause();
-    }
+    clock.pause();
     let key: u64 = rng.random();
     let scenarios: Vec<(u32, M::State)> = (0u32..)
         .zip(belief.scenarios(m, dp.scenarios, rng))
@@ -224,9 +223,7 @@ where
         clock.resume();
         let leaf = tree.trial();
         tree.backup(leaf);
-        if params.clock == super::clock::Clock::Cpu {
-            clock.pause();
-        }
+        clock.pause();
         trials += 1;
     }
     let action = tree.optimal_action();
