@@ -170,6 +170,11 @@ def states_of(path):
     return int(words[0]) if len(words) == 1 and words[0].isdigit() else len(words)
 
 
+# The planners and their budget flags: POMCP at its default 1000 simulations a step, DESPOT at
+# 100 trials a step.
+PLANNERS = {"pomcp": [], "despot": ["--sims", "100"]}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("dirs", nargs="+", type=pathlib.Path)
@@ -179,6 +184,9 @@ def main():
     ap.add_argument("--timeout", type=float, default=600.0)
     ap.add_argument("--rademacher", default=str(ROOT / "target/release/rademacher"))
     ap.add_argument("--out", type=pathlib.Path, default=ROOT / "bench/results/classic_pomdp.json")
+    ap.add_argument("--rerun", default="",
+                    help="NAME,...: rerun both planners on the files of these base names, so the "
+                         "two runs of a file come from one binary in one sitting")
     ap.add_argument("--retry-timeouts", dest="retry", default="",
                     help="pomcp, despot or pomcp,despot: rerun those planners' runs recorded as "
                          "past --timeout (after a speed-up)")
@@ -203,36 +211,40 @@ def main():
         old = json.load(open(a.out))
         if all(old.get(k) == v for k, v in settings.items()):
             done = {f["sha256"]: f for f in old["files"]}
+    digests = list(files)
+
+    def save(i, entry=None):
+        """The record so far, then `entry` (a file under way), then the files after file `i`
+        that an earlier run holds, so that an interrupted rerun loses none of them."""
+        later = [done[d] for d in digests[i + 1:] if d in done]
+        rec = {**record, "files": record["files"] + ([entry] if entry else []) + later}
+        atomic_write(a.out, json.dumps(rec, indent=1) + "\n")
+        atomic_write(a.out.with_suffix(".md"), markdown(rec))
+
     for i, (digest, paths) in enumerate(files.items()):
+        path = paths[0]
         if digest in done:
             entry = done[digest]
             entry["paths"] = paths
-            entry["states"] = states_of(paths[0])
-            for planner, extra in (("pomcp", []), ("despot", ["--sims", "100"])):
-                if planner in a.retry.split(",") and \
-                        entry.get(planner, {}).get("status") == "timeout":
-                    print(f"[{i + 1}/{len(files)}] {paths[0]}: {planner} again", file=sys.stderr,
-                          flush=True)
-                    entry[planner] = crate_run(a.rademacher, paths[0], planner, extra, a.trials,
-                                               a.seed, a.timeout)
-                    record["files"].append(entry)
-                    atomic_write(a.out, json.dumps(record, indent=1) + "\n")
-                    atomic_write(a.out.with_suffix(".md"), markdown(record))
-                    record["files"].pop()
+            entry["states"] = states_of(path)
+            rerun = any(pathlib.Path(q).name in a.rerun.split(",") for q in paths)
+            again = [p for p in PLANNERS if entry["parse"]["read"] and (rerun or (
+                p in a.retry.split(",") and entry.get(p, {}).get("status") == "timeout"))]
         else:
-            path = paths[0]
             print(f"[{i + 1}/{len(files)}] {path}", file=sys.stderr, flush=True)
             entry = {"sha256": digest, "paths": paths, "states": states_of(path),
                      "pomdp_solve": pomdp_solve_accepts(a.pomdp_solve, path, a.timeout),
                      "parse": parse_check(a.rademacher, path, a.timeout)}
-            if entry["parse"]["read"]:
-                entry["pomcp"] = crate_run(a.rademacher, path, "pomcp", [], a.trials, a.seed,
-                                           a.timeout)
-                entry["despot"] = crate_run(a.rademacher, path, "despot", ["--sims", "100"],
-                                            a.trials, a.seed, a.timeout)
+            again = list(PLANNERS) if entry["parse"]["read"] else []
+        for planner in again:
+            if digest in done:
+                print(f"[{i + 1}/{len(files)}] {path}: {planner} again", file=sys.stderr,
+                      flush=True)
+            entry[planner] = crate_run(a.rademacher, path, planner, PLANNERS[planner],
+                                       a.trials, a.seed, a.timeout)
+            save(i, entry)
         record["files"].append(entry)
-        atomic_write(a.out, json.dumps(record, indent=1) + "\n")
-        atomic_write(a.out.with_suffix(".md"), markdown(record))
+        save(i)
     print(markdown(record))
 
 
